@@ -1,0 +1,24 @@
+"""tennis2d: a physics-based tennis benchmark for reinforcement learning under changing dynamics.
+
+``import tennis2d`` registers the Gymnasium ids ``Tennis2D/Serve-v0``, ``Tennis2D/Counter-v0``
+and ``Tennis2D/Smash-v0``; the two-agent rally is ``tennis2d.rally_v0.parallel_env(...)``.
+"""
+
+from gymnasium.envs.registration import register, registry
+
+from tennis2d.envs.single import MAX_EPISODE_STEPS
+from tennis2d.physics import CourtConfig, PhysicalParams
+
+__version__ = "0.1.0"
+__all__ = ["CourtConfig", "GYM_IDS", "PhysicalParams", "__version__"]
+
+GYM_IDS = {"serve": "Tennis2D/Serve-v0", "counter": "Tennis2D/Counter-v0", "smash": "Tennis2D/Smash-v0"}
+
+for _task, _id in GYM_IDS.items():
+    if _id not in registry:
+        register(
+            id=_id,
+            entry_point="tennis2d.envs.single:Tennis2DEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"task": _task},
+        )

@@ -1,0 +1,211 @@
+"""The cooperative two-racket rally as a PettingZoo environment (thesis §4.3).
+
+::
+
+    from tennis2d import rally_v0
+
+    env = rally_v0.parallel_env(reward="counter_hit", dynamics="gusts")
+    observations, infos = env.reset(seed=0)
+    while env.agents:
+        actions = {a: env.action_space(a).sample() for a in env.agents}
+        observations, rewards, terminations, truncations, infos = env.step(actions)
+
+``rally_v0.env(...)`` is the AEC version of the same game.
+
+Agents ``player_0`` (left racket) and ``player_1`` (right racket) each send a
+``Box(-1, 1, (2,))`` action ``(torque, force)`` with the single-agent conventions (positive
+torque clockwise, positive force to the right, for both rackets). Each observes
+``Box(-5, 5, (13,))``: the ball (x, y, vx, vy, spin), then its own racket (x, vx, angle,
+angular velocity), then the other racket, scaled like the single-agent observation. A racket's
+angle is 0 when it points at the net.
+
+Rewards by name (``reward=``): ``counter_hit`` (default; +1 to a hitter once the other racket
+returns its ball) or ``drop`` (+1 to a hitter whose ball lands within 120 px of the other
+racket's centre). The rally ends like tennis (``tasks.RallyTask``); ``max_cycles`` (3000 control
+steps = 200 s) truncates. ``infos[agent]`` carries the step's events, the rally's ``hits`` so far
+and the ``params`` in force. The rally's out-of-distribution setting of the thesis is
+``dynamics="gusts"``: the wind re-drawn every 100 control steps, the mass kept.
+"""
+
+from __future__ import annotations
+
+import functools
+from typing import Any
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from pettingzoo import ParallelEnv
+from pettingzoo.utils import parallel_to_aec, wrappers
+
+from tennis2d.envs.rendering import Renderer
+from tennis2d.envs.single import OBS_BOUND, check_action
+from tennis2d.params import make_schedule
+from tennis2d.physics import CourtConfig, Physics
+from tennis2d.rewards import rally_reward
+from tennis2d.tasks import RallyTask
+
+__all__ = ["RallyEnv", "env", "parallel_env", "raw_env"]
+
+MAX_CYCLES = 3000
+
+
+class RallyEnv(ParallelEnv):
+    """Two rackets keep one ball in play. See the module docstring."""
+
+    metadata = {
+        "render_modes": ["human", "rgb_array"],
+        "name": "tennis2d_rally_v0",
+        "render_fps": 15,
+        "is_parallelizable": True,
+    }
+
+    def __init__(
+        self,
+        reward: Any = "counter_hit",
+        dynamics: Any = None,
+        render_mode: str | None = None,
+        max_cycles: int = MAX_CYCLES,
+        court: CourtConfig | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        if int(max_cycles) != max_cycles or max_cycles < 1:
+            raise ValueError(f"max_cycles must be a positive integer, got {max_cycles!r}")
+        self.court = court = court or CourtConfig()
+        self.task = RallyTask(court)
+        self.reward_name = reward if isinstance(reward, str) else getattr(reward, "__name__", "")
+        self.reward_fn = rally_reward(reward)
+        self.schedule = make_schedule(dynamics)
+        self.physics = Physics(court, n_rackets=2)
+        self.render_mode = render_mode
+        self.max_cycles = int(max_cycles)
+        self.possible_agents = ["player_0", "player_1"]
+        self.agents: list[str] = []
+        self._obs_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (13,), np.float32)
+        self._act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self._renderer: Renderer | None = None
+        self._steps = 0
+        self.np_random, _ = gymnasium.utils.seeding.np_random(None)
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019 - the spaces are fixed per agent
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._obs_space
+
+    @functools.lru_cache(maxsize=None)  # noqa: B019
+    def action_space(self, agent: str) -> spaces.Box:
+        return self._act_space
+
+    def _observe(self) -> dict[str, np.ndarray]:
+        c = self.court
+        sx, sy = 2.0 / c.width, 2.0 / c.height
+        b = self.physics.ball
+        (x, y), (vx, vy) = b.position, b.velocity
+        ball = [x * sx - 1.0, y * sy - 1.0, vx * 1e-3, vy * 1e-3, b.angular_velocity * 0.02]
+        rackets = []
+        for r in self.physics.rackets:
+            body = r.body
+            rackets.append([
+                body.position.x * sx - 1.0, body.velocity.x / c.max_speed,
+                body.angle / c.angle_limit, body.angular_velocity / c.max_angular_speed,
+            ])  # fmt: skip
+        obs = {}
+        for i, agent in enumerate(self.possible_agents):
+            o = np.array(ball + rackets[i] + rackets[1 - i], dtype=np.float32)
+            obs[agent] = np.clip(o, -OBS_BOUND, OBS_BOUND, out=o)
+        return obs
+
+    def _infos(self, events: dict[str, Any]) -> dict[str, dict[str, Any]]:
+        events["hits"] = self.task.hits
+        events["params"] = self.physics.params
+        return {agent: dict(events) for agent in self.agents}
+
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
+        if seed is not None:
+            self.np_random, _ = gymnasium.utils.seeding.np_random(seed)
+        if options:
+            raise ValueError(f"unknown reset option(s) {sorted(options)}; this env takes none")
+        self.agents = list(self.possible_agents)
+        self.physics.set_params(self.schedule.reset(self.np_random))
+        self.task.reset(self.physics, self.np_random)
+        self._steps = 0
+        if self.render_mode == "human":
+            self.render()
+        empty = {
+            "hitters": [], "returns": [], "bounces": [], "net_contact": False, "outcome": "",
+            "loser": None, "server": self.task.server,
+        }  # fmt: skip
+        return self._observe(), self._infos(empty)
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        if not self.agents:
+            raise RuntimeError("step() called on a finished rally; call reset() first")
+        if set(actions) != set(self.agents):
+            raise ValueError(
+                f"actions must have exactly the keys {self.agents}, got {sorted(actions)}"
+            )
+        physics = self.physics
+        for i, agent in enumerate(self.possible_agents):
+            try:
+                torque, force = check_action(actions[agent])
+            except ValueError as e:
+                raise ValueError(f"{agent}: {e}") from None
+            physics.set_action(i, torque, force)
+        contacts = physics.step()
+        self._steps += 1
+        ev = self.task.update(physics, contacts)
+        rewards = {
+            agent: float(self.reward_fn(i, ev.returns, ev.returned, ev.drops))
+            for i, agent in enumerate(self.possible_agents)
+        }
+        new = self.schedule.after_step(self._steps, physics.params, self.np_random)
+        if new is not None:
+            physics.set_params(new)
+        terminated = ev.terminated
+        truncated = not terminated and self._steps >= self.max_cycles
+        observations = self._observe()
+        infos = self._infos({
+            "hitters": ev.hits, "returns": ev.returns, "bounces": ev.bounces,
+            "net_contact": ev.net_contact, "outcome": ev.outcome, "loser": ev.loser,
+            "server": self.task.server,
+        })  # fmt: skip
+        terminations = {agent: terminated for agent in self.agents}
+        truncations = {agent: truncated for agent in self.agents}
+        if self.render_mode == "human":
+            self.render()
+        if terminated or truncated:
+            self.agents = []
+        return observations, rewards, terminations, truncations, infos
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self.physics, self.render_mode, self.metadata["render_fps"])
+        return self._renderer.render(None, 0.0, self._steps / self.max_cycles)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+def parallel_env(**kwargs: Any) -> RallyEnv:
+    """The rally as a PettingZoo ParallelEnv (keywords as :class:`RallyEnv`)."""
+    return RallyEnv(**kwargs)
+
+
+def raw_env(**kwargs: Any) -> Any:
+    """The rally as an AEC environment without PettingZoo's checking wrappers."""
+    return parallel_to_aec(RallyEnv(**kwargs))
+
+
+def env(**kwargs: Any) -> Any:
+    """The rally as an AEC environment, with PettingZoo's standard wrappers."""
+    return wrappers.OrderEnforcingWrapper(raw_env(**kwargs))

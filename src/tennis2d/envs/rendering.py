@@ -1,0 +1,112 @@
+"""Pictures of the scene with PyGame, in the style of the thesis's figures.
+
+The court, the net, the ball, the rackets, the red target and a blue time bar along the top.
+PyGame is imported on first use; a display (window) is opened only for ``render_mode="human"``
+— ``"rgb_array"`` draws on an off-screen surface and needs no video driver.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import numpy as np
+
+from tennis2d.physics import Physics
+
+__all__ = ["Renderer"]
+
+SKY = (236, 242, 248)
+FLOOR = (70, 140, 80)
+NET = (60, 60, 60)
+BALL = (215, 230, 40)
+BALL_EDGE = (120, 130, 20)
+RACKETS = ((40, 70, 200), (200, 110, 30))
+TARGET = (220, 30, 30)
+TIME_BAR = (40, 110, 230)
+LINE = (170, 130, 200)  # the racket's slide line (thesis Fig. 4.1's purple line)
+
+
+class Renderer:
+    """Draws a :class:`Physics` world; one per environment."""
+
+    def __init__(self, physics: Physics, render_mode: str, fps: int) -> None:
+        self.physics = physics
+        self.render_mode = render_mode
+        self.fps = fps
+        self.width, self.height = int(physics.court.width), int(physics.court.height)
+        self._pygame: Any = None
+        self._surface: Any = None
+        self._window: Any = None
+        self._clock: Any = None
+
+    def _init(self) -> None:
+        if self.render_mode != "human":
+            # Off-screen drawing needs no display: never let PyGame look for one.
+            os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+        os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+        import pygame
+
+        self._pygame = pygame
+        if self.render_mode == "human":
+            pygame.display.init()
+            pygame.display.set_caption("Tennis2D")
+            self._window = pygame.display.set_mode((self.width, self.height))
+            self._clock = pygame.time.Clock()
+        self._surface = pygame.Surface((self.width, self.height))
+
+    def _y(self, y: float) -> int:
+        return int(round(self.height - y))  # the world is y-up, the screen y-down
+
+    def draw(self, target_x: float | None, target_width: float, time_fraction: float) -> None:
+        if self._pygame is None:
+            self._init()
+        pg, s, court = self._pygame, self._surface, self.physics.court
+        s.fill(SKY)
+        pg.draw.rect(s, FLOOR, (0, self._y(0), self.width, self.height - self._y(0)))
+        pg.draw.rect(s, FLOOR, (0, self.height - 4, self.width, 4))
+        if target_x is not None:
+            half = target_width / 2
+            pg.draw.rect(s, TARGET, (int(target_x - half), self._y(0) - 6, int(target_width), 12))
+        for r in self.physics.rackets:
+            pg.draw.line(s, LINE, (int(r.lo), self._y(r.y)), (int(r.hi), self._y(r.y)), 1)
+        nx, nh, nt = court.net_x, court.net_height, court.net_half_thickness
+        pg.draw.rect(s, NET, (int(nx - nt), self._y(nh), int(2 * nt), int(nh)))
+        for i, _ in enumerate(self.physics.rackets):
+            (x0, y0), (x1, y1) = self.physics.racket_segment(i)
+            width = int(2 * court.racket_half_thickness)
+            pg.draw.line(s, RACKETS[i], (x0, self._y(y0)), (x1, self._y(y1)), width)
+            pg.draw.circle(s, (30, 30, 30), (int(x0), self._y(y0)), 4)
+        b = self.physics.ball
+        (bx, by), r = b.position, court.ball_radius
+        centre = (int(round(bx)), self._y(by))
+        pg.draw.circle(s, BALL, centre, int(r))
+        pg.draw.circle(s, BALL_EDGE, centre, int(r), 1)
+        # A seam line shows the spin.
+        a = b.angle
+        pg.draw.line(
+            s, BALL_EDGE, centre,
+            (centre[0] + int(r * math.cos(a)), centre[1] - int(r * math.sin(a))), 1,
+        )  # fmt: skip
+        frac = min(max(time_fraction, 0.0), 1.0)
+        pg.draw.rect(s, TIME_BAR, (0, 0, int(self.width * frac), 8))
+
+    def render(self, target_x: float | None, target_width: float, time_fraction: float) -> Any:
+        self.draw(target_x, target_width, time_fraction)
+        if self.render_mode == "human":
+            pg = self._pygame
+            pg.event.pump()
+            self._window.blit(self._surface, (0, 0))
+            pg.display.flip()
+            self._clock.tick(self.fps)
+            return None
+        # surfarray gives (width, height, 3); transpose to the (height, width, 3) of an image.
+        return np.ascontiguousarray(
+            self._pygame.surfarray.pixels3d(self._surface).transpose(1, 0, 2)
+        )
+
+    def close(self) -> None:
+        if self._pygame is not None and self._window is not None:
+            self._pygame.display.quit()
+        self._window = None

@@ -1,0 +1,195 @@
+"""Tennis2D single-agent tasks as a Gymnasium environment.
+
+Registered ids: ``Tennis2D/Serve-v0``, ``Tennis2D/Counter-v0``, ``Tennis2D/Smash-v0``::
+
+    import gymnasium as gym
+    import tennis2d  # registers the ids
+
+    env = gym.make("Tennis2D/Counter-v0", reward="rbf", dynamics="extrapolation")
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+
+**Action** ``Box(-1, 1, (2,), float32)``: ``(torque, force)`` as fractions of the racket's
+limits; positive torque turns clockwise, positive force pushes right (thesis convention).
+Values outside [-1, 1] are clipped; a wrong shape or a NaN/inf raises ``ValueError``.
+
+**Observation** ``Box(-5, 5, (10,), float32)``, each entry scaled to about [-1, 1]:
+
+===== ============================ ==========================================
+index quantity                     scaling
+===== ============================ ==========================================
+0, 1  ball x, y                    ``x / 400 - 1``, ``y / 300 - 1``
+2, 3  ball vx, vy                  ``/ 1000`` px/s
+4     ball angular velocity        ``/ 50`` rad/s (counter-clockwise +)
+5     racket pivot x               ``x / 400 - 1``
+6     racket vx                    ``/ max_speed`` (300 px/s)
+7     racket angle                 ``/ angle_limit`` (0 = pointing at the net)
+8     racket angular velocity      ``/ max_angular_speed`` (8 rad/s)
+9     target x                     ``x / 400 - 1``
+===== ============================ ==========================================
+
+**Reward**: ``reward=`` one of ``linear``, ``polynomial``, ``rbf`` (``rewards.py``), given when
+the ball lands right of the net after the agent's hit; 0 otherwise.
+
+**Episode end**: see ``tasks.py``. ``info["outcome"]`` says why (``landed``,
+``hit_before_bounce``, ``double_bounce``, ``own_side``, ``no_hit``, ``out``, ``rest``);
+``max_episode_steps`` (150 control steps = 10 s) truncates.
+
+**Dynamics**: ``dynamics=`` anything :func:`tennis2d.params.make_schedule` accepts — a set name
+such as ``"extrapolation"`` draws new parameters every episode; ``info["params"]`` holds the
+:class:`~tennis2d.physics.PhysicalParams` in force.
+
+**Info** at every step: ``hit``, ``bounces``, ``net_contact``, ``ceiling_contact``, ``net_pass``,
+``landing_x``, ``success``, ``outcome`` (this step's events), ``hits``, ``ever_net_pass``,
+``target_x``, ``params``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from tennis2d.envs.rendering import Renderer
+from tennis2d.params import make_schedule
+from tennis2d.physics import CourtConfig, Physics
+from tennis2d.rewards import single_reward
+from tennis2d.tasks import make_task
+
+__all__ = ["OBS_BOUND", "Tennis2DEnv", "check_action"]
+
+OBS_BOUND = 5.0  # observations are clipped to ±5 (a ball at 5000 px/s)
+MAX_EPISODE_STEPS = 150
+
+
+def check_action(action: Any, shape: tuple[int, ...] = (2,)) -> tuple[float, float]:
+    """Validate one racket action; return it as two clipped floats.
+
+    Raises ``ValueError`` for a wrong shape or a non-finite entry, naming what was received.
+    """
+    if type(action) is np.ndarray and action.shape == shape:
+        a0, a1 = float(action[0]), float(action[1])
+    else:
+        try:
+            arr = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"action must be a sequence of 2 numbers, got {action!r}") from None
+        if arr.shape != shape:
+            raise ValueError(f"action must have shape {shape}, got shape {arr.shape}: {action!r}")
+        a0, a1 = float(arr[0]), float(arr[1])
+    if not (math.isfinite(a0) and math.isfinite(a1)):
+        raise ValueError(f"action must be finite, got {action!r}")
+    return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
+
+
+class Tennis2DEnv(gym.Env):
+    """One racket on the left against a task on the right. See the module docstring."""
+
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
+
+    def __init__(
+        self,
+        task: str = "serve",
+        reward: Any = "rbf",
+        dynamics: Any = None,
+        render_mode: str | None = None,
+        court: CourtConfig | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be one of {self.metadata['render_modes']} or None, "
+                f"got {render_mode!r}"
+            )
+        self.court = court = court or CourtConfig()
+        self.task = make_task(task, court)
+        self.reward_name = reward if isinstance(reward, str) else getattr(reward, "__name__", "")
+        self.reward_fn = single_reward(reward)
+        self.schedule = make_schedule(dynamics)
+        self.physics = Physics(court, n_rackets=1)
+        self.render_mode = render_mode
+        self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (10,), np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
+        self._renderer: Renderer | None = None
+        self._steps = 0
+        self._obs = np.zeros(10, np.float32)
+        self._max_steps = MAX_EPISODE_STEPS
+        c = court
+        self._scales = (
+            2.0 / c.width, 2.0 / c.height, 1e-3, 0.02,
+            1.0 / c.max_speed, 1.0 / c.angle_limit, 1.0 / c.max_angular_speed,
+        )  # fmt: skip
+
+    # -- observation --------------------------------------------------------------------
+    def _observe(self) -> np.ndarray:
+        ball, racket = self.physics.ball, self.physics.rackets[0].body
+        (x, y), (vx, vy) = ball.position, ball.velocity
+        sx, sy, sv, sw, srv, sa, srw = self._scales
+        obs = self._obs
+        obs[:] = (
+            x * sx - 1.0, y * sy - 1.0, vx * sv, vy * sv, ball.angular_velocity * sw,
+            racket.position.x * sx - 1.0, racket.velocity.x * srv, racket.angle * sa,
+            racket.angular_velocity * srw, self.task.target_x * sx - 1.0,
+        )  # fmt: skip
+        np.clip(obs, -OBS_BOUND, OBS_BOUND, out=obs)
+        return obs.copy()
+
+    def _info(self, events: dict[str, Any]) -> dict[str, Any]:
+        events["hits"] = self.task.hits
+        events["ever_net_pass"] = self.task.passed_net
+        events["target_x"] = self.task.target_x
+        events["params"] = self.physics.params
+        return events
+
+    # -- Gymnasium API ------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        if options:
+            raise ValueError(f"unknown reset option(s) {sorted(options)}; this env takes none")
+        self.physics.set_params(self.schedule.reset(self.np_random))
+        self.task.reset(self.physics, self.np_random)
+        self._steps = 0
+        if self.render_mode == "human":
+            self.render()
+        empty = {
+            "hit": False, "bounces": [], "net_contact": False, "ceiling_contact": False,
+            "net_pass": False, "landing_x": None, "success": False, "outcome": "",
+        }  # fmt: skip
+        return self._observe(), self._info(empty)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        torque, force = check_action(action)
+        physics = self.physics
+        physics.set_action(0, torque, force)
+        contacts = physics.step()
+        self._steps += 1
+        ev = self.task.update(physics, contacts)
+        reward = 0.0
+        if ev.landing_x is not None:
+            reward = float(self.reward_fn(self.task.distance(ev.landing_x)))
+        new = self.schedule.after_step(self._steps, physics.params, self.np_random)
+        if new is not None:
+            physics.set_params(new)
+        if self.render_mode == "human":
+            self.render()
+        # Gymnasium's TimeLimit (max_episode_steps at registration) truncates.
+        return self._observe(), reward, ev.terminated, False, self._info(ev.as_info())
+
+    def render(self) -> np.ndarray | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode=...")
+            return None
+        if self._renderer is None:
+            self._renderer = Renderer(self.physics, self.render_mode, self.metadata["render_fps"])
+        return self._renderer.render(
+            self.task.target_x, self.task.target_width, self._steps / self._max_steps
+        )
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

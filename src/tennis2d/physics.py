@@ -1,0 +1,523 @@
+"""The Tennis2D world: a PyMunk scene with a court, a ball and one or two rackets.
+
+This module knows physics only: no tasks, rules or rewards. It advances the world by one
+*control step* (1/15 s) made of a fixed number of PyMunk substeps and reports what touched
+what during that step, in order, as :class:`Contact` records. The rules of the game
+(``tasks.py``) interpret those records.
+
+Units are pixels, seconds and kilograms; forces are kg·px/s². The world is y-up (PyMunk's
+convention): the floor is ``y = 0``, the ceiling ``y = height``; the pictures flip it.
+
+Ball (thesis eq. 4.1)::
+
+    m·a = m·g − K_drag·|v|²·v̂ + w
+
+gravity through PyMunk, quadratic drag and the constant horizontal wind ``w`` applied by us at
+every substep. Rackets (thesis eqs. 4.3, 4.4)::
+
+    ẍ = F / m_racket        θ̈ = T / I_racket
+
+A racket is a dynamic rigid bar whose centre of mass sits on its pivot at the handle end
+(so gravity and the horizontal force create no torque about the pivot and the two equations
+decouple exactly). A groove joint keeps the pivot on a horizontal line inside the racket's own
+half, a rotary limit joint bounds its angle, and the force and torque are applied through two
+*force-limited velocity servos* — a motor driving the angular speed towards ±ω_max with at most
+``|T|`` and a pivot joint to a kinematic carriage driving the speed towards ±v_max with at most
+``|F|``. Below the caps this is exactly ``ẍ = F/m``, ``θ̈ = T/I``; at the caps the speed stays
+put. Applying them this way costs four writes per control step instead of two per substep, and
+the caps need no per-substep Python (see ``benchmarks/env_speed.py``).
+
+Velocity staggering: PyMunk integrates positions first with the current velocity, then
+velocities (forward Euler). We launch a ball with half a substep's acceleration added to its
+velocity (the leapfrog start), which turns the same update into the second-order leapfrog
+scheme: free flight without drag follows the closed-form parabola to rounding error, and with
+drag stays within a fraction of a pixel of an accurate ODE solution (``tests/test_physics.py``).
+The ball's velocity as read is therefore the velocity half a substep ahead (≤ 3.3 px/s from the
+instantaneous value under gravity alone).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any, NamedTuple
+
+import pymunk
+
+__all__ = [
+    "BallState",
+    "Contact",
+    "CourtConfig",
+    "PhysicalParams",
+    "Physics",
+    "RacketState",
+    "free_flight",
+]
+
+# Collision types and filter categories.
+_BALL, _FLOOR, _NET, _CEILING, _RACKET0 = 1, 2, 3, 4, 10
+_CAT_BALL, _CAT_RACKET, _CAT_STATIC = 0b001, 0b010, 0b100
+
+
+@dataclass(frozen=True)
+class CourtConfig:
+    """Fixed constants of the scene, engine and rackets (not shifted by dynamics schedules).
+
+    All lengths in px, times in s, masses in kg, forces in kg·px/s², torques in kg·px²/s².
+    One px is meant as one centimetre: gravity is 981 px/s², the court is 8 m × 6 m.
+    """
+
+    width: float = 800.0  # scene width
+    height: float = 600.0  # ceiling height
+    net_x: float = 400.0  # centre line of the net
+    net_height: float = 100.0  # top of the net above the floor
+    net_half_thickness: float = 3.0
+    gravity: float = 981.0  # downward acceleration
+    control_dt: float = 1.0 / 15.0  # one agent decision (thesis: 15 Hz)
+    substeps: int = 10  # PyMunk steps per control step (1/150 s each)
+    solver_iterations: int = 10
+    ball_radius: float = 10.0
+    racket_length: float = 80.0  # the rally's drop region is 1.5 racket lengths
+    racket_half_thickness: float = 4.0
+    racket_line_y: float = 90.0  # height of the horizontal line the pivots slide on
+    racket_mass: float = 0.3
+    max_force: float = 600.0  # |F| at action ±1 → 2000 px/s² on the racket
+    max_torque: float = 60000.0  # |T| at action ±1 → 93.75 rad/s² with I = m L²/3
+    max_speed: float = 300.0  # racket speed cap (px/s)
+    max_angular_speed: float = 8.0  # racket angular-speed cap (rad/s): tip ≤ 640 px/s
+    angle_limit: float = math.radians(150.0)  # |angle| ≤ this, 0 = pointing at the net
+    left_range: tuple[float, float] = (20.0, 300.0)  # pivot x range of the left racket
+    right_range: tuple[float, float] = (500.0, 780.0)  # pivot x range of the right racket
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            values = value if isinstance(value, tuple) else (value,)
+            for v in values:
+                if not math.isfinite(v):
+                    raise ValueError(f"CourtConfig.{f.name} must be finite, got {value!r}")
+        positive = [
+            "width", "height", "net_height", "gravity", "control_dt", "ball_radius",
+            "racket_length", "racket_half_thickness", "racket_mass", "max_force",
+            "max_torque", "max_speed", "max_angular_speed", "angle_limit",
+        ]  # fmt: skip
+        for name in positive:
+            if getattr(self, name) <= 0:
+                raise ValueError(f"CourtConfig.{name} must be > 0, got {getattr(self, name)!r}")
+        if self.substeps < 1 or self.solver_iterations < 1:
+            raise ValueError("CourtConfig.substeps and solver_iterations must be >= 1")
+        if not 0 < self.net_x < self.width:
+            raise ValueError(f"CourtConfig.net_x must lie in (0, {self.width}), got {self.net_x}")
+        for name in ("left_range", "right_range"):
+            lo, hi = getattr(self, name)
+            if not 0 <= lo < hi <= self.width:
+                raise ValueError(f"CourtConfig.{name} must satisfy 0 <= lo < hi <= width")
+
+    @property
+    def dt(self) -> float:
+        """Length of one PyMunk substep (s)."""
+        return self.control_dt / self.substeps
+
+    @property
+    def racket_moment(self) -> float:
+        """Moment of inertia of the racket (a thin rod) about its pivot, kg·px²."""
+        return self.racket_mass * self.racket_length**2 / 3.0
+
+
+def _param(default: float, low: float, high: float, low_open: bool, doc: str) -> Any:
+    return field(default=default, metadata={"range": (low, high, low_open), "doc": doc})
+
+
+@dataclass(frozen=True)
+class PhysicalParams:
+    """The physical parameters that dynamics schedules may shift.
+
+    Every field is validated on construction: a NaN, an out-of-range value or an unknown field
+    (through :meth:`from_dict`) raises :class:`ValueError` naming the field and its range.
+    Combined contact coefficients are products (PyMunk's rule): e.g. a ball-floor bounce keeps
+    ``ball_elasticity * floor_elasticity`` of the normal speed.
+    """
+
+    ball_mass: float = _param(0.057, 0.0, 10.0, True, "ball mass, kg")
+    wind: float = _param(0.0, -100.0, 100.0, False, "horizontal wind force, kg·px/s², + = right")
+    drag: float = _param(4e-5, 0.0, 1e-2, False, "quadratic drag constant K_drag, kg/px")
+    ball_elasticity: float = _param(0.9, 0.0, 1.0, False, "ball elasticity")
+    floor_elasticity: float = _param(0.85, 0.0, 1.0, False, "floor elasticity")
+    net_elasticity: float = _param(0.3, 0.0, 1.0, False, "net elasticity")
+    ceiling_elasticity: float = _param(0.9, 0.0, 1.0, False, "ceiling elasticity")
+    racket_elasticity: float = _param(0.9, 0.0, 1.0, False, "racket elasticity")
+    ball_friction: float = _param(0.6, 0.0, 10.0, False, "ball friction coefficient")
+    floor_friction: float = _param(0.5, 0.0, 10.0, False, "floor friction coefficient")
+    net_friction: float = _param(0.5, 0.0, 10.0, False, "net friction coefficient")
+    ceiling_friction: float = _param(0.5, 0.0, 10.0, False, "ceiling friction coefficient")
+    racket_friction: float = _param(0.8, 0.0, 10.0, False, "racket friction coefficient")
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            low, high, low_open = f.metadata["range"]
+            interval = f"{'(' if low_open else '['}{low:g}, {high:g}]"
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(
+                    f"{f.name} must be a number in {interval} ({f.metadata['doc']}), got {value!r}"
+                ) from None
+            if not math.isfinite(v) or v < low or v > high or (low_open and v == low):
+                raise ValueError(
+                    f"{f.name} must be a finite number in {interval} ({f.metadata['doc']}), "
+                    f"got {value!r}"
+                )
+            object.__setattr__(self, f.name, v)
+
+    @classmethod
+    def field_ranges(cls) -> dict[str, tuple[float, float, bool, str]]:
+        """``{name: (low, high, low_open, description)}`` for every parameter."""
+        return {f.name: (*f.metadata["range"], f.metadata["doc"]) for f in fields(cls)}
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> PhysicalParams:
+        """Build from a mapping, rejecting unknown keys with the list of known ones."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(values) - known)
+        if unknown:
+            raise ValueError(
+                f"unknown physical parameter(s) {unknown}; known: {sorted(known)}"
+            )
+        return cls(**values)
+
+    def replace(self, **changes: Any) -> PhysicalParams:
+        """A copy with some fields changed (validated; unknown names raise ValueError)."""
+        return PhysicalParams.from_dict({**self.as_dict(), **changes})
+
+    def as_dict(self) -> dict[str, float]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+
+class BallState(NamedTuple):
+    x: float
+    y: float
+    vx: float
+    vy: float
+    angular_velocity: float  # rad/s, counter-clockwise positive
+
+
+class RacketState(NamedTuple):
+    x: float  # pivot x (px)
+    vx: float  # px/s
+    angle: float  # rad, 0 = pointing at the net, counter-clockwise positive (y-up)
+    angular_velocity: float  # rad/s, counter-clockwise positive
+
+
+class Contact(NamedTuple):
+    """A contact that began during a control step."""
+
+    kind: str  # "floor", "net", "ceiling" or "racket"
+    substep: int  # index of the substep (0-based) inside the control step
+    x: float  # ball position when the contact began
+    y: float
+    racket: int  # racket index for kind == "racket", else -1
+
+
+def ball_moment(mass: float, radius: float) -> float:
+    """Moment of inertia of a hollow ball (a tennis ball), 2/3·m·r²."""
+    return 2.0 / 3.0 * mass * radius * radius
+
+
+def free_flight(
+    state: tuple[float, float, float, float],
+    params: PhysicalParams,
+    court: CourtConfig,
+    n_control_steps: int,
+) -> list[tuple[float, float, float, float]]:
+    """The ball's free flight (no contacts) exactly as :class:`Physics` integrates it.
+
+    ``state`` is ``(x, y, vx, vy)`` at a control-step boundary as read from the simulator;
+    returns the states at the next ``n_control_steps`` boundaries. The float operations are
+    those of Chipmunk's integrator in the same order, so the result equals the simulator's
+    flight bit for bit while nothing is touched (tested).
+    """
+    x, y, vx, vy = (float(v) for v in state)
+    dt = court.dt
+    minv = 1.0 / params.ball_mass
+    k, w, gx, gy = params.drag, params.wind, 0.0, -court.gravity
+    out = []
+    for _ in range(n_control_steps):
+        for _ in range(court.substeps):
+            s = math.sqrt(vx * vx + vy * vy)
+            fx = w - k * s * vx
+            fy = -k * s * vy
+            x = x + (vx + 0.0) * dt
+            y = y + (vy + 0.0) * dt
+            vx = vx * 1.0 + (gx + fx * minv) * dt
+            vy = vy * 1.0 + (gy + fy * minv) * dt
+        out.append((x, y, vx, vy))
+    return out
+
+
+class _Racket:
+    """One racket: its body, shape, joints and servos."""
+
+    def __init__(self, space: pymunk.Space, court: CourtConfig, index: int) -> None:
+        self.index = index
+        self.side = -1 if index == 0 else 1  # -1: left half, +1: right half
+        self.lo, self.hi = court.left_range if index == 0 else court.right_range
+        self.forward = 1.0 if index == 0 else -1.0  # direction of the net along x
+        y = court.racket_line_y
+        body = pymunk.Body(court.racket_mass, court.racket_moment)
+        body.center_of_gravity = (0.0, 0.0)  # the pivot (see module docstring)
+        shape = pymunk.Segment(
+            body, (0.0, 0.0), (self.forward * court.racket_length, 0.0),
+            court.racket_half_thickness,
+        )  # fmt: skip
+        shape.collision_type = _RACKET0 + index
+        shape.filter = pymunk.ShapeFilter(categories=_CAT_RACKET, mask=_CAT_BALL)
+        static = space.static_body
+        groove = pymunk.GrooveJoint(static, body, (self.lo, y), (self.hi, y), (0.0, 0.0))
+        limit = pymunk.RotaryLimitJoint(static, body, -court.angle_limit, court.angle_limit)
+        motor = pymunk.SimpleMotor(static, body, 0.0)
+        motor.max_force = 0.0
+        carriage = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        drive = pymunk.PivotJoint(carriage, body, (0.0, 0.0), (0.0, 0.0))
+        drive.max_bias = 0.0  # match velocity only, never pull towards the carriage
+        drive.max_force = 0.0
+        space.add(body, shape, groove, limit, motor, carriage, drive)
+        self.body, self.shape, self.motor, self.carriage, self.drive = (
+            body, shape, motor, carriage, drive,
+        )  # fmt: skip
+        self.y = y
+
+    def place(self, x: float, angle: float, vx: float, angular_velocity: float) -> None:
+        self.body.position = (x, self.y)
+        self.body.angle = angle
+        self.body.velocity = (vx, 0.0)
+        self.body.angular_velocity = angular_velocity
+        self.carriage.position = (x, self.y)
+        self.carriage.velocity = (0.0, 0.0)
+        self.motor.max_force = 0.0
+        self.drive.max_force = 0.0
+
+
+class Physics:
+    """The PyMunk world of one rally or single-agent episode.
+
+    ``n_rackets`` is 1 (left racket only) or 2 (left and right). Use :meth:`place_ball` and
+    :meth:`place_racket` to set a start state, :meth:`step` to advance one control step.
+    """
+
+    def __init__(
+        self,
+        court: CourtConfig | None = None,
+        params: PhysicalParams | None = None,
+        n_rackets: int = 1,
+    ) -> None:
+        if n_rackets not in (1, 2):
+            raise ValueError(f"n_rackets must be 1 or 2, got {n_rackets!r}")
+        self.court = court = court or CourtConfig()
+        space = pymunk.Space(threaded=False)
+        space.threads = 1
+        space.iterations = court.solver_iterations
+        space.gravity = (0.0, -court.gravity)
+        self.space = space
+        self._dt = court.dt
+        self._gy = -court.gravity
+
+        static = space.static_body
+        wide = court.width  # the floor extends past the court so a ball rolling out is seen
+        r_net = court.net_half_thickness
+        self._floor = pymunk.Segment(static, (-wide, -10.0), (2 * wide, -10.0), 10.0)
+        self._ceiling = pymunk.Segment(
+            static, (-wide, court.height + 10.0), (2 * wide, court.height + 10.0), 10.0
+        )
+        self._net = pymunk.Segment(
+            static, (court.net_x, 0.0), (court.net_x, court.net_height - r_net), r_net
+        )
+        for shape, ctype in ((self._floor, _FLOOR), (self._ceiling, _CEILING), (self._net, _NET)):
+            shape.collision_type = ctype
+            shape.filter = pymunk.ShapeFilter(categories=_CAT_STATIC, mask=_CAT_BALL)
+            space.add(shape)
+
+        ball = pymunk.Body(1.0, 1.0)
+        ball_shape = pymunk.Circle(ball, court.ball_radius)
+        ball_shape.collision_type = _BALL
+        ball_shape.filter = pymunk.ShapeFilter(categories=_CAT_BALL)
+        space.add(ball, ball_shape)
+        self.ball, self._ball_shape = ball, ball_shape
+        self.rackets = [_Racket(space, court, i) for i in range(n_rackets)]
+
+        # Contact bookkeeping: begin/separate callbacks run only when contacts change, so a
+        # ball in free flight costs no Python callback at all.
+        self.contacts: list[Contact] = []
+        self._touching = 0  # shapes currently touching the ball
+        self._dirty = False  # a contact began or ended during the last substep
+        self._substep = 0
+        for ctype, kind in ((_FLOOR, "floor"), (_NET, "net"), (_CEILING, "ceiling")):
+            space.on_collision(
+                _BALL, ctype, begin=self._on_begin, separate=self._on_separate, data=(kind, -1)
+            )
+        for racket in self.rackets:
+            space.on_collision(
+                _BALL,
+                _RACKET0 + racket.index,
+                begin=self._on_begin,
+                separate=self._on_separate,
+                data=("racket", racket.index),
+            )
+        self.substep_hook: Any = None  # tests: called after every substep with (physics, k)
+        self.params = PhysicalParams()
+        self.set_params(params or PhysicalParams())
+        self.time = 0.0
+
+    # -- parameters ---------------------------------------------------------------------
+    def set_params(self, params: PhysicalParams) -> None:
+        """Apply new physical parameters (takes effect from the next substep)."""
+        if not isinstance(params, PhysicalParams):
+            raise TypeError(f"params must be a PhysicalParams, got {type(params).__name__}")
+        self.params = params
+        r = self.court.ball_radius
+        self.ball.mass = params.ball_mass
+        self.ball.moment = ball_moment(params.ball_mass, r)
+        self._minv = 1.0 / params.ball_mass  # Chipmunk stores m_inv = 1/m the same way
+        self._ball_shape.elasticity = params.ball_elasticity
+        self._ball_shape.friction = params.ball_friction
+        self._floor.elasticity, self._floor.friction = (
+            params.floor_elasticity, params.floor_friction,
+        )  # fmt: skip
+        self._net.elasticity, self._net.friction = params.net_elasticity, params.net_friction
+        self._ceiling.elasticity, self._ceiling.friction = (
+            params.ceiling_elasticity, params.ceiling_friction,
+        )  # fmt: skip
+        for racket in self.rackets:
+            racket.shape.elasticity = params.racket_elasticity
+            racket.shape.friction = params.racket_friction
+
+    # -- state --------------------------------------------------------------------------
+    def place_ball(
+        self, x: float, y: float, vx: float, vy: float, angular_velocity: float = 0.0
+    ) -> None:
+        """Put the ball at ``(x, y)`` launched with velocity ``(vx, vy)``.
+
+        Adds half a substep of acceleration to the velocity (leapfrog start, see module doc).
+        """
+        p = self.params
+        s = math.hypot(vx, vy)
+        ax = (p.wind - p.drag * s * vx) / p.ball_mass
+        ay = self._gy - p.drag * s * vy / p.ball_mass
+        half = 0.5 * self._dt
+        self.ball.position = (x, y)
+        self.ball.velocity = (vx + ax * half, vy + ay * half)
+        self.ball.angular_velocity = angular_velocity
+        self.ball.angle = 0.0
+        self.ball.force = (0.0, 0.0)
+
+    def set_ball_state(
+        self, x: float, y: float, vx: float, vy: float, angular_velocity: float = 0.0
+    ) -> None:
+        """Set the ball's state exactly as read (no leapfrog correction): for snapshots."""
+        self.ball.position = (x, y)
+        self.ball.velocity = (vx, vy)
+        self.ball.angular_velocity = angular_velocity
+
+    def place_racket(
+        self, index: int, x: float, angle: float = 0.0, vx: float = 0.0, angular_velocity: float = 0.0
+    ) -> None:
+        """Put racket ``index``'s pivot at ``x`` (clipped to its range) with the given state."""
+        racket = self.rackets[index]
+        lim = self.court.angle_limit
+        racket.place(
+            min(max(x, racket.lo), racket.hi), min(max(angle, -lim), lim), vx, angular_velocity
+        )
+
+    def ball_state(self) -> BallState:
+        b = self.ball
+        (x, y), (vx, vy) = b.position, b.velocity
+        return BallState(x, y, vx, vy, b.angular_velocity)
+
+    def racket_state(self, index: int) -> RacketState:
+        body = self.rackets[index].body
+        return RacketState(
+            body.position.x, body.velocity.x, body.angle, body.angular_velocity
+        )
+
+    def racket_segment(self, index: int) -> tuple[tuple[float, float], tuple[float, float]]:
+        """World coordinates of the racket's two ends (pivot first)."""
+        r = self.rackets[index]
+        (px, py), a = r.body.position, r.body.angle
+        length = r.forward * self.court.racket_length
+        return (px, py), (px + length * math.cos(a), py + length * math.sin(a))
+
+    # -- contacts -----------------------------------------------------------------------
+    def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        kind, racket = data
+        x, y = self.ball.position
+        self.contacts.append(Contact(kind, self._substep, x, y, racket))
+        self._touching += 1
+        self._dirty = True
+
+    def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        self._touching -= 1
+        self._dirty = True
+
+    # -- stepping -----------------------------------------------------------------------
+    def set_action(self, index: int, torque: float, force: float) -> None:
+        """Drive racket ``index`` with a normalised action in [-1, 1]² for the next step.
+
+        ``torque`` > 0 is clockwise and ``force`` > 0 points right (thesis convention).
+        Validation of shapes and finiteness happens in the environments; here the values
+        are clipped so the physics can never be driven past its limits.
+        """
+        court = self.court
+        racket = self.rackets[index]
+        t = min(max(torque, -1.0), 1.0) * court.max_torque
+        f = min(max(force, -1.0), 1.0) * court.max_force
+        # SimpleMotor drives body_b.w towards -rate; clockwise is negative angular velocity.
+        racket.motor.rate = court.max_angular_speed if t > 0 else -court.max_angular_speed
+        racket.motor.max_force = abs(t)
+        body = racket.body
+        racket.carriage.position = body.position  # keep the carriage on the pivot
+        racket.carriage.velocity = (court.max_speed if f > 0 else -court.max_speed, 0.0)
+        racket.drive.max_force = abs(f)
+
+    def step(self) -> list[Contact]:
+        """Advance one control step; return the contacts that began during it, in order."""
+        self.contacts = contacts = []
+        space_step = self.space.step
+        ball = self.ball
+        dt, minv, gy = self._dt, self._minv, self._gy
+        p = self.params
+        k, w = p.drag, p.wind
+        hook = self.substep_hook
+        vx, vy = ball.velocity
+        for sub in range(self.court.substeps):
+            self._substep = sub
+            s = math.sqrt(vx * vx + vy * vy)
+            fx = w - k * s * vx
+            fy = -k * s * vy
+            ball.force = (fx, fy)
+            space_step(dt)
+            if self._dirty or self._touching:
+                # A contact changed the velocity: read it back.
+                self._dirty = False
+                vx, vy = ball.velocity
+            else:
+                # Free flight: the same float operations Chipmunk just performed.
+                vx = vx * 1.0 + (0.0 + fx * minv) * dt
+                vy = vy * 1.0 + (gy + fy * minv) * dt
+            if hook is not None:
+                hook(self, sub)
+        self.time += self.court.control_dt
+        self._clamp_rackets()
+        return contacts
+
+    def _clamp_rackets(self) -> None:
+        # The servos hold the caps while the agent pushes; a hard clamp catches the rare
+        # overshoot from a collision or a joint limit.
+        court = self.court
+        for racket in self.rackets:
+            body = racket.body
+            vx = body.velocity.x
+            if abs(vx) > court.max_speed:
+                body.velocity = (math.copysign(court.max_speed, vx), 0.0)
+            w = body.angular_velocity
+            if abs(w) > court.max_angular_speed:
+                body.angular_velocity = math.copysign(court.max_angular_speed, w)

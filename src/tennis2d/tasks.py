@@ -1,0 +1,317 @@
+"""Tasks: start distributions and the rules of the game (thesis §4.2, §4.3).
+
+A task knows how an episode starts and how to read the physics' contacts as game events; it
+knows nothing of rewards (``rewards.py`` turns events into rewards) nor of the agent APIs.
+
+Single-agent rules (the agent holds the left racket, the target lies on the right):
+
+* the episode ends with a *landing* when the ball, after the agent has hit it, first touches
+  the floor right of the net; the landing x decides reward and success;
+* it fails on a hit before the first bounce (Counter only: the ball must bounce once on the
+  agent's side first), on a second bounce on the agent's side before a hit, on the ball touching
+  the agent's side of the floor after the agent's hit, on the ball landing right of the net
+  without a hit, on the ball leaving the world (|x| past the walls), or at rest (slower than
+  ``REST_SPEED`` for ``REST_STEPS`` control steps); a time limit truncates.
+
+Rally rules (two rackets, like real tennis): a *return* is a hit by the racket other than the
+last one to hit; both sides' bounce counts restart at every return, and the rally ends when the
+ball bounces a second time on one side, leaves the world, comes to rest, or at the time limit.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from tennis2d.physics import Contact, CourtConfig, Physics
+
+__all__ = [
+    "Counter",
+    "RallyEvents",
+    "RallyTask",
+    "Serve",
+    "SingleEvents",
+    "SingleTask",
+    "Smash",
+    "TASKS",
+    "make_task",
+]
+
+REST_SPEED = 10.0  # px/s
+REST_STEPS = 15  # control steps (1 s)
+
+LEFT, RIGHT = 0, 1  # sides of the court, also the rackets that own them
+
+
+def _side(x: float, court: CourtConfig) -> int:
+    return LEFT if x < court.net_x else RIGHT
+
+
+def _out_of_world(x: float, y: float, court: CourtConfig) -> bool:
+    r = court.ball_radius
+    return x < -r or x > court.width + r or y < -r or y > court.height + r
+
+
+@dataclass
+class SingleEvents:
+    """What happened during one control step of a single-agent task."""
+
+    hit: bool = False  # the racket began a contact with the ball
+    bounces: list[tuple[int, float]] = field(default_factory=list)  # (side, x) floor contacts
+    net_contact: bool = False
+    ceiling_contact: bool = False
+    net_pass: bool = False  # the agent's ball crossed the net to the right this step
+    landing_x: float | None = None  # x of the landing right of the net (ends the episode)
+    success: bool = False  # the landing is on the target
+    outcome: str = ""  # "" while playing; "landed" or the reason of failure
+
+    @property
+    def terminated(self) -> bool:
+        return bool(self.outcome)
+
+    def as_info(self) -> dict:
+        return {
+            "hit": self.hit,
+            "bounces": [("left" if s == LEFT else "right", x) for s, x in self.bounces],
+            "net_contact": self.net_contact,
+            "ceiling_contact": self.ceiling_contact,
+            "net_pass": self.net_pass,
+            "landing_x": self.landing_x,
+            "success": self.success,
+            "outcome": self.outcome,
+        }
+
+
+class SingleTask:
+    """Base of the single-agent tasks; subclasses set the start and the bounce rule."""
+
+    name = ""
+    racket_start = (150.0, math.pi / 2)  # pivot x, angle (upright)
+    must_bounce_first = False  # Counter: a hit before the first bounce fails
+    target_width = 40.0  # px
+    target_range = (440.0, 760.0)  # target centre, px
+    distance_scale = 400.0  # d = |x_target - x_drop| / distance_scale (the half-court width)
+
+    def __init__(self, court: CourtConfig) -> None:
+        self.court = court
+        self.target_x = 0.5 * (self.target_range[0] + self.target_range[1])
+
+    # -- episode start ------------------------------------------------------------------
+    def launch(self, rng: np.random.Generator) -> tuple[float, float, float, float]:
+        """The ball's start ``(x, y, vx, vy)``."""
+        raise NotImplementedError
+
+    def reset(self, physics: Physics, rng: np.random.Generator) -> None:
+        x, angle = self.racket_start
+        physics.place_racket(0, x, angle)
+        physics.place_ball(*self.launch(rng))
+        self.target_x = float(rng.uniform(*self.target_range))
+        self.hits = 0
+        self.bounces_before_hit = 0
+        self.passed_net = False
+        self.slow_steps = 0
+        self.prev_x = physics.ball.position.x
+
+    def distance(self, landing_x: float) -> float:
+        """Normalised distance of a landing from the target centre (0 on the centre)."""
+        return abs(landing_x - self.target_x) / self.distance_scale
+
+    # -- rules --------------------------------------------------------------------------
+    def update(self, physics: Physics, contacts: list[Contact]) -> SingleEvents:
+        ev = SingleEvents()
+        court = self.court
+        for c in contacts:
+            if c.kind == "racket":
+                ev.hit = True
+                if self.must_bounce_first and self.hits == 0 and self.bounces_before_hit == 0:
+                    self.hits += 1
+                    ev.outcome = "hit_before_bounce"
+                    return ev
+                self.hits += 1
+            elif c.kind == "floor":
+                side = _side(c.x, court)
+                ev.bounces.append((side, c.x))
+                if side == RIGHT:
+                    if self.hits:
+                        ev.landing_x = c.x
+                        ev.success = abs(c.x - self.target_x) <= 0.5 * self.target_width
+                        ev.outcome = "landed"
+                    else:
+                        ev.outcome = "no_hit"
+                    return ev
+                if self.hits:
+                    ev.outcome = "own_side"
+                    return ev
+                self.bounces_before_hit += 1
+                if self.bounces_before_hit >= 2:
+                    ev.outcome = "double_bounce"
+                    return ev
+            elif c.kind == "net":
+                ev.net_contact = True
+            elif c.kind == "ceiling":
+                ev.ceiling_contact = True
+        (x, y), (vx, vy) = physics.ball.position, physics.ball.velocity
+        if self.hits and not self.passed_net and self.prev_x < court.net_x <= x:
+            self.passed_net = ev.net_pass = True
+        self.prev_x = x
+        if _out_of_world(x, y, court):
+            ev.outcome = "out"
+        elif math.hypot(vx, vy) < REST_SPEED:
+            self.slow_steps += 1
+            if self.slow_steps >= REST_STEPS:
+                ev.outcome = "rest"
+        else:
+            self.slow_steps = 0
+        return ev
+
+
+def _polar(speed: float, angle_deg: float) -> tuple[float, float]:
+    a = math.radians(angle_deg)
+    return speed * math.cos(a), speed * math.sin(a)
+
+
+class Serve(SingleTask):
+    """Serve: the ball is tossed up just ahead of the racket; hit it onto the target."""
+
+    name = "serve"
+    racket_start = (100.0, math.pi / 2)
+
+    def launch(self, rng: np.random.Generator) -> tuple[float, float, float, float]:
+        x = self.racket_start[0] + 30.0 + rng.uniform(-5.0, 5.0)
+        y = 170.0 + rng.uniform(-10.0, 10.0)
+        return x, y, 0.0, rng.uniform(150.0, 250.0)
+
+
+class Counter(SingleTask):
+    """Counter: a virtual opponent serves from the right; let it bounce once, then return it."""
+
+    name = "counter"
+    must_bounce_first = True
+
+    def launch(self, rng: np.random.Generator) -> tuple[float, float, float, float]:
+        x = rng.uniform(700.0, 760.0)
+        y = rng.uniform(150.0, 200.0)
+        vx, vy = _polar(rng.uniform(620.0, 720.0), 180.0 - rng.uniform(25.0, 40.0))
+        return x, y, vx, vy
+
+
+class Smash(SingleTask):
+    """Smash: the ball is lobbed up from the right; smash it back onto the target."""
+
+    name = "smash"
+
+    def launch(self, rng: np.random.Generator) -> tuple[float, float, float, float]:
+        x = rng.uniform(640.0, 700.0)
+        y = rng.uniform(100.0, 140.0)
+        vx, vy = _polar(rng.uniform(700.0, 800.0), 180.0 - rng.uniform(55.0, 62.0))
+        return x, y, vx, vy
+
+
+@dataclass
+class RallyEvents:
+    """What happened during one control step of the rally."""
+
+    hits: list[int] = field(default_factory=list)  # rackets that began a contact, in order
+    returns: list[int] = field(default_factory=list)  # rackets that made a return
+    returned: list[int] = field(default_factory=list)  # whose ball was returned (counter-hit)
+    drops: list[int] = field(default_factory=list)  # hitters whose ball dropped near the other
+    bounces: list[tuple[int, float]] = field(default_factory=list)
+    net_contact: bool = False
+    ceiling_contact: bool = False
+    outcome: str = ""  # "" while playing; "double_bounce", "out" or "rest"
+    loser: int | None = None  # the side that let the ball bounce twice
+
+    @property
+    def terminated(self) -> bool:
+        return bool(self.outcome)
+
+
+class RallyTask:
+    """The cooperative two-racket rally."""
+
+    name = "rally"
+    racket_starts = ((150.0, math.pi / 2), (650.0, -math.pi / 2))
+    drop_radius = 120.0  # 1.5 racket lengths (thesis §4.3.1)
+
+    def __init__(self, court: CourtConfig) -> None:
+        self.court = court
+
+    def launch(self, rng: np.random.Generator) -> tuple[int, tuple[float, float, float, float]]:
+        """Which side serves and the ball's start: a lob towards the other side."""
+        side = int(rng.integers(2))
+        x = rng.uniform(100.0, 160.0)
+        y = rng.uniform(100.0, 140.0)
+        vx, vy = _polar(rng.uniform(700.0, 800.0), rng.uniform(55.0, 62.0))
+        if side == RIGHT:
+            x, vx = self.court.width - x, -vx
+        return side, (x, y, vx, vy)
+
+    def reset(self, physics: Physics, rng: np.random.Generator) -> None:
+        for i, (x, angle) in enumerate(self.racket_starts):
+            physics.place_racket(i, x, angle)
+        self.server, start = self.launch(rng)
+        physics.place_ball(*start)
+        self.last_hitter: int | None = None
+        self.bounce_counts = [0, 0]
+        self.drop_armed = False  # the last hit's first landing has not happened yet
+        self.hits = 0
+        self.slow_steps = 0
+
+    def racket_centre_x(self, physics: Physics, index: int) -> float:
+        (x0, _), (x1, _) = physics.racket_segment(index)
+        return 0.5 * (x0 + x1)
+
+    def update(self, physics: Physics, contacts: list[Contact]) -> RallyEvents:
+        ev = RallyEvents()
+        court = self.court
+        for c in contacts:
+            if c.kind == "racket":
+                ev.hits.append(c.racket)
+                if c.racket != self.last_hitter:
+                    if self.last_hitter is not None:
+                        ev.returned.append(self.last_hitter)
+                    ev.returns.append(c.racket)
+                    self.hits += 1
+                    self.last_hitter = c.racket
+                    self.bounce_counts = [0, 0]
+                    self.drop_armed = True
+            elif c.kind == "floor":
+                side = _side(c.x, court)
+                ev.bounces.append((side, c.x))
+                if self.drop_armed:
+                    self.drop_armed = False
+                    hitter = self.last_hitter
+                    if hitter is not None and side != hitter:
+                        if abs(c.x - self.racket_centre_x(physics, side)) <= self.drop_radius:
+                            ev.drops.append(hitter)
+                self.bounce_counts[side] += 1
+                if self.bounce_counts[side] >= 2:
+                    ev.outcome, ev.loser = "double_bounce", side
+                    return ev
+            elif c.kind == "net":
+                ev.net_contact = True
+            elif c.kind == "ceiling":
+                ev.ceiling_contact = True
+        (x, y), (vx, vy) = physics.ball.position, physics.ball.velocity
+        if _out_of_world(x, y, court):
+            ev.outcome = "out"
+        elif math.hypot(vx, vy) < REST_SPEED:
+            self.slow_steps += 1
+            if self.slow_steps >= REST_STEPS:
+                ev.outcome = "rest"
+        else:
+            self.slow_steps = 0
+        return ev
+
+
+TASKS: dict[str, type[SingleTask]] = {"serve": Serve, "counter": Counter, "smash": Smash}
+
+
+def make_task(name: str, court: CourtConfig) -> SingleTask:
+    """The single-agent task called ``name`` (serve, counter, smash)."""
+    try:
+        return TASKS[name.lower()](court)
+    except (KeyError, AttributeError):
+        raise ValueError(f"unknown task {name!r}; known: {sorted(TASKS)} (and 'rally')") from None
