@@ -44,6 +44,11 @@ from typing import Any, NamedTuple
 
 import pymunk
 
+try:  # Chipmunk's C functions, as PyMunk's own properties call them (see _fast_api below)
+    from pymunk._chipmunk_cffi import lib as _cp
+except ImportError:  # pragma: no cover - a PyMunk without the cffi module: public API
+    _cp = None
+
 __all__ = [
     "BallState",
     "Contact",
@@ -219,6 +224,58 @@ class Contact(NamedTuple):
     racket: int  # racket index for kind == "racket", else -1
 
 
+# -- fast accessors --------------------------------------------------------------------
+# PyMunk's property setters and getters cost ≈ 0.5 µs each, as much as half a bare
+# ``space.step``; the C functions they wrap cost ≈ 0.15-0.23 µs. The hot loop (ten substeps per
+# control step) goes through these; everything else uses the public API. Both paths give the
+# same numbers (tests/test_physics.py runs a rollout both ways).
+if _cp is not None:
+
+    def _handle(obj: Any) -> Any:
+        return obj._body if isinstance(obj, pymunk.Body) else obj._constraint
+
+    _set_force = _cp.cpBodySetForce
+    _get_position = _cp.cpBodyGetPosition
+    _get_velocity = _cp.cpBodyGetVelocity
+    _get_angle = _cp.cpBodyGetAngle
+    _get_angular_velocity = _cp.cpBodyGetAngularVelocity
+    _set_velocity = _cp.cpBodySetVelocity
+    _set_angular_velocity = _cp.cpBodySetAngularVelocity
+    _set_max_force = _cp.cpConstraintSetMaxForce
+    _set_rate = _cp.cpSimpleMotorSetRate
+else:  # pragma: no cover
+
+    def _handle(obj: Any) -> Any:
+        return obj
+
+    def _set_force(b: Any, f: Any) -> None:
+        b.force = f
+
+    def _get_position(b: Any) -> Any:
+        return b.position
+
+    def _get_velocity(b: Any) -> Any:
+        return b.velocity
+
+    def _get_angle(b: Any) -> float:
+        return b.angle
+
+    def _get_angular_velocity(b: Any) -> float:
+        return b.angular_velocity
+
+    def _set_velocity(b: Any, v: Any) -> None:
+        b.velocity = v
+
+    def _set_angular_velocity(b: Any, w: float) -> None:
+        b.angular_velocity = w
+
+    def _set_max_force(c: Any, f: float) -> None:
+        c.max_force = f
+
+    def _set_rate(c: Any, r: float) -> None:
+        c.rate = r
+
+
 def ball_moment(mass: float, radius: float) -> float:
     """Moment of inertia of a hollow ball (a tennis ball), 2/3·m·r²."""
     return 2.0 / 3.0 * mass * radius * radius
@@ -240,17 +297,19 @@ def free_flight(
     x, y, vx, vy = (float(v) for v in state)
     dt = court.dt
     minv = 1.0 / params.ball_mass
-    k, w, gx, gy = params.drag, params.wind, 0.0, -court.gravity
+    k, w, gy = params.drag, params.wind, -court.gravity
+    sqrt = math.sqrt
     out = []
     for _ in range(n_control_steps):
         for _ in range(court.substeps):
-            s = math.sqrt(vx * vx + vy * vy)
-            fx = w - k * s * vx
-            fy = -k * s * vy
-            x = x + (vx + 0.0) * dt
-            y = y + (vy + 0.0) * dt
-            vx = vx * 1.0 + (gx + fx * minv) * dt
-            vy = vy * 1.0 + (gy + fy * minv) * dt
+            # Physics.step's drag force, then Chipmunk's position-first update.
+            ks = k * sqrt(vx * vx + vy * vy)
+            fx = w - ks * vx
+            fy = -ks * vy
+            x = x + vx * dt
+            y = y + vy * dt
+            vx = vx + fx * minv * dt
+            vy = vy + (gy + fy * minv) * dt
         out.append((x, y, vx, vy))
     return out
 
@@ -286,6 +345,10 @@ class _Racket:
             body, shape, motor, carriage, drive,
         )  # fmt: skip
         self.y = y
+        self.h_body, self.h_motor, self.h_drive, self.h_carriage = (
+            _handle(body), _handle(motor), _handle(drive), _handle(carriage),
+        )  # fmt: skip
+        self.action = (0.0, 0.0)  # the (torque, force) the servos are set to
 
     def place(self, x: float, angle: float, vx: float, angular_velocity: float) -> None:
         self.body.position = (x, self.y)
@@ -296,6 +359,7 @@ class _Racket:
         self.carriage.velocity = (0.0, 0.0)
         self.motor.max_force = 0.0
         self.drive.max_force = 0.0
+        self.action = (0.0, 0.0)
 
 
 class Physics:
@@ -343,14 +407,14 @@ class Physics:
         ball_shape.filter = pymunk.ShapeFilter(categories=_CAT_BALL)
         space.add(ball, ball_shape)
         self.ball, self._ball_shape = ball, ball_shape
+        self._h_ball = _handle(ball)
         self.rackets = [_Racket(space, court, i) for i in range(n_rackets)]
 
         # Contact bookkeeping: begin/separate callbacks run only when contacts change, so a
         # ball in free flight costs no Python callback at all.
         self.contacts: list[Contact] = []
         self._touching = 0  # shapes currently touching the ball
-        self._dirty = False  # a contact began or ended during the last substep
-        self._substep = 0
+        self._dirty = False  # a contact began, goes on or ended during the last substep
         for ctype, kind in ((_FLOOR, "floor"), (_NET, "net"), (_CEILING, "ceiling")):
             space.on_collision(
                 _BALL, ctype, begin=self._on_begin, separate=self._on_separate, data=(kind, -1)
@@ -429,15 +493,19 @@ class Physics:
         )
 
     def ball_state(self) -> BallState:
-        b = self.ball
-        (x, y), (vx, vy) = b.position, b.velocity
-        return BallState(x, y, vx, vy, b.angular_velocity)
+        return BallState(*self._ball_values())
 
     def racket_state(self, index: int) -> RacketState:
-        body = self.rackets[index].body
-        return RacketState(
-            body.position.x, body.velocity.x, body.angle, body.angular_velocity
-        )
+        return RacketState(*self._racket_values(index))
+
+    def _ball_values(self) -> tuple[float, float, float, float, float]:
+        h = self._h_ball
+        p, v = _get_position(h), _get_velocity(h)
+        return p.x, p.y, v.x, v.y, _get_angular_velocity(h)
+
+    def _racket_values(self, index: int) -> tuple[float, float, float, float]:
+        h = self.rackets[index].h_body
+        return _get_position(h).x, _get_velocity(h).x, _get_angle(h), _get_angular_velocity(h)
 
     def racket_segment(self, index: int) -> tuple[tuple[float, float], tuple[float, float]]:
         """World coordinates of the racket's two ends (pivot first)."""
@@ -450,9 +518,9 @@ class Physics:
     def _on_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         kind, racket = data
         x, y = self.ball.position
-        self.contacts.append(Contact(kind, self._substep, x, y, racket))
+        self.contacts.append(Contact(kind, -1, x, y, racket))  # substep filled in by step()
         self._touching += 1
-        self._dirty = True
+        self._dirty = True  # read the velocity back after this substep
 
     def _on_separate(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
         self._touching -= 1
@@ -466,43 +534,56 @@ class Physics:
         Validation of shapes and finiteness happens in the environments; here the values
         are clipped so the physics can never be driven past its limits.
         """
-        court = self.court
         racket = self.rackets[index]
-        t = min(max(torque, -1.0), 1.0) * court.max_torque
-        f = min(max(force, -1.0), 1.0) * court.max_force
-        # SimpleMotor drives body_b.w towards -rate; clockwise is negative angular velocity.
-        racket.motor.rate = court.max_angular_speed if t > 0 else -court.max_angular_speed
-        racket.motor.max_force = abs(t)
-        body = racket.body
-        racket.carriage.position = body.position  # keep the carriage on the pivot
-        racket.carriage.velocity = (court.max_speed if f > 0 else -court.max_speed, 0.0)
-        racket.drive.max_force = abs(f)
+        torque = min(max(torque, -1.0), 1.0)
+        force = min(max(force, -1.0), 1.0)
+        last_torque, last_force = racket.action
+        court = self.court
+        if torque != last_torque:
+            # SimpleMotor drives body_b's angular velocity towards -rate; clockwise is < 0.
+            w = court.max_angular_speed
+            _set_rate(racket.h_motor, w if torque > 0 else -w)
+            _set_max_force(racket.h_motor, abs(torque) * court.max_torque)
+        if force != last_force:
+            # The carriage's position does not matter: the drive's anchors sit on both
+            # centres of gravity and its position correction is off (max_bias = 0).
+            v = court.max_speed
+            _set_velocity(racket.h_carriage, (v if force > 0 else -v, 0.0))
+            _set_max_force(racket.h_drive, abs(force) * court.max_force)
+        racket.action = (torque, force)
 
     def step(self) -> list[Contact]:
         """Advance one control step; return the contacts that began during it, in order."""
         self.contacts = contacts = []
         space_step = self.space.step
-        ball = self.ball
+        h = self._h_ball
+        set_force = _set_force
         dt, minv, gy = self._dt, self._minv, self._gy
         p = self.params
         k, w = p.drag, p.wind
         hook = self.substep_hook
-        vx, vy = ball.velocity
+        v = _get_velocity(h)
+        vx, vy = v.x, v.y
+        sqrt = math.sqrt
         for sub in range(self.court.substeps):
-            self._substep = sub
-            s = math.sqrt(vx * vx + vy * vy)
-            fx = w - k * s * vx
-            fy = -k * s * vy
-            ball.force = (fx, fy)
+            ks = k * sqrt(vx * vx + vy * vy)
+            fx = w - ks * vx
+            fy = -ks * vy
+            set_force(h, (fx, fy))
             space_step(dt)
-            if self._dirty or self._touching:
-                # A contact changed the velocity: read it back.
-                self._dirty = False
-                vx, vy = ball.velocity
+            if self._dirty:
+                # A contact began, goes on or ended: the solver changed the velocity.
+                self._dirty = self._touching > 0
+                i = len(contacts) - 1
+                while i >= 0 and contacts[i].substep < 0:
+                    contacts[i] = contacts[i]._replace(substep=sub)
+                    i -= 1
+                v = _get_velocity(h)
+                vx, vy = v.x, v.y
             else:
-                # Free flight: the same float operations Chipmunk just performed.
-                vx = vx * 1.0 + (0.0 + fx * minv) * dt
-                vy = vy * 1.0 + (gy + fy * minv) * dt
+                # Free flight: Chipmunk's v·damping + (g + f/m)·dt with damping 1 and g_x 0.
+                vx = vx + fx * minv * dt
+                vy = vy + (gy + fy * minv) * dt
             if hook is not None:
                 hook(self, sub)
         self.time += self.court.control_dt
@@ -513,11 +594,12 @@ class Physics:
         # The servos hold the caps while the agent pushes; a hard clamp catches the rare
         # overshoot from a collision or a joint limit.
         court = self.court
+        vmax, wmax = court.max_speed, court.max_angular_speed
         for racket in self.rackets:
-            body = racket.body
-            vx = body.velocity.x
-            if abs(vx) > court.max_speed:
-                body.velocity = (math.copysign(court.max_speed, vx), 0.0)
-            w = body.angular_velocity
-            if abs(w) > court.max_angular_speed:
-                body.angular_velocity = math.copysign(court.max_angular_speed, w)
+            h = racket.h_body
+            vx = _get_velocity(h).x
+            if vx > vmax or vx < -vmax:
+                _set_velocity(h, (math.copysign(vmax, vx), 0.0))
+            w = _get_angular_velocity(h)
+            if w > wmax or w < -wmax:
+                _set_angular_velocity(h, math.copysign(wmax, w))

@@ -54,7 +54,7 @@ def _out_of_world(x: float, y: float, court: CourtConfig) -> bool:
     return x < -r or x > court.width + r or y < -r or y > court.height + r
 
 
-@dataclass
+@dataclass(slots=True)
 class SingleEvents:
     """What happened during one control step of a single-agent task."""
 
@@ -119,10 +119,11 @@ class SingleTask:
         return abs(landing_x - self.target_x) / self.distance_scale
 
     # -- rules --------------------------------------------------------------------------
-    def update(self, physics: Physics, contacts: list[Contact]) -> SingleEvents:
+    def update(self, physics: Physics, contacts: list[Contact], ball: tuple[float, ...]) -> SingleEvents:
+        """Apply the rules to one control step's contacts; ``ball`` is its final state."""
         ev = SingleEvents()
         court = self.court
-        for c in contacts:
+        for c in contacts:  # usually empty: contacts are rare
             if c.kind == "racket":
                 ev.hit = True
                 if self.must_bounce_first and self.hits == 0 and self.bounces_before_hit == 0:
@@ -152,13 +153,13 @@ class SingleTask:
                 ev.net_contact = True
             elif c.kind == "ceiling":
                 ev.ceiling_contact = True
-        (x, y), (vx, vy) = physics.ball.position, physics.ball.velocity
+        x, y, vx, vy, _ = ball
         if self.hits and not self.passed_net and self.prev_x < court.net_x <= x:
             self.passed_net = ev.net_pass = True
         self.prev_x = x
         if _out_of_world(x, y, court):
             ev.outcome = "out"
-        elif math.hypot(vx, vy) < REST_SPEED:
+        elif vx * vx + vy * vy < REST_SPEED * REST_SPEED:
             self.slow_steps += 1
             if self.slow_steps >= REST_STEPS:
                 ev.outcome = "rest"
@@ -209,7 +210,7 @@ class Smash(SingleTask):
         return x, y, vx, vy
 
 
-@dataclass
+@dataclass(slots=True)
 class RallyEvents:
     """What happened during one control step of the rally."""
 
@@ -263,7 +264,8 @@ class RallyTask:
         (x0, _), (x1, _) = physics.racket_segment(index)
         return 0.5 * (x0 + x1)
 
-    def update(self, physics: Physics, contacts: list[Contact]) -> RallyEvents:
+    def update(self, physics: Physics, contacts: list[Contact], ball: tuple[float, ...]) -> RallyEvents:
+        """Apply the rules to one control step's contacts; ``ball`` is its final state."""
         ev = RallyEvents()
         court = self.court
         for c in contacts:
@@ -294,10 +296,10 @@ class RallyTask:
                 ev.net_contact = True
             elif c.kind == "ceiling":
                 ev.ceiling_contact = True
-        (x, y), (vx, vy) = physics.ball.position, physics.ball.velocity
+        x, y, vx, vy, _ = ball
         if _out_of_world(x, y, court):
             ev.outcome = "out"
-        elif math.hypot(vx, vy) < REST_SPEED:
+        elif vx * vx + vy * vy < REST_SPEED * REST_SPEED:
             self.slow_steps += 1
             if self.slow_steps >= REST_STEPS:
                 ev.outcome = "rest"

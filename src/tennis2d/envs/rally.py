@@ -99,23 +99,24 @@ class RallyEnv(ParallelEnv):
     def action_space(self, agent: str) -> spaces.Box:
         return self._act_space
 
-    def _observe(self) -> dict[str, np.ndarray]:
+    def _observe(self, ball_state: tuple[float, ...]) -> dict[str, np.ndarray]:
         c = self.court
         sx, sy = 2.0 / c.width, 2.0 / c.height
-        b = self.physics.ball
-        (x, y), (vx, vy) = b.position, b.velocity
-        ball = [x * sx - 1.0, y * sy - 1.0, vx * 1e-3, vy * 1e-3, b.angular_velocity * 0.02]
+        x, y, vx, vy, w = ball_state
+        ball = (x * sx - 1.0, y * sy - 1.0, vx * 1e-3, vy * 1e-3, w * 0.02)
         rackets = []
-        for r in self.physics.rackets:
-            body = r.body
-            rackets.append([
-                body.position.x * sx - 1.0, body.velocity.x / c.max_speed,
-                body.angle / c.angle_limit, body.angular_velocity / c.max_angular_speed,
-            ])  # fmt: skip
+        for i in range(2):
+            rx, rvx, ra, rw = self.physics._racket_values(i)
+            rackets.append((
+                rx * sx - 1.0, rvx / c.max_speed, ra / c.angle_limit, rw / c.max_angular_speed,
+            ))  # fmt: skip
         obs = {}
         for i, agent in enumerate(self.possible_agents):
-            o = np.array(ball + rackets[i] + rackets[1 - i], dtype=np.float32)
-            obs[agent] = np.clip(o, -OBS_BOUND, OBS_BOUND, out=o)
+            values = ball + rackets[i] + rackets[1 - i]
+            o = np.array(values, dtype=np.float32)
+            if max(values) > OBS_BOUND or min(values) < -OBS_BOUND:
+                o.clip(-OBS_BOUND, OBS_BOUND, out=o)
+            obs[agent] = o
         return obs
 
     def _infos(self, events: dict[str, Any]) -> dict[str, dict[str, Any]]:
@@ -140,7 +141,7 @@ class RallyEnv(ParallelEnv):
             "hitters": [], "returns": [], "bounces": [], "net_contact": False, "outcome": "",
             "loser": None, "server": self.task.server,
         }  # fmt: skip
-        return self._observe(), self._infos(empty)
+        return self._observe(self.physics._ball_values()), self._infos(empty)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         if not self.agents:
@@ -158,7 +159,8 @@ class RallyEnv(ParallelEnv):
             physics.set_action(i, torque, force)
         contacts = physics.step()
         self._steps += 1
-        ev = self.task.update(physics, contacts)
+        ball = physics._ball_values()
+        ev = self.task.update(physics, contacts, ball)
         rewards = {
             agent: float(self.reward_fn(i, ev.returns, ev.returned, ev.drops))
             for i, agent in enumerate(self.possible_agents)
@@ -168,7 +170,7 @@ class RallyEnv(ParallelEnv):
             physics.set_params(new)
         terminated = ev.terminated
         truncated = not terminated and self._steps >= self.max_cycles
-        observations = self._observe()
+        observations = self._observe(ball)
         infos = self._infos({
             "hitters": ev.hits, "returns": ev.returns, "bounces": ev.bounces,
             "net_contact": ev.net_contact, "outcome": ev.outcome, "loser": ev.loser,

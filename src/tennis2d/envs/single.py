@@ -66,12 +66,12 @@ MAX_EPISODE_STEPS = 150
 
 
 def check_action(action: Any, shape: tuple[int, ...] = (2,)) -> tuple[float, float]:
-    """Validate one racket action; return it as two clipped floats.
+    """Validate one racket action; return it as two floats (the physics clips them).
 
     Raises ``ValueError`` for a wrong shape or a non-finite entry, naming what was received.
     """
     if type(action) is np.ndarray and action.shape == shape:
-        a0, a1 = float(action[0]), float(action[1])
+        a0, a1 = action.tolist()
     else:
         try:
             arr = np.asarray(action, dtype=np.float64)
@@ -82,7 +82,7 @@ def check_action(action: Any, shape: tuple[int, ...] = (2,)) -> tuple[float, flo
         a0, a1 = float(arr[0]), float(arr[1])
     if not (math.isfinite(a0) and math.isfinite(a1)):
         raise ValueError(f"action must be finite, got {action!r}")
-    return min(max(a0, -1.0), 1.0), min(max(a1, -1.0), 1.0)
+    return a0, a1
 
 
 class Tennis2DEnv(gym.Env):
@@ -114,7 +114,6 @@ class Tennis2DEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._renderer: Renderer | None = None
         self._steps = 0
-        self._obs = np.zeros(10, np.float32)
         self._max_steps = MAX_EPISODE_STEPS
         c = court
         self._scales = (
@@ -123,23 +122,24 @@ class Tennis2DEnv(gym.Env):
         )  # fmt: skip
 
     # -- observation --------------------------------------------------------------------
-    def _observe(self) -> np.ndarray:
-        ball, racket = self.physics.ball, self.physics.rackets[0].body
-        (x, y), (vx, vy) = ball.position, ball.velocity
+    def _observe(self, ball: tuple[float, ...]) -> np.ndarray:
+        x, y, vx, vy, w = ball
+        rx, rvx, ra, rw = self.physics._racket_values(0)
         sx, sy, sv, sw, srv, sa, srw = self._scales
-        obs = self._obs
-        obs[:] = (
-            x * sx - 1.0, y * sy - 1.0, vx * sv, vy * sv, ball.angular_velocity * sw,
-            racket.position.x * sx - 1.0, racket.velocity.x * srv, racket.angle * sa,
-            racket.angular_velocity * srw, self.task.target_x * sx - 1.0,
+        values = (
+            x * sx - 1.0, y * sy - 1.0, vx * sv, vy * sv, w * sw,
+            rx * sx - 1.0, rvx * srv, ra * sa, rw * srw, self.task.target_x * sx - 1.0,
         )  # fmt: skip
-        np.clip(obs, -OBS_BOUND, OBS_BOUND, out=obs)
-        return obs.copy()
+        obs = np.array(values, dtype=np.float32)
+        if max(values) > OBS_BOUND or min(values) < -OBS_BOUND:  # cheaper than always clipping
+            obs.clip(-OBS_BOUND, OBS_BOUND, out=obs)
+        return obs
 
     def _info(self, events: dict[str, Any]) -> dict[str, Any]:
-        events["hits"] = self.task.hits
-        events["ever_net_pass"] = self.task.passed_net
-        events["target_x"] = self.task.target_x
+        task = self.task
+        events["hits"] = task.hits
+        events["ever_net_pass"] = task.passed_net
+        events["target_x"] = task.target_x
         events["params"] = self.physics.params
         return events
 
@@ -159,7 +159,7 @@ class Tennis2DEnv(gym.Env):
             "hit": False, "bounces": [], "net_contact": False, "ceiling_contact": False,
             "net_pass": False, "landing_x": None, "success": False, "outcome": "",
         }  # fmt: skip
-        return self._observe(), self._info(empty)
+        return self._observe(self.physics._ball_values()), self._info(empty)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         torque, force = check_action(action)
@@ -167,7 +167,8 @@ class Tennis2DEnv(gym.Env):
         physics.set_action(0, torque, force)
         contacts = physics.step()
         self._steps += 1
-        ev = self.task.update(physics, contacts)
+        ball = physics._ball_values()
+        ev = self.task.update(physics, contacts, ball)
         reward = 0.0
         if ev.landing_x is not None:
             reward = float(self.reward_fn(self.task.distance(ev.landing_x)))
@@ -177,7 +178,7 @@ class Tennis2DEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         # Gymnasium's TimeLimit (max_episode_steps at registration) truncates.
-        return self._observe(), reward, ev.terminated, False, self._info(ev.as_info())
+        return self._observe(ball), reward, ev.terminated, False, self._info(ev.as_info())
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
