@@ -507,6 +507,33 @@ class Physics:
         h = self.rackets[index].h_body
         return _get_position(h).x, _get_velocity(h).x, _get_angle(h), _get_angular_velocity(h)
 
+    def snapshot(self) -> dict[str, Any]:
+        """The state of the bodies and servos, for :meth:`restore` (e.g. in a planner's copy).
+
+        Restoring into a fresh world reproduces a fresh world exactly; mid-contact, PyMunk's
+        contact and joint caches are not part of the snapshot, so a copy may drift slightly.
+        """
+        b = self.ball
+        return {
+            "params": self.params,
+            "time": self.time,
+            "ball": (*b.position, *b.velocity, b.angle, b.angular_velocity),
+            "rackets": [(*self._racket_values(i), r.action) for i, r in enumerate(self.rackets)],
+        }
+
+    def restore(self, state: dict[str, Any]) -> None:
+        """Set the bodies and servos from a :meth:`snapshot` of a world with as many rackets."""
+        if len(state["rackets"]) != len(self.rackets):
+            raise ValueError("snapshot has a different number of rackets")
+        self.set_params(state["params"])
+        self.time = state["time"]
+        x, y, vx, vy, angle, w = state["ball"]
+        self.set_ball_state(x, y, vx, vy, w)
+        self.ball.angle = angle
+        for i, (rx, rvx, ra, rw, action) in enumerate(state["rackets"]):
+            self.rackets[i].place(rx, ra, rvx, rw)
+            self.set_action(i, *action)
+
     def racket_segment(self, index: int) -> tuple[tuple[float, float], tuple[float, float]]:
         """World coordinates of the racket's two ends (pivot first)."""
         r = self.rackets[index]

@@ -233,18 +233,18 @@ class RallyTask:
     """The cooperative two-racket rally."""
 
     name = "rally"
-    racket_starts = ((150.0, math.pi / 2), (650.0, -math.pi / 2))
+    racket_starts = ((200.0, math.pi / 2), (600.0, -math.pi / 2))
     drop_radius = 120.0  # 1.5 racket lengths (thesis §4.3.1)
 
     def __init__(self, court: CourtConfig) -> None:
         self.court = court
 
     def launch(self, rng: np.random.Generator) -> tuple[int, tuple[float, float, float, float]]:
-        """Which side serves and the ball's start: a lob towards the other side."""
+        """Which side serves and the ball's start: a lob from behind the server's racket."""
         side = int(rng.integers(2))
-        x = rng.uniform(100.0, 160.0)
+        x = rng.uniform(40.0, 80.0)
         y = rng.uniform(100.0, 140.0)
-        vx, vy = _polar(rng.uniform(700.0, 800.0), rng.uniform(55.0, 62.0))
+        vx, vy = _polar(rng.uniform(740.0, 820.0), rng.uniform(55.0, 62.0))
         if side == RIGHT:
             x, vx = self.court.width - x, -vx
         return side, (x, y, vx, vy)

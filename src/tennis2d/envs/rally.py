@@ -132,7 +132,10 @@ class RallyEnv(ParallelEnv):
         if options:
             raise ValueError(f"unknown reset option(s) {sorted(options)}; this env takes none")
         self.agents = list(self.possible_agents)
-        self.physics.set_params(self.schedule.reset(self.np_random))
+        # A fresh world per rally: nothing carries over from the last one but the RNG.
+        self.physics = Physics(self.court, self.schedule.reset(self.np_random), n_rackets=2)
+        if self._renderer is not None:
+            self._renderer.physics = self.physics
         self.task.reset(self.physics, self.np_random)
         self._steps = 0
         if self.render_mode == "human":

@@ -150,7 +150,11 @@ class Tennis2DEnv(gym.Env):
         super().reset(seed=seed)
         if options:
             raise ValueError(f"unknown reset option(s) {sorted(options)}; this env takes none")
-        self.physics.set_params(self.schedule.reset(self.np_random))
+        # A fresh world per episode: PyMunk's contact and joint caches carry nothing over, so an
+        # episode depends on its seed alone, whatever ran before it.
+        self.physics = Physics(self.court, self.schedule.reset(self.np_random), n_rackets=1)
+        if self._renderer is not None:
+            self._renderer.physics = self.physics
         self.task.reset(self.physics, self.np_random)
         self._steps = 0
         if self.render_mode == "human":

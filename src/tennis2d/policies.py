@@ -1,0 +1,372 @@
+"""Reference policies: random, a scripted oracle planner (the *heuristic*), and the keyboard.
+
+The heuristic shows that every task is solvable and gives a reference row in the tables. It is
+*privileged*: it reads the simulator's true state and physical parameters (not the
+observation) and plans in a private copy of the world:
+
+* a swing is a small parametric controller in the racket's own frame — a PD servo that holds
+  the pivot at ``x_ready`` and the angle at ``angle_ready`` until control step ``t_swing``,
+  then full-speed rotation in direction ``direction`` with torque fraction ``torque`` while
+  pushing with force fraction ``force``;
+* the planner searches those parameters with the cross-entropy method (CEM), simulating each
+  candidate to the end of the point in a fresh :class:`~tennis2d.physics.Physics` restored from
+  the real one, and scores where the ball lands against the aim (the target for single-agent
+  tasks; the middle of the other racket's range in the rally);
+* in a single-agent episode the plan is made once at reset. The planner's world is a fresh
+  world placed exactly like the environment's, so the plan plays out exactly as simulated.
+  In the rally each racket plans when the ball has left the other racket, and again when the
+  physical parameters change.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pymunk
+
+from tennis2d.physics import Physics
+from tennis2d.tasks import LEFT, RIGHT
+
+_NO_COLLISION = pymunk.ShapeFilter(mask=0)
+
+__all__ = ["HeuristicPolicy", "KeyboardPolicy", "RallyHeuristic", "RandomPolicy", "SwingPlan"]
+
+
+class RandomPolicy:
+    """Uniform random actions from a seeded generator."""
+
+    def __init__(self, action_space: Any, seed: int | None = None) -> None:
+        self.action_space = action_space
+        self.rng = np.random.default_rng(seed)
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        low, high = self.action_space.low, self.action_space.high
+        return self.rng.uniform(low, high).astype(np.float32)
+
+    def reset(self) -> None:
+        pass
+
+
+@dataclass(frozen=True)
+class SwingPlan:
+    """Parameters of one swing, in the racket's own frame (the left racket's frame)."""
+
+    x_ready: float  # pivot x to hold before the swing, px from the own baseline
+    angle_ready: float  # racket angle to hold before the swing, rad (0 = at the net)
+    t_swing: int  # control step (from the plan's start) at which the swing starts
+    direction: int  # +1 clockwise (a top-down swing), -1 counter-clockwise (bottom-up)
+    torque: float  # torque fraction during the swing, (0, 1]
+    force: float  # force fraction during the swing, [-1, 1] (+ towards the net)
+
+    # PD gains for the ready pose, normalised by the action limits (see module doc).
+    KP_X, KD_X = 0.018, 0.006  # ≈ 6 rad/s natural frequency at 2000 px/s² per unit force
+    KP_A, KD_A = 0.68, 0.17  # ≈ 8 rad/s natural frequency at 93.75 rad/s² per unit torque
+
+    def action(self, step: int, x: float, vx: float, angle: float, w: float) -> tuple[float, float]:
+        """(torque, force) in the own frame at plan step ``step`` for the racket state given.
+
+        Rounded to float32, the precision the action reaches the environment with, so a
+        simulated plan and the executed one see the very same numbers.
+        """
+        if step >= self.t_swing:
+            return _f32(self.direction * self.torque), _f32(self.force)
+        force = self.KP_X * (self.x_ready - x) - self.KD_X * vx
+        ccw = self.KP_A * (self.angle_ready - angle) - self.KD_A * w
+        return _f32(_clip(-ccw)), _f32(_clip(force))
+
+
+def _clip(v: float) -> float:
+    return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
+
+
+def _f32(v: float) -> float:
+    return float(np.float32(v))
+
+
+def _to_own(physics: Physics, index: int) -> tuple[float, float, float, float]:
+    """Racket ``index``'s state in its own frame (the right racket mirrored to the left)."""
+    x, vx, angle, w = physics._racket_values(index)
+    if index == RIGHT:
+        # The right racket's angle is already measured from the net; mirroring x flips the
+        # sense of rotation.
+        return physics.court.width - x, -vx, -angle, -w
+    return x, vx, angle, w
+
+
+def _to_world(index: int, torque: float, force: float) -> tuple[float, float]:
+    return (-torque, -force) if index == RIGHT else (torque, force)
+
+
+class _Planner:
+    """CEM over :class:`SwingPlan` parameters, simulated in a private world."""
+
+    def __init__(
+        self,
+        index: int,
+        n_samples: int,
+        n_elite: int,
+        iterations: int,
+        horizon: int,
+        rng: np.random.Generator,
+    ) -> None:
+        self.index = index
+        self.n_samples, self.n_elite, self.iterations = n_samples, n_elite, iterations
+        self.horizon = horizon
+        self.rng = rng
+
+    def plan(
+        self,
+        physics: Physics,
+        score: Any,
+        bounds: dict[str, tuple[float, float]],
+        tolerance: float = 0.0,
+    ) -> tuple[SwingPlan, float]:
+        """The best plan found and its cost; ``score(world, plan) -> cost`` simulates one.
+
+        Stops early once a plan costs at most ``tolerance``.
+        """
+        names = ("x_ready", "angle_ready", "t_swing", "torque", "force")
+        lo = np.array([bounds[n][0] for n in names])
+        hi = np.array([bounds[n][1] for n in names])
+        mean, std = (lo + hi) / 2, (hi - lo) / 2
+        p_cw = 0.5
+        snapshot = physics.snapshot()
+        n_rackets = len(physics.rackets)
+        best: tuple[float, SwingPlan | None] = (math.inf, None)
+        for it in range(self.iterations):
+            if best[0] <= tolerance:
+                break
+            if it == 0:
+                samples = self.rng.uniform(lo, hi, size=(self.n_samples, len(names)))
+            else:
+                samples = np.clip(self.rng.normal(mean, std, size=(self.n_samples, len(names))), lo, hi)
+            dirs = np.where(self.rng.random(self.n_samples) < p_cw, 1, -1)
+            results = []
+            for row, d in zip(samples, dirs, strict=True):
+                plan = SwingPlan(
+                    float(row[0]), float(row[1]), int(round(row[2])), int(d), float(row[3]),
+                    float(row[4]),
+                )  # fmt: skip
+                # A fresh world per candidate: PyMunk's caches would otherwise carry over.
+                world = Physics(physics.court, snapshot["params"], n_rackets=n_rackets)
+                world.restore(snapshot)
+                cost = score(world, plan)
+                results.append((cost, plan, row, d))
+                if cost < best[0]:
+                    best = (cost, plan)
+            results.sort(key=lambda r: r[0])
+            elite = results[: self.n_elite]
+            rows = np.array([r[2] for r in elite])
+            mean = rows.mean(axis=0)
+            std = np.maximum(rows.std(axis=0), 0.02 * (hi - lo))
+            p_cw = min(max(np.mean([r[3] == 1 for r in elite]), 0.1), 0.9)
+        assert best[1] is not None
+        return best[1], best[0]
+
+
+class HeuristicPolicy:
+    """The oracle planner for a single-agent task; call it with observations.
+
+    ``env`` is the environment it plays in (any wrapper of :class:`Tennis2DEnv`). The search
+    budget (at most ``n_samples`` × ``iterations`` simulated swings per episode, stopping once a
+    plan lands within ``tolerance`` px of the target centre) trades time for skill.
+    """
+
+    def __init__(
+        self,
+        env: Any,
+        n_samples: int = 64,
+        n_elite: int = 8,
+        iterations: int = 8,
+        tolerance: float = 4.0,
+        seed: int = 0,
+    ) -> None:
+        self.env = env.unwrapped
+        self.tolerance = tolerance
+        self.planner = _Planner(0, n_samples, n_elite, iterations, 90, np.random.default_rng(seed))
+        self._plan: SwingPlan | None = None
+        self._episode_start = -1
+        self._step = 0
+        self.expected_cost = math.nan
+
+    def reset(self) -> None:
+        self._plan = None
+
+    def _bounds(self) -> dict[str, tuple[float, float]]:
+        court = self.env.court
+        lo, hi = court.left_range
+        lim = court.angle_limit
+        return {
+            "x_ready": (lo, hi),
+            "angle_ready": (-lim, lim),
+            "t_swing": (0, 30),
+            "torque": (0.3, 1.0),
+            "force": (-1.0, 1.0),
+        }
+
+    def _score(self, world: Physics, plan: SwingPlan) -> float:
+        task = copy.copy(self.env.task)
+        for step in range(self.planner.horizon):
+            world.set_action(0, *plan.action(step, *world._racket_values(0)))
+            contacts = world.step()
+            ev = task.update(world, contacts, world._ball_values())
+            if ev.terminated:
+                if ev.landing_x is not None:
+                    return abs(ev.landing_x - task.target_x)
+                return 2000.0 if task.hits == 0 else 1000.0 + abs(world.ball.position.x - task.target_x)
+        return 3000.0
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        env = self.env
+        if env._steps == 0 or self._plan is None:
+            self._plan, self.expected_cost = self.planner.plan(
+                env.physics, self._score, self._bounds(), self.tolerance
+            )
+            self._step = 0
+        action = self._plan.action(self._step, *env.physics._racket_values(0))
+        self._step += 1
+        return np.array(action, dtype=np.float32)
+
+
+class RallyHeuristic:
+    """Oracle planners for both rackets of the rally; call it with the observations dict.
+
+    Each racket plans a swing when the ball has left the other racket (or at the serve) and
+    aims at the middle of the other racket's range; after its hit it returns to a ready pose.
+    """
+
+    def __init__(
+        self,
+        env: Any,
+        n_samples: int = 64,
+        n_elite: int = 8,
+        iterations: int = 6,
+        tolerance: float = 10.0,
+        seed: int = 0,
+    ) -> None:
+        self.env = env.unwrapped if hasattr(env, "unwrapped") else env
+        self.tolerance = tolerance
+        self.min_apex = 250.0  # px: returns below this apex are penalised
+        rng = np.random.default_rng(seed)
+        self.planners = [_Planner(i, n_samples, n_elite, iterations, 90, rng) for i in (LEFT, RIGHT)]
+        self._plans: list[SwingPlan | None] = [None, None]
+        self._plan_keys: list[Any] = [None, None]
+        self._steps = [0, 0]
+
+    def _aim(self, index: int) -> float:
+        lo, hi = self.env.court.right_range if index == LEFT else self.env.court.left_range
+        return 0.5 * (lo + hi) + (-60.0 if index == LEFT else 60.0)
+
+    def _bounds(self) -> dict[str, tuple[float, float]]:
+        court = self.env.court
+        lo, hi = court.left_range
+        lim = court.angle_limit
+        return {
+            "x_ready": (lo, hi),
+            "angle_ready": (-lim, lim),
+            "t_swing": (0, 25),
+            "torque": (0.3, 1.0),
+            "force": (-1.0, 1.0),
+        }
+
+    def _score_for(self, index: int) -> Any:
+        env = self.env
+        aim = self._aim(index)
+        other = 1 - index
+
+        def score(world: Physics, plan: SwingPlan) -> float:
+            # The other racket is taken out of the planner's world: a plan is judged by where
+            # the ball lands, not by a lucky touch of a racket that is not being planned for.
+            world.rackets[other].shape.filter = _NO_COLLISION
+            task = copy.copy(env.task)
+            task.bounce_counts = list(task.bounce_counts)
+            hit, apex = False, 0.0
+            for step in range(90):
+                world.set_action(index, *_to_world(index, *plan.action(step, *_to_own(world, index))))
+                contacts = world.step()
+                for c in contacts:
+                    if c.kind == "racket" and c.racket == index:
+                        hit = True
+                    elif c.kind == "floor" and hit:
+                        side = LEFT if c.x < env.court.net_x else RIGHT
+                        if side != other:
+                            return 1000.0
+                        # Cooperative play: land near the aim from a high, soft arc.
+                        return abs(c.x - aim) + 2.0 * max(0.0, self.min_apex - apex)
+                ball = world._ball_values()
+                if hit:
+                    apex = max(apex, ball[1])
+                ev = task.update(world, contacts, ball)
+                if ev.terminated:
+                    return 1000.0 if hit else 2000.0
+            return 3000.0
+
+        return score
+
+    def _ready(self, index: int) -> tuple[float, float]:
+        lo, hi = self.env.court.left_range
+        ready = SwingPlan(0.5 * (lo + hi) - 40.0, math.pi / 2, 10**9, 1, 0.0, 0.0)
+        return _to_world(index, *ready.action(0, *_to_own(self.env.physics, index)))
+
+    def __call__(self, observations: dict[str, Any]) -> dict[str, np.ndarray]:
+        env = self.env
+        task, physics = env.task, env.physics
+        actions = {}
+        for index, agent in enumerate(env.possible_agents):
+            if agent not in observations:
+                continue
+            serving = task.last_hitter is None and task.server == index
+            ball_side = LEFT if physics.ball.position.x < env.court.net_x else RIGHT
+            if serving or (task.last_hitter == index and ball_side != index):
+                # Nothing to play: back to the ready pose.
+                self._plans[index] = None
+                actions[agent] = np.array(self._ready(index), dtype=np.float32)
+                continue
+            if task.last_hitter == index and self._plans[index] is not None:
+                # Just hit: the plan (which may touch the ball again) runs on as simulated.
+                own = _to_own(physics, index)
+                plan = self._plans[index]
+                actions[agent] = np.array(
+                    _to_world(index, *plan.action(self._steps[index], *own)), dtype=np.float32
+                )
+                self._steps[index] += 1
+                continue
+            key = (id(physics), task.hits, physics.params)
+            if self._plan_keys[index] != key and physics._touching == 0:
+                self._plans[index], _ = self.planners[index].plan(
+                    physics, self._score_for(index), self._bounds(), self.tolerance
+                )
+                self._plan_keys[index] = key
+                self._steps[index] = 0
+            plan = self._plans[index]
+            if plan is None:
+                actions[agent] = np.array(self._ready(index), dtype=np.float32)
+                continue
+            own = _to_own(physics, index)
+            actions[agent] = np.array(
+                _to_world(index, *plan.action(self._steps[index], *own)), dtype=np.float32
+            )
+            self._steps[index] += 1
+        return actions
+
+
+class KeyboardPolicy:
+    """A person at the keyboard: ←/→ push the racket, ↑/↓ turn it (↑ clockwise).
+
+    Reads PyGame's key state, so the environment must render with ``render_mode="human"``.
+    """
+
+    def __call__(self, observation: Any) -> np.ndarray:
+        import pygame
+
+        keys = pygame.key.get_pressed()
+        force = float(keys[pygame.K_RIGHT]) - float(keys[pygame.K_LEFT])
+        torque = float(keys[pygame.K_UP]) - float(keys[pygame.K_DOWN])
+        return np.array([torque, force], dtype=np.float32)
+
+    def reset(self) -> None:
+        pass
