@@ -298,14 +298,18 @@ def free_flight(
     dt = court.dt
     minv = 1.0 / params.ball_mass
     k, w, gy = params.drag, params.wind, -court.gravity
+    half = 0.5 * dt
     sqrt = math.sqrt
     out = []
     for _ in range(n_control_steps):
         for _ in range(court.substeps):
-            # Physics.step's drag force, then Chipmunk's position-first update.
+            # Physics.step's force (see there), then Chipmunk's position-first update.
             ks = k * sqrt(vx * vx + vy * vy)
-            fx = w - ks * vx
-            fy = -ks * vy
+            ux = vx + (w - ks * vx) * minv * half
+            uy = vy + (gy - ks * vy * minv) * half
+            ks = k * sqrt(ux * ux + uy * uy)
+            fx = w - ks * ux
+            fy = -ks * uy
             x = x + vx * dt
             y = y + vy * dt
             vx = vx + fx * minv * dt
@@ -334,6 +338,9 @@ class _Racket:
         static = space.static_body
         groove = pymunk.GrooveJoint(static, body, (self.lo, y), (self.hi, y), (0.0, 0.0))
         limit = pymunk.RotaryLimitJoint(static, body, -court.angle_limit, court.angle_limit)
+        # Correct most of an overshoot within one substep (PyMunk's default takes many), so a
+        # racket swung into its limit stops there instead of sinking a few degrees past it.
+        limit.error_bias = 0.1 ** (1.0 / court.dt)
         motor = pymunk.SimpleMotor(static, body, 0.0)
         motor.max_force = 0.0
         carriage = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
@@ -592,10 +599,17 @@ class Physics:
         v = _get_velocity(h)
         vx, vy = v.x, v.y
         sqrt = math.sqrt
+        half = 0.5 * dt
         for sub in range(self.court.substeps):
+            # The stored velocity is half a substep behind the position update's end (see the
+            # module doc); the drag is taken at the velocity predicted for that end, which
+            # makes the scheme second order in the drag too.
             ks = k * sqrt(vx * vx + vy * vy)
-            fx = w - ks * vx
-            fy = -ks * vy
+            ux = vx + (w - ks * vx) * minv * half
+            uy = vy + (gy - ks * vy * minv) * half
+            ks = k * sqrt(ux * ux + uy * uy)
+            fx = w - ks * ux
+            fy = -ks * uy
             set_force(h, (fx, fy))
             space_step(dt)
             if self._dirty:

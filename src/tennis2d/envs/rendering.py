@@ -64,11 +64,11 @@ class Renderer:
             self._init()
         pg, s, court = self._pygame, self._surface, self.physics.court
         s.fill(SKY)
-        pg.draw.rect(s, FLOOR, (0, self._y(0), self.width, self.height - self._y(0)))
-        pg.draw.rect(s, FLOOR, (0, self.height - 4, self.width, 4))
+        # The floor is y = 0, the picture's bottom edge; a band marks it.
+        pg.draw.rect(s, FLOOR, (0, self.height - 6, self.width, 6))
         if target_x is not None:
             half = target_width / 2
-            pg.draw.rect(s, TARGET, (int(target_x - half), self._y(0) - 6, int(target_width), 12))
+            pg.draw.rect(s, TARGET, (int(target_x - half), self.height - 12, int(target_width), 12))
         for r in self.physics.rackets:
             pg.draw.line(s, LINE, (int(r.lo), self._y(r.y)), (int(r.hi), self._y(r.y)), 1)
         nx, nh, nt = court.net_x, court.net_height, court.net_half_thickness

@@ -1,0 +1,208 @@
+"""The ``tennis2d`` command line.
+
+    tennis2d evaluate counter --policy heuristic --episodes 1000 --seed 0 [--json]
+    tennis2d record serve --policy heuristic --out serve.gif
+    tennis2d play counter
+    tennis2d demo --out results/demo
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+import tennis2d
+from tennis2d.metrics import evaluate
+from tennis2d.policies import HeuristicPolicy, KeyboardPolicy, RallyHeuristic, RandomPolicy
+from tennis2d.rally_v0 import parallel_env
+
+TASK_NAMES = ("serve", "counter", "smash", "rally")
+POLICIES = ("heuristic", "random")
+
+
+def make_env(task: str, reward: str | None, dynamics: str | None, render_mode: str | None) -> Any:
+    """The environment for ``task``: Gymnasium (with its time limit) or the PettingZoo rally."""
+    kwargs: dict[str, Any] = {"render_mode": render_mode}
+    if reward is not None:
+        kwargs["reward"] = reward
+    if dynamics is not None:
+        kwargs["dynamics"] = dynamics
+    if task == "rally":
+        return parallel_env(**kwargs)
+    return gym.make(tennis2d.GYM_IDS[task], **kwargs)
+
+
+def make_policy(name: str, env: Any, seed: int) -> Any:
+    """A policy by name for ``env`` (single-agent policies take an observation, rally ones a dict)."""
+    rally = hasattr(env, "possible_agents")
+    if name == "heuristic":
+        return RallyHeuristic(env, seed=seed) if rally else HeuristicPolicy(env, seed=seed)
+    if name == "random":
+        if rally:
+            policies = {a: RandomPolicy(env.action_space(a), seed + i) for i, a in enumerate(env.possible_agents)}
+            return lambda obs: {a: policies[a](o) for a, o in obs.items()}
+        return RandomPolicy(env.action_space, seed)
+    raise ValueError(f"unknown policy {name!r}; known: {list(POLICIES)}")
+
+
+def format_metrics(task: str, policy: str, m: dict[str, Any]) -> str:
+    """A Markdown table of one evaluation."""
+    if "average_hits" in m:
+        head = "| task | policy | episodes | Average Hits | Max Hits | Min Hits |\n|---|---|---|---|---|---|"
+        row = (
+            f"| {task} | {policy} | {m['episodes']} | {m['average_hits']:.2f} | "
+            f"{m['max_hits']} | {m['min_hits']} |"
+        )
+    else:
+        head = "| task | policy | episodes | HR (%) | NPR (%) | SR (%) | AR |\n|---|---|---|---|---|---|---|"
+        row = (
+            f"| {task} | {policy} | {m['episodes']} | {m['HR']:.1f} | {m['NPR']:.1f} | "
+            f"{m['SR']:.1f} | {m['AR']:.3f} |"
+        )
+    outcomes = ", ".join(f"{k}: {v}" for k, v in m["outcomes"].items())
+    return f"{head}\n{row}\n\noutcomes: {outcomes}"
+
+
+def _task(name: str) -> str:
+    name = name.lower()
+    if name not in TASK_NAMES:
+        raise argparse.ArgumentTypeError(f"unknown task {name!r}; choose from {', '.join(TASK_NAMES)}")
+    return name
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    env = make_env(args.task, args.reward, args.dynamics, None)
+    policy = make_policy(args.policy, env, args.seed)
+    m = evaluate(policy, env, args.episodes, seed=args.seed, progress=not args.json and sys.stderr.isatty())
+    m = {"task": args.task, "policy": args.policy, "seed": args.seed, **m}
+    if not args.json:
+        m.pop("hits", None)
+    print(json.dumps(m, indent=2) if args.json else format_metrics(args.task, args.policy, m))
+    return 0
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    from tennis2d.video import record_episode
+
+    env = make_env(args.task, args.reward, args.dynamics, "rgb_array")
+    policy = make_policy(args.policy, env, args.seed)
+    out = record_episode(env, policy, args.out, seed=args.seed, episodes=args.episodes, scale=args.scale)
+    print(json.dumps(out, indent=2))
+    return 0
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    import pygame
+
+    if args.task == "rally":
+        print("play supports the single-agent tasks (serve, counter, smash)", file=sys.stderr)
+        return 2
+    env = make_env(args.task, args.reward, args.dynamics, "human")
+    policy = KeyboardPolicy()
+    print("←/→ move the racket, ↑/↓ turn it (↑ clockwise); Esc or close the window to quit.")
+    episode = 0
+    try:
+        while True:
+            obs, info = env.reset(seed=args.seed + episode)
+            done = False
+            while not done:
+                for event in pygame.event.get():
+                    if event.type == pygame.QUIT or (event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE):
+                        return 0
+                obs, reward, terminated, truncated, info = env.step(policy(obs))
+                done = terminated or truncated
+            print(f"episode {episode}: {info['outcome'] or 'time limit'}, reward {reward:.3f}")
+            episode += 1
+    finally:
+        env.close()
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    """Evaluate the heuristic and the random policy on every task; a GIF of each task."""
+    from tennis2d.video import record_episode
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results, tables = [], []
+    for task in TASK_NAMES:
+        episodes = args.rally_episodes if task == "rally" else args.episodes
+        for name in POLICIES:
+            env = make_env(task, None, None, None)
+            m = evaluate(make_policy(name, env, args.seed), env, episodes, seed=args.seed, progress=True)
+            m.pop("hits", None)
+            results.append({"task": task, "policy": name, "seed": args.seed, **m})
+            tables.append(format_metrics(task, name, m))
+            print(tables[-1], "\n", flush=True)
+        env = make_env(task, None, None, "rgb_array")
+        record_episode(env, make_policy("heuristic", env, args.seed), out / f"{task}.gif",
+                       seed=args.seed, episodes=args.gif_episodes, scale=2)
+    (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
+    (out / "metrics.md").write_text(
+        "# Heuristic and random policies on every task\n\n"
+        f"Command: `tennis2d demo --out {args.out} --episodes {args.episodes} "
+        f"--rally-episodes {args.rally_episodes} --seed {args.seed}`\n\n" + "\n\n".join(tables) + "\n"
+    )
+    print(f"wrote {out / 'metrics.md'}, {out / 'metrics.json'} and a GIF per task")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics")
+    p.add_argument("--version", action="version", version=f"tennis2d {tennis2d.__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+
+    def common(sp: argparse.ArgumentParser) -> None:
+        sp.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
+        sp.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
+        sp.add_argument("--dynamics", help="nominal|training|interpolation|extrapolation|gusts[:SET]")
+        sp.add_argument("--seed", type=int, default=0)
+
+    e = sub.add_parser("evaluate", help="evaluate a policy and print HR/NPR/SR/AR (or hits)")
+    common(e)
+    e.add_argument("--policy", choices=POLICIES, default="heuristic")
+    e.add_argument("--episodes", type=int, default=100)
+    e.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    e.set_defaults(func=cmd_evaluate)
+
+    r = sub.add_parser("record", help="write episodes of a policy to a GIF or MP4")
+    common(r)
+    r.add_argument("--policy", choices=POLICIES, default="heuristic")
+    r.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
+    r.add_argument("--episodes", type=int, default=1)
+    r.add_argument("--scale", type=int, default=1, help="2 halves the picture")
+    r.set_defaults(func=cmd_record)
+
+    pl = sub.add_parser("play", help="play a task with the keyboard")
+    common(pl)
+    pl.set_defaults(func=cmd_play)
+
+    d = sub.add_parser("demo", help="the heuristic and random policy on every task, with GIFs")
+    d.add_argument("--out", default="results/demo")
+    d.add_argument("--episodes", type=int, default=100)
+    d.add_argument("--rally-episodes", type=int, default=10)
+    d.add_argument("--gif-episodes", type=int, default=2)
+    d.add_argument("--seed", type=int, default=0)
+    d.set_defaults(func=cmd_demo)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    for name in ("episodes", "rally_episodes", "gif_episodes", "scale"):
+        if getattr(args, name, 1) < 1:
+            print(f"tennis2d: error: --{name.replace('_', '-')} must be >= 1", file=sys.stderr)
+            return 2
+    try:
+        return int(args.func(args) or 0)
+    except ValueError as e:
+        print(f"tennis2d: error: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())
