@@ -23,7 +23,8 @@ Rewards by name (``reward=``): ``counter_hit`` (default; +1 to a hitter once the
 returns its ball) or ``drop`` (+1 to a hitter whose ball lands within 120 px of the other
 racket's centre). The rally ends like tennis (``tasks.RallyTask``); ``max_cycles`` (3000 control
 steps = 200 s) truncates. ``infos[agent]`` carries the step's events, the rally's ``hits`` so far
-and the ``params`` in force. The rally's out-of-distribution setting of the thesis is
+and the ``params`` in force. ``reset(options={"params": {...}})`` starts the rally with the given physical parameters. The
+rally's out-of-distribution setting of the thesis is
 ``dynamics="gusts"``: the wind re-drawn every 100 control steps, the mass kept.
 """
 
@@ -39,7 +40,7 @@ from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
 from tennis2d.envs.rendering import Renderer
-from tennis2d.envs.single import OBS_BOUND, check_action
+from tennis2d.envs.single import OBS_BOUND, _reset_params, check_action
 from tennis2d.params import make_schedule
 from tennis2d.physics import CourtConfig, Physics
 from tennis2d.rewards import rally_reward
@@ -129,11 +130,11 @@ class RallyEnv(ParallelEnv):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self.np_random, _ = gymnasium.utils.seeding.np_random(seed)
-        if options:
-            raise ValueError(f"unknown reset option(s) {sorted(options)}; this env takes none")
+        params = _reset_params(options)
         self.agents = list(self.possible_agents)
         # A fresh world per rally: nothing carries over from the last one but the RNG.
-        self.physics = Physics(self.court, self.schedule.reset(self.np_random), n_rackets=2)
+        drawn = self.schedule.reset(self.np_random)
+        self.physics = Physics(self.court, params or drawn, n_rackets=2)
         if self._renderer is not None:
             self._renderer.physics = self.physics
         self.task.reset(self.physics, self.np_random)

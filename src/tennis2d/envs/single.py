@@ -39,6 +39,10 @@ the ball lands right of the net after the agent's hit; 0 otherwise.
 such as ``"extrapolation"`` draws new parameters every episode; ``info["params"]`` holds the
 :class:`~tennis2d.physics.PhysicalParams` in force.
 
+**Reset options**: ``options={"params": {...}}`` plays that episode with the given physical
+parameters (a dict of :class:`~tennis2d.physics.PhysicalParams` fields or an instance) in place
+of the schedule's draw.
+
 **Info** at every step: ``hit``, ``bounces``, ``net_contact``, ``ceiling_contact``, ``net_pass``,
 ``landing_x``, ``success``, ``outcome`` (this step's events), ``hits``, ``ever_net_pass``,
 ``target_x``, ``params``.
@@ -55,7 +59,7 @@ from gymnasium import spaces
 
 from tennis2d.envs.rendering import Renderer
 from tennis2d.params import make_schedule
-from tennis2d.physics import CourtConfig, Physics
+from tennis2d.physics import CourtConfig, PhysicalParams, Physics
 from tennis2d.rewards import single_reward
 from tennis2d.tasks import make_task
 
@@ -83,6 +87,26 @@ def check_action(action: Any, shape: tuple[int, ...] = (2,)) -> tuple[float, flo
     if not (math.isfinite(a0) and math.isfinite(a1)):
         raise ValueError(f"action must be finite, got {action!r}")
     return a0, a1
+
+
+def _reset_params(options: dict[str, Any] | None) -> PhysicalParams | None:
+    """The ``params`` reset option (physical parameters for this episode), validated.
+
+    Other option keys are ignored with a warning (PettingZoo's API test passes arbitrary ones).
+    """
+    if not options:
+        return None
+    unknown = sorted(set(options) - {"params"})
+    if unknown:
+        gym.logger.warn(f"ignoring unknown reset option(s) {unknown}; known: ['params']")
+    spec = options.get("params")
+    if spec is None:
+        return None
+    if isinstance(spec, PhysicalParams):
+        return spec
+    if isinstance(spec, dict):
+        return PhysicalParams.from_dict(spec)
+    raise ValueError(f"reset option 'params' must be a PhysicalParams or a dict, got {spec!r}")
 
 
 class Tennis2DEnv(gym.Env):
@@ -148,11 +172,11 @@ class Tennis2DEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        if options:
-            raise ValueError(f"unknown reset option(s) {sorted(options)}; this env takes none")
+        params = _reset_params(options)
         # A fresh world per episode: PyMunk's contact and joint caches carry nothing over, so an
         # episode depends on its seed alone, whatever ran before it.
-        self.physics = Physics(self.court, self.schedule.reset(self.np_random), n_rackets=1)
+        drawn = self.schedule.reset(self.np_random)  # drawn even when overridden: same RNG stream
+        self.physics = Physics(self.court, params or drawn, n_rackets=1)
         if self._renderer is not None:
             self._renderer.physics = self.physics
         self.task.reset(self.physics, self.np_random)

@@ -1,0 +1,41 @@
+"""The command line."""
+
+import json
+
+from tennis2d.cli import main
+
+
+def test_evaluate_json(capsys):
+    assert main(["evaluate", "counter", "--policy", "random", "--episodes", "5", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["task"] == "counter" and out["episodes"] == 5 and 0.0 <= out["HR"] <= 100.0
+
+
+def test_evaluate_table(capsys):
+    assert main(["evaluate", "rally", "--policy", "random", "--episodes", "2"]) == 0
+    assert "Average Hits" in capsys.readouterr().out
+
+
+def test_record_gif_and_mp4(tmp_path):
+    gif, mp4 = tmp_path / "serve.gif", tmp_path / "serve.mp4"
+    assert main(["record", "serve", "--policy", "random", "--out", str(gif), "--scale", "2"]) == 0
+    assert main(["record", "serve", "--policy", "random", "--out", str(mp4)]) == 0
+    assert gif.read_bytes()[:6] == b"GIF89a" and mp4.stat().st_size > 1000
+    import imageio.v2 as imageio
+
+    frames = imageio.mimread(gif)
+    assert frames[0].shape[:2] == (300, 400) and len(frames) > 5
+
+
+def test_bad_input_exits_2(capsys, tmp_path):
+    assert main(["record", "serve", "--out", str(tmp_path / "x.avi"), "--policy", "random"]) == 2
+    assert "must end in .gif or .mp4" in capsys.readouterr().err
+    assert main(["evaluate", "serve", "--episodes", "0"]) == 2
+    assert main(["evaluate", "serve", "--dynamics", "storm", "--episodes", "1"]) == 2
+    assert "unknown dynamics" in capsys.readouterr().err
+    try:
+        main(["evaluate", "tennis"])
+    except SystemExit as e:
+        assert e.code == 2
+    else:
+        raise AssertionError("an unknown task must exit")
