@@ -92,7 +92,8 @@ def control_step_ratio(name: str, env, n_steps: int, repeats: int) -> None:
         best_bare = min(best_bare, time_bare(env, plan))
     print(
         f"{name:8s} {steps / best_env:9.0f} control steps/s  "
-        f"({1e6 * best_env / steps:6.1f} us/step, bare space.step {1e6 * best_bare / steps:5.1f} us)"
+        f"({1e6 * best_env / steps:6.1f} us/step, "
+        f"bare space.step {1e6 * best_bare / steps:5.1f} us)"
     )
     print(f"{name} ratio (control step / bare space.step): {best_env / best_bare:.2f}")
 

@@ -1,7 +1,5 @@
 """API conformance (Gymnasium, PettingZoo), determinism, bad input and pictures."""
 
-import math
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -28,12 +26,24 @@ def test_registered_with_a_time_limit_and_spaces(env_id):
     env = gym.make(env_id)
     assert env.spec.max_episode_steps == 150
     assert env.observation_space.dtype == np.float32 and env.observation_space.shape == (10,)
-    assert np.all(np.isfinite(env.observation_space.low)) and np.all(np.isfinite(env.observation_space.high))
+    assert np.all(np.isfinite(env.observation_space.low)) and np.all(
+        np.isfinite(env.observation_space.high)
+    )
     assert env.action_space == gym.spaces.Box(-1.0, 1.0, (2,), np.float32)
     obs, info = env.reset(seed=3)
     assert obs.dtype == np.float32 and env.observation_space.contains(obs)
     assert np.all(np.abs(obs) <= 1.05)  # normalised to about [-1, 1] at the start
-    for key in ("hit", "bounces", "net_contact", "net_pass", "landing_x", "success", "outcome", "params", "target_x"):
+    for key in (
+        "hit",
+        "bounces",
+        "net_contact",
+        "net_pass",
+        "landing_x",
+        "success",
+        "outcome",
+        "params",
+        "target_x",
+    ):
         assert key in info
 
 
@@ -74,7 +84,16 @@ def test_same_seed_same_rollout_bit_for_bit_whatever_ran_before(task):
 
 @pytest.mark.parametrize(
     "action",
-    [np.zeros(3, np.float32), np.zeros((1, 2)), [0.0], [[0.0, 0.0]], [np.nan, 0.0], [0.0, np.inf], "up", None],
+    [
+        np.zeros(3, np.float32),
+        np.zeros((1, 2)),
+        [0.0],
+        [[0.0, 0.0]],
+        [np.nan, 0.0],
+        [0.0, np.inf],
+        "up",
+        None,
+    ],
 )
 def test_bad_actions_raise_a_clear_error(action):
     env = Tennis2DEnv("serve")
@@ -203,7 +222,7 @@ def test_rally_wind_gusts_change_every_100_steps_with_the_mass_kept():
     env.reset(seed=5)
     winds, masses = [], set()
     zero = np.zeros(2, np.float32)
-    for step in range(1, 451):
+    for _ in range(450):
         if not env.agents:
             break
         # Keep the ball alive: hold it still in the air (a test of the schedule, not of play).

@@ -33,7 +33,9 @@ def test_interpolation_lies_inside_the_training_grid_and_extrapolation_outside()
         assert p.ball_mass != NOMINAL.ball_mass and p.wind != 0.0
     assert sorted(np.sign(_winds("interpolation"))) == [-1.0, 1.0]
     em = _masses("extrapolation")
-    assert sum(m < NOMINAL.ball_mass for m in em) == 2 and sum(m > NOMINAL.ball_mass for m in em) == 2
+    assert (
+        sum(m < NOMINAL.ball_mass for m in em) == 2 and sum(m > NOMINAL.ball_mass for m in em) == 2
+    )
     assert all(m < tm[0] or m > tm[-1] for m in em)
     ew = _winds("extrapolation")
     assert all(abs(w) > max(abs(v) for v in tw) for w in ew)

@@ -28,14 +28,20 @@ def test_free_flight_without_drag_is_the_closed_form_parabola():
         assert world.step() == []
         t = n * COURT.control_dt
         b = world.ball_state()
-        worst = max(worst, abs(b.x - (x0 + vx0 * t)), abs(b.y - (y0 + vy0 * t - COURT.gravity * t * t / 2)))
+        worst = max(
+            worst, abs(b.x - (x0 + vx0 * t)), abs(b.y - (y0 + vy0 * t - COURT.gravity * t * t / 2))
+        )
     # Leapfrog is exact for constant acceleration: what is left is rounding.
     assert worst < 1e-9
 
 
 @pytest.mark.parametrize(
     "params",
-    [PhysicalParams(), PhysicalParams(ball_mass=0.0285, wind=8.0), PhysicalParams(ball_mass=0.0969, wind=-8.0)],
+    [
+        PhysicalParams(),
+        PhysicalParams(ball_mass=0.0285, wind=8.0),
+        PhysicalParams(ball_mass=0.0969, wind=-8.0),
+    ],
     ids=["nominal", "light-windy", "heavy-headwind"],
 )
 def test_free_flight_with_drag_and_wind_matches_an_accurate_ode_solution(params):
@@ -120,7 +126,9 @@ def test_racket_follows_f_over_m_and_t_over_i_below_the_caps():
     dt = COURT.control_dt
     assert r.vx == pytest.approx(0.25 * COURT.max_force / COURT.racket_mass * dt, rel=1e-6)
     # Positive torque is clockwise: the angle decreases.
-    assert r.angular_velocity == pytest.approx(-0.5 * COURT.max_torque / COURT.racket_moment * dt, rel=1e-6)
+    assert r.angular_velocity == pytest.approx(
+        -0.5 * COURT.max_torque / COURT.racket_moment * dt, rel=1e-6
+    )
     assert r.x == pytest.approx(150.0 + 0.5 * r.vx * dt, rel=1e-3)
 
 
@@ -162,8 +170,15 @@ def test_ball_bounce_keeps_the_combined_elasticity():
 
 @pytest.mark.parametrize(
     ("field", "value"),
-    [("ball_mass", 0.0), ("ball_mass", -1.0), ("drag", float("nan")), ("wind", float("inf")),
-     ("ball_elasticity", 1.5), ("floor_friction", -0.1), ("ball_mass", "heavy")],
+    [
+        ("ball_mass", 0.0),
+        ("ball_mass", -1.0),
+        ("drag", float("nan")),
+        ("wind", float("inf")),
+        ("ball_elasticity", 1.5),
+        ("floor_friction", -0.1),
+        ("ball_mass", "heavy"),
+    ],
 )
 def test_bad_physical_parameters_name_the_field_and_range(field, value):
     with pytest.raises(ValueError, match=rf"{field} must be .* in [\[(]"):
@@ -171,14 +186,23 @@ def test_bad_physical_parameters_name_the_field_and_range(field, value):
 
 
 def test_unknown_physical_parameter_lists_the_known_ones():
-    with pytest.raises(ValueError, match=r"unknown physical parameter\(s\) \['gravity'\]; known: .*ball_mass"):
+    with pytest.raises(
+        ValueError, match=r"unknown physical parameter\(s\) \['gravity'\]; known: .*ball_mass"
+    ):
         PhysicalParams.from_dict({"gravity": 9.8})
     with pytest.raises(ValueError, match="unknown physical parameter"):
         PhysicalParams().replace(mass=1.0)
 
 
 @pytest.mark.parametrize(
-    "changes", [{"substeps": 0}, {"ball_radius": -1.0}, {"net_x": 900.0}, {"left_range": (300.0, 20.0)}, {"gravity": float("nan")}]
+    "changes",
+    [
+        {"substeps": 0},
+        {"ball_radius": -1.0},
+        {"net_x": 900.0},
+        {"left_range": (300.0, 20.0)},
+        {"gravity": float("nan")},
+    ],
 )
 def test_bad_court_config_raises(changes):
     with pytest.raises(ValueError, match="CourtConfig"):

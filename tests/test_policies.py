@@ -31,7 +31,9 @@ def test_heuristic_plans_play_out_exactly_as_simulated():
             obs, reward, term, trunc, info = env.step(policy(obs))
             done = term or trunc
         if info["landing_x"] is not None:
-            assert abs(info["landing_x"] - info["target_x"]) == pytest.approx(policy.expected_cost, abs=1e-9)
+            assert abs(info["landing_x"] - info["target_x"]) == pytest.approx(
+                policy.expected_cost, abs=1e-9
+            )
 
 
 def test_rally_heuristic_keeps_the_ball_in_play():

@@ -242,11 +242,15 @@ def _side_and_along(p, a, b):
 def test_no_tunnelling_over_many_random_action_episodes(task):
     """≥ 10,000 episodes in all with TENNIS2D_FULL=1 (2,500 per task); 150 per task otherwise."""
     episodes = 2500 if FULL else 150
-    env = parallel_env(dynamics="extrapolation") if task == "rally" else Tennis2DEnv(task, dynamics="extrapolation")
+    env = (
+        parallel_env(dynamics="extrapolation")
+        if task == "rally"
+        else Tennis2DEnv(task, dynamics="extrapolation")
+    )
     rng = np.random.default_rng(1)
     checked = 0
     for ep in range(episodes):
-        obs = env.reset(seed=ep)
+        env.reset(seed=ep)
         watch = TunnelWatch(COURT)
         env.physics.substep_hook = watch
         for _ in range(400):

@@ -10,9 +10,13 @@ from tennis2d.envs.single import MAX_EPISODE_STEPS
 from tennis2d.physics import CourtConfig, PhysicalParams
 
 __version__ = "0.1.0"
-__all__ = ["CourtConfig", "GYM_IDS", "PhysicalParams", "__version__"]
+__all__ = ["GYM_IDS", "CourtConfig", "PhysicalParams", "__version__"]
 
-GYM_IDS = {"serve": "Tennis2D/Serve-v0", "counter": "Tennis2D/Counter-v0", "smash": "Tennis2D/Smash-v0"}
+GYM_IDS = {
+    "serve": "Tennis2D/Serve-v0",
+    "counter": "Tennis2D/Counter-v0",
+    "smash": "Tennis2D/Smash-v0",
+}
 
 for _task, _id in GYM_IDS.items():
     if _id not in registry:

@@ -1,9 +1,9 @@
 """The ``tennis2d`` command line.
 
-    tennis2d evaluate counter --policy heuristic --episodes 1000 --seed 0 [--json]
-    tennis2d record serve --policy heuristic --out serve.gif
-    tennis2d play counter
-    tennis2d demo --out results/demo
+tennis2d evaluate counter --policy heuristic --episodes 1000 --seed 0 [--json]
+tennis2d record serve --policy heuristic --out serve.gif
+tennis2d play counter
+tennis2d demo --out results/demo
 """
 
 from __future__ import annotations
@@ -38,13 +38,16 @@ def make_env(task: str, reward: str | None, dynamics: str | None, render_mode: s
 
 
 def make_policy(name: str, env: Any, seed: int) -> Any:
-    """A policy by name for ``env`` (single-agent policies take an observation, rally ones a dict)."""
+    """A policy by name for ``env``: single-agent ones take an observation, rally ones a dict."""
     rally = hasattr(env, "possible_agents")
     if name == "heuristic":
         return RallyHeuristic(env, seed=seed) if rally else HeuristicPolicy(env, seed=seed)
     if name == "random":
         if rally:
-            policies = {a: RandomPolicy(env.action_space(a), seed + i) for i, a in enumerate(env.possible_agents)}
+            policies = {
+                a: RandomPolicy(env.action_space(a), seed + i)
+                for i, a in enumerate(env.possible_agents)
+            }
             return lambda obs: {a: policies[a](o) for a, o in obs.items()}
         return RandomPolicy(env.action_space, seed)
     raise ValueError(f"unknown policy {name!r}; known: {list(POLICIES)}")
@@ -53,13 +56,19 @@ def make_policy(name: str, env: Any, seed: int) -> Any:
 def format_metrics(task: str, policy: str, m: dict[str, Any]) -> str:
     """A Markdown table of one evaluation."""
     if "average_hits" in m:
-        head = "| task | policy | episodes | Average Hits | Max Hits | Min Hits |\n|---|---|---|---|---|---|"
+        head = (
+            "| task | policy | episodes | Average Hits | Max Hits | Min Hits |\n"
+            "|---|---|---|---|---|---|"
+        )
         row = (
             f"| {task} | {policy} | {m['episodes']} | {m['average_hits']:.2f} | "
             f"{m['max_hits']} | {m['min_hits']} |"
         )
     else:
-        head = "| task | policy | episodes | HR (%) | NPR (%) | SR (%) | AR |\n|---|---|---|---|---|---|---|"
+        head = (
+            "| task | policy | episodes | HR (%) | NPR (%) | SR (%) | AR |\n"
+            "|---|---|---|---|---|---|---|"
+        )
         row = (
             f"| {task} | {policy} | {m['episodes']} | {m['HR']:.1f} | {m['NPR']:.1f} | "
             f"{m['SR']:.1f} | {m['AR']:.3f} |"
@@ -71,14 +80,18 @@ def format_metrics(task: str, policy: str, m: dict[str, Any]) -> str:
 def _task(name: str) -> str:
     name = name.lower()
     if name not in TASK_NAMES:
-        raise argparse.ArgumentTypeError(f"unknown task {name!r}; choose from {', '.join(TASK_NAMES)}")
+        raise argparse.ArgumentTypeError(
+            f"unknown task {name!r}; choose from {', '.join(TASK_NAMES)}"
+        )
     return name
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
     env = make_env(args.task, args.reward, args.dynamics, None)
     policy = make_policy(args.policy, env, args.seed)
-    m = evaluate(policy, env, args.episodes, seed=args.seed, progress=not args.json and sys.stderr.isatty())
+    m = evaluate(
+        policy, env, args.episodes, seed=args.seed, progress=not args.json and sys.stderr.isatty()
+    )
     m = {"task": args.task, "policy": args.policy, "seed": args.seed, **m}
     if not args.json:
         m.pop("hits", None)
@@ -91,7 +104,9 @@ def cmd_record(args: argparse.Namespace) -> int:
 
     env = make_env(args.task, args.reward, args.dynamics, "rgb_array")
     policy = make_policy(args.policy, env, args.seed)
-    out = record_episode(env, policy, args.out, seed=args.seed, episodes=args.episodes, scale=args.scale)
+    out = record_episode(
+        env, policy, args.out, seed=args.seed, episodes=args.episodes, scale=args.scale
+    )
     print(json.dumps(out, indent=2))
     return 0
 
@@ -112,7 +127,9 @@ def cmd_play(args: argparse.Namespace) -> int:
             done = False
             while not done:
                 for event in pygame.event.get():
-                    if event.type == pygame.QUIT or (event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE):
+                    if event.type == pygame.QUIT or (
+                        event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE
+                    ):
                         return 0
                 obs, reward, terminated, truncated, info = env.step(policy(obs))
                 done = terminated or truncated
@@ -133,33 +150,47 @@ def cmd_demo(args: argparse.Namespace) -> int:
         episodes = args.rally_episodes if task == "rally" else args.episodes
         for name in POLICIES:
             env = make_env(task, None, None, None)
-            m = evaluate(make_policy(name, env, args.seed), env, episodes, seed=args.seed, progress=True)
+            m = evaluate(
+                make_policy(name, env, args.seed), env, episodes, seed=args.seed, progress=True
+            )
             m.pop("hits", None)
             results.append({"task": task, "policy": name, "seed": args.seed, **m})
             tables.append(format_metrics(task, name, m))
             print(tables[-1], "\n", flush=True)
         env = make_env(task, None, None, "rgb_array")
-        record_episode(env, make_policy("heuristic", env, args.seed), out / f"{task}.gif",
-                       seed=args.seed, episodes=args.gif_episodes, scale=2)
+        record_episode(
+            env,
+            make_policy("heuristic", env, args.seed),
+            out / f"{task}.gif",
+            seed=args.seed,
+            episodes=args.gif_episodes,
+            scale=2,
+        )
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "metrics.md").write_text(
         "# Heuristic and random policies on every task\n\n"
         f"Command: `tennis2d demo --out {args.out} --episodes {args.episodes} "
-        f"--rally-episodes {args.rally_episodes} --seed {args.seed}`\n\n" + "\n\n".join(tables) + "\n"
+        f"--rally-episodes {args.rally_episodes} --seed {args.seed}`\n\n"
+        + "\n\n".join(tables)
+        + "\n"
     )
     print(f"wrote {out / 'metrics.md'}, {out / 'metrics.json'} and a GIF per task")
     return 0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics")
+    p = argparse.ArgumentParser(
+        prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics"
+    )
     p.add_argument("--version", action="version", version=f"tennis2d {tennis2d.__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp: argparse.ArgumentParser) -> None:
         sp.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
         sp.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
-        sp.add_argument("--dynamics", help="nominal|training|interpolation|extrapolation|gusts[:SET]")
+        sp.add_argument(
+            "--dynamics", help="nominal|training|interpolation|extrapolation|gusts[:SET]"
+        )
         sp.add_argument("--seed", type=int, default=0)
 
     e = sub.add_parser("evaluate", help="evaluate a policy and print HR/NPR/SR/AR (or hits)")

@@ -33,9 +33,9 @@ import numpy as np
 from tennis2d.physics import PhysicalParams
 
 __all__ = [
+    "NAMED_SETS",
     "EpisodeDraw",
     "Fixed",
-    "NAMED_SETS",
     "Schedule",
     "WindGusts",
     "make_schedule",
@@ -75,9 +75,9 @@ class Schedule:
     def reset(self, rng: np.random.Generator) -> PhysicalParams:
         raise NotImplementedError
 
-    def after_step(self, step: int, current: PhysicalParams, rng: np.random.Generator) -> (
-        PhysicalParams | None
-    ):
+    def after_step(
+        self, step: int, current: PhysicalParams, rng: np.random.Generator
+    ) -> PhysicalParams | None:
         """New parameters to apply after control step ``step`` (1-based), or None to keep."""
         return None
 
@@ -104,7 +104,9 @@ def _check_ranges(ranges: dict[str, tuple[float, float]]) -> dict[str, tuple[flo
         try:
             lo, hi = (float(b) for b in bounds)
         except (TypeError, ValueError):
-            raise ValueError(f"range for {name!r} must be a pair (low, high), got {bounds!r}")
+            raise ValueError(
+                f"range for {name!r} must be a pair (low, high), got {bounds!r}"
+            ) from None
         if not (math.isfinite(lo) and math.isfinite(hi)) or lo > hi:
             raise ValueError(f"range for {name!r} must be finite with low <= high, got {bounds}")
         NOMINAL.replace(**{name: lo})  # validates the name and the endpoints
@@ -130,8 +132,10 @@ class EpisodeDraw(Schedule):
         if (params is None) == (ranges is None):
             raise ValueError("EpisodeDraw needs exactly one of a parameter set or ranges")
         self.name = params if isinstance(params, str) else None
-        self.choices = param_set(params) if isinstance(params, str) else (
-            tuple(params) if params is not None else None
+        self.choices = (
+            param_set(params)
+            if isinstance(params, str)
+            else (tuple(params) if params is not None else None)
         )
         if self.choices is not None and not self.choices:
             raise ValueError("EpisodeDraw needs a non-empty parameter set")
@@ -142,7 +146,9 @@ class EpisodeDraw(Schedule):
         if self.choices is not None:
             return self.choices[int(rng.integers(len(self.choices)))]
         assert self.ranges is not None
-        return self.base.replace(**{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in self.ranges.items()})
+        return self.base.replace(
+            **{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in self.ranges.items()}
+        )
 
     def describe(self) -> dict[str, Any]:
         if self.ranges is not None:
@@ -193,9 +199,9 @@ class WindGusts(Schedule):
     def reset(self, rng: np.random.Generator) -> PhysicalParams:
         return self._draw(rng)
 
-    def after_step(self, step: int, current: PhysicalParams, rng: np.random.Generator) -> (
-        PhysicalParams | None
-    ):
+    def after_step(
+        self, step: int, current: PhysicalParams, rng: np.random.Generator
+    ) -> PhysicalParams | None:
         return self._draw(rng) if step % self.every == 0 else None
 
     def describe(self) -> dict[str, Any]:

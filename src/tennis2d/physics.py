@@ -186,9 +186,7 @@ class PhysicalParams:
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(values) - known)
         if unknown:
-            raise ValueError(
-                f"unknown physical parameter(s) {unknown}; known: {sorted(known)}"
-            )
+            raise ValueError(f"unknown physical parameter(s) {unknown}; known: {sorted(known)}")
         return cls(**values)
 
     def replace(self, **changes: Any) -> PhysicalParams:
@@ -490,7 +488,12 @@ class Physics:
         self.ball.angular_velocity = angular_velocity
 
     def place_racket(
-        self, index: int, x: float, angle: float = 0.0, vx: float = 0.0, angular_velocity: float = 0.0
+        self,
+        index: int,
+        x: float,
+        angle: float = 0.0,
+        vx: float = 0.0,
+        angular_velocity: float = 0.0,
     ) -> None:
         """Put racket ``index``'s pivot at ``x`` (clipped to its range) with the given state."""
         racket = self.rackets[index]

@@ -143,12 +143,14 @@ class _Planner:
             if it == 0:
                 samples = self.rng.uniform(lo, hi, size=(self.n_samples, len(names)))
             else:
-                samples = np.clip(self.rng.normal(mean, std, size=(self.n_samples, len(names))), lo, hi)
+                samples = np.clip(
+                    self.rng.normal(mean, std, size=(self.n_samples, len(names))), lo, hi
+                )
             dirs = np.where(self.rng.random(self.n_samples) < p_cw, 1, -1)
             results = []
             for row, d in zip(samples, dirs, strict=True):
                 plan = SwingPlan(
-                    float(row[0]), float(row[1]), int(round(row[2])), int(d), float(row[3]),
+                    float(row[0]), float(row[1]), round(row[2]), int(d), float(row[3]),
                     float(row[4]),
                 )  # fmt: skip
                 # A fresh world per candidate: PyMunk's caches would otherwise carry over.
@@ -217,7 +219,11 @@ class HeuristicPolicy:
             if ev.terminated:
                 if ev.landing_x is not None:
                     return abs(ev.landing_x - task.target_x)
-                return 2000.0 if task.hits == 0 else 1000.0 + abs(world.ball.position.x - task.target_x)
+                return (
+                    2000.0
+                    if task.hits == 0
+                    else 1000.0 + abs(world.ball.position.x - task.target_x)
+                )
         return 3000.0
 
     def __call__(self, observation: Any) -> np.ndarray:
@@ -252,7 +258,9 @@ class RallyHeuristic:
         self.tolerance = tolerance
         self.min_apex = 250.0  # px: returns below this apex are penalised
         rng = np.random.default_rng(seed)
-        self.planners = [_Planner(i, n_samples, n_elite, iterations, 90, rng) for i in (LEFT, RIGHT)]
+        self.planners = [
+            _Planner(i, n_samples, n_elite, iterations, 90, rng) for i in (LEFT, RIGHT)
+        ]
         self._plans: list[SwingPlan | None] = [None, None]
         self._plan_keys: list[Any] = [None, None]
         self._steps = [0, 0]
@@ -286,7 +294,9 @@ class RallyHeuristic:
             task.bounce_counts = list(task.bounce_counts)
             hit, apex = False, 0.0
             for step in range(90):
-                world.set_action(index, *_to_world(index, *plan.action(step, *_to_own(world, index))))
+                world.set_action(
+                    index, *_to_world(index, *plan.action(step, *_to_own(world, index)))
+                )
                 contacts = world.step()
                 for c in contacts:
                     if c.kind == "racket" and c.racket == index:

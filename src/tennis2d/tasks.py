@@ -28,6 +28,7 @@ import numpy as np
 from tennis2d.physics import Contact, CourtConfig, Physics
 
 __all__ = [
+    "TASKS",
     "Counter",
     "RallyEvents",
     "RallyTask",
@@ -35,7 +36,6 @@ __all__ = [
     "SingleEvents",
     "SingleTask",
     "Smash",
-    "TASKS",
     "make_task",
 ]
 
@@ -119,7 +119,9 @@ class SingleTask:
         return abs(landing_x - self.target_x) / self.distance_scale
 
     # -- rules --------------------------------------------------------------------------
-    def update(self, physics: Physics, contacts: list[Contact], ball: tuple[float, ...]) -> SingleEvents:
+    def update(
+        self, physics: Physics, contacts: list[Contact], ball: tuple[float, ...]
+    ) -> SingleEvents:
         """Apply the rules to one control step's contacts; ``ball`` is its final state."""
         ev = SingleEvents()
         court = self.court
@@ -264,7 +266,9 @@ class RallyTask:
         (x0, _), (x1, _) = physics.racket_segment(index)
         return 0.5 * (x0 + x1)
 
-    def update(self, physics: Physics, contacts: list[Contact], ball: tuple[float, ...]) -> RallyEvents:
+    def update(
+        self, physics: Physics, contacts: list[Contact], ball: tuple[float, ...]
+    ) -> RallyEvents:
         """Apply the rules to one control step's contacts; ``ball`` is its final state."""
         ev = RallyEvents()
         court = self.court
@@ -285,9 +289,9 @@ class RallyTask:
                 if self.drop_armed:
                     self.drop_armed = False
                     hitter = self.last_hitter
-                    if hitter is not None and side != hitter:
-                        if abs(c.x - self.racket_centre_x(physics, side)) <= self.drop_radius:
-                            ev.drops.append(hitter)
+                    near = abs(c.x - self.racket_centre_x(physics, side)) <= self.drop_radius
+                    if hitter is not None and side != hitter and near:
+                        ev.drops.append(hitter)
                 self.bounce_counts[side] += 1
                 if self.bounce_counts[side] >= 2:
                     ev.outcome, ev.loser = "double_bounce", side

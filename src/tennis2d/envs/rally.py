@@ -23,15 +23,15 @@ Rewards by name (``reward=``): ``counter_hit`` (default; +1 to a hitter once the
 returns its ball) or ``drop`` (+1 to a hitter whose ball lands within 120 px of the other
 racket's centre). The rally ends like tennis (``tasks.RallyTask``); ``max_cycles`` (3000 control
 steps = 200 s) truncates. ``infos[agent]`` carries the step's events, the rally's ``hits`` so far
-and the ``params`` in force. ``reset(options={"params": {...}})`` starts the rally with the given physical parameters. The
-rally's out-of-distribution setting of the thesis is
+and the ``params`` in force. ``reset(options={"params": {...}})`` starts the rally with the
+given physical parameters. The rally's out-of-distribution setting of the thesis is
 ``dynamics="gusts"``: the wind re-drawn every 100 control steps, the mass kept.
 """
 
 from __future__ import annotations
 
 import functools
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium
 import numpy as np
@@ -54,7 +54,7 @@ MAX_CYCLES = 3000
 class RallyEnv(ParallelEnv):
     """Two rackets keep one ball in play. See the module docstring."""
 
-    metadata = {
+    metadata: ClassVar[dict[str, Any]] = {
         "render_modes": ["human", "rgb_array"],
         "name": "tennis2d_rally_v0",
         "render_fps": 15,
@@ -92,11 +92,11 @@ class RallyEnv(ParallelEnv):
         self._steps = 0
         self.np_random, _ = gymnasium.utils.seeding.np_random(None)
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019 - the spaces are fixed per agent
+    @functools.cache  # noqa: B019 - the spaces are fixed per agent
     def observation_space(self, agent: str) -> spaces.Box:
         return self._obs_space
 
-    @functools.lru_cache(maxsize=None)  # noqa: B019
+    @functools.cache  # noqa: B019
     def action_space(self, agent: str) -> spaces.Box:
         return self._act_space
 

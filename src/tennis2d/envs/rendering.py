@@ -57,7 +57,7 @@ class Renderer:
         self._surface = pygame.Surface((self.width, self.height))
 
     def _y(self, y: float) -> int:
-        return int(round(self.height - y))  # the world is y-up, the screen y-down
+        return round(self.height - y)  # the world is y-up, the screen y-down
 
     def draw(self, target_x: float | None, target_width: float, time_fraction: float) -> None:
         if self._pygame is None:
@@ -80,7 +80,7 @@ class Renderer:
             pg.draw.circle(s, (30, 30, 30), (int(x0), self._y(y0)), 4)
         b = self.physics.ball
         (bx, by), r = b.position, court.ball_radius
-        centre = (int(round(bx)), self._y(by))
+        centre = (round(bx), self._y(by))
         pg.draw.circle(s, BALL, centre, int(r))
         pg.draw.circle(s, BALL_EDGE, centre, int(r), 1)
         # A seam line shows the spin.

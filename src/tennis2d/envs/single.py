@@ -51,7 +51,7 @@ of the schedule's draw.
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -112,7 +112,7 @@ def _reset_params(options: dict[str, Any] | None) -> PhysicalParams | None:
 class Tennis2DEnv(gym.Env):
     """One racket on the left against a task on the right. See the module docstring."""
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
 
     def __init__(
         self,
