@@ -300,18 +300,21 @@ def free_flight(
     sqrt = math.sqrt
     out = []
     for _ in range(n_control_steps):
+        # Physics.step's forces (see there), then Chipmunk's position-first update.
+        ks = k * sqrt(vx * vx + vy * vy)
+        ax, ay = (w - ks * vx) * minv, gy - ks * vy * minv
         for _ in range(court.substeps):
-            # Physics.step's force (see there), then Chipmunk's position-first update.
-            ks = k * sqrt(vx * vx + vy * vy)
-            ux = vx + (w - ks * vx) * minv * half
-            uy = vy + (gy - ks * vy * minv) * half
+            ux = vx + ax * half
+            uy = vy + ay * half
             ks = k * sqrt(ux * ux + uy * uy)
             fx = w - ks * ux
             fy = -ks * uy
             x = x + vx * dt
             y = y + vy * dt
-            vx = vx + fx * minv * dt
-            vy = vy + (gy + fy * minv) * dt
+            ax = fx * minv
+            ay = gy + fy * minv
+            vx = vx + ax * dt
+            vy = vy + ay * dt
         out.append((x, y, vx, vy))
     return out
 
@@ -603,18 +606,21 @@ class Physics:
         vx, vy = v.x, v.y
         sqrt = math.sqrt
         half = 0.5 * dt
+        # The stored velocity is half a substep behind the end of the coming position update
+        # (see the module doc); the drag is taken at the velocity predicted for that moment
+        # with the last substep's acceleration, which keeps the scheme second order.
+        ks = k * sqrt(vx * vx + vy * vy)
+        ax, ay = (w - ks * vx) * minv, gy - ks * vy * minv
         for sub in range(self.court.substeps):
-            # The stored velocity is half a substep behind the position update's end (see the
-            # module doc); the drag is taken at the velocity predicted for that end, which
-            # makes the scheme second order in the drag too.
-            ks = k * sqrt(vx * vx + vy * vy)
-            ux = vx + (w - ks * vx) * minv * half
-            uy = vy + (gy - ks * vy * minv) * half
+            ux = vx + ax * half
+            uy = vy + ay * half
             ks = k * sqrt(ux * ux + uy * uy)
             fx = w - ks * ux
             fy = -ks * uy
             set_force(h, (fx, fy))
             space_step(dt)
+            ax = fx * minv
+            ay = gy + fy * minv
             if self._dirty:
                 # A contact began, goes on or ended: the solver changed the velocity.
                 self._dirty = self._touching > 0
@@ -626,17 +632,19 @@ class Physics:
                 vx, vy = v.x, v.y
             else:
                 # Free flight: Chipmunk's v·damping + (g + f/m)·dt with damping 1 and g_x 0.
-                vx = vx + fx * minv * dt
-                vy = vy + (gy + fy * minv) * dt
+                vx = vx + ax * dt
+                vy = vy + ay * dt
             if hook is not None:
                 hook(self, sub)
         self.time += self.court.control_dt
-        self._clamp_rackets()
+        if contacts or self._touching:
+            # Only a ball's push can take a racket past its caps (see _clamp_rackets).
+            self._clamp_rackets()
         return contacts
 
     def _clamp_rackets(self) -> None:
-        # The servos hold the caps while the agent pushes; a hard clamp catches the rare
-        # overshoot from a collision or a joint limit.
+        # The servos never drive a racket past its caps and the joints only stop it; a hard
+        # clamp catches the rare overshoot from the ball's impulse.
         court = self.court
         vmax, wmax = court.max_speed, court.max_angular_speed
         for racket in self.rackets:

@@ -74,7 +74,9 @@ class SingleEvents:
     def as_info(self) -> dict:
         return {
             "hit": self.hit,
-            "bounces": [("left" if s == LEFT else "right", x) for s, x in self.bounces],
+            "bounces": [("left" if s == LEFT else "right", x) for s, x in self.bounces]
+            if self.bounces
+            else [],
             "net_contact": self.net_contact,
             "ceiling_contact": self.ceiling_contact,
             "net_pass": self.net_pass,

@@ -23,7 +23,7 @@ Rewards by name (``reward=``): ``counter_hit`` (default; +1 to a hitter once the
 returns its ball) or ``drop`` (+1 to a hitter whose ball lands within 120 px of the other
 racket's centre). The rally ends like tennis (``tasks.RallyTask``); ``max_cycles`` (3000 control
 steps = 200 s) truncates. ``infos[agent]`` carries the step's events, the rally's ``hits`` so far
-and the ``params`` in force. ``reset(options={"params": {...}})`` starts the rally with the
+and the ``params`` in force (one dict shared by both agents). ``reset(options={"params": {...}})`` starts the rally with the
 given physical parameters. The rally's out-of-distribution setting of the thesis is
 ``dynamics="gusts"``: the wind re-drawn every 100 control steps, the mass kept.
 """
@@ -123,7 +123,8 @@ class RallyEnv(ParallelEnv):
     def _infos(self, events: dict[str, Any]) -> dict[str, dict[str, Any]]:
         events["hits"] = self.task.hits
         events["params"] = self.physics.params
-        return {agent: dict(events) for agent in self.agents}
+        # Both agents see the same events: one dict, shared (copy it before changing it).
+        return dict.fromkeys(self.agents, events)
 
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None

@@ -61,7 +61,7 @@ from tennis2d.envs.rendering import Renderer
 from tennis2d.params import make_schedule
 from tennis2d.physics import CourtConfig, PhysicalParams, Physics
 from tennis2d.rewards import single_reward
-from tennis2d.tasks import make_task
+from tennis2d.tasks import SingleEvents, make_task
 
 __all__ = ["OBS_BOUND", "Tennis2DEnv", "check_action"]
 
@@ -159,13 +159,14 @@ class Tennis2DEnv(gym.Env):
             obs.clip(-OBS_BOUND, OBS_BOUND, out=obs)
         return obs
 
-    def _info(self, events: dict[str, Any]) -> dict[str, Any]:
+    def _info(self, ev: SingleEvents | None) -> dict[str, Any]:
         task = self.task
-        events["hits"] = task.hits
-        events["ever_net_pass"] = task.passed_net
-        events["target_x"] = task.target_x
-        events["params"] = self.physics.params
-        return events
+        info = ev.as_info() if ev is not None else SingleEvents().as_info()
+        info["hits"] = task.hits
+        info["ever_net_pass"] = task.passed_net
+        info["target_x"] = task.target_x
+        info["params"] = self.physics.params
+        return info
 
     # -- Gymnasium API ------------------------------------------------------------------
     def reset(
@@ -183,11 +184,7 @@ class Tennis2DEnv(gym.Env):
         self._steps = 0
         if self.render_mode == "human":
             self.render()
-        empty = {
-            "hit": False, "bounces": [], "net_contact": False, "ceiling_contact": False,
-            "net_pass": False, "landing_x": None, "success": False, "outcome": "",
-        }  # fmt: skip
-        return self._observe(self.physics._ball_values()), self._info(empty)
+        return self._observe(self.physics._ball_values()), self._info(None)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         torque, force = check_action(action)
@@ -206,7 +203,7 @@ class Tennis2DEnv(gym.Env):
         if self.render_mode == "human":
             self.render()
         # Gymnasium's TimeLimit (max_episode_steps at registration) truncates.
-        return self._observe(ball), reward, ev.terminated, False, self._info(ev.as_info())
+        return self._observe(ball), reward, ev.terminated, False, self._info(ev)
 
     def render(self) -> np.ndarray | None:
         if self.render_mode is None:
