@@ -39,3 +39,26 @@ def test_bad_input_exits_2(capsys, tmp_path):
         assert e.code == 2
     else:
         raise AssertionError("an unknown task must exit")
+
+
+def test_play_runs_with_the_keyboard_policy_until_the_window_closes(monkeypatch):
+    import pygame
+
+    calls = {"n": 0}
+    real_get = pygame.event.get
+
+    def fake_get(*args, **kwargs):
+        calls["n"] += 1
+        real_get(*args, **kwargs)
+        return [pygame.event.Event(pygame.QUIT)] if calls["n"] > 40 else []
+
+    monkeypatch.setattr(pygame.event, "get", fake_get)
+
+    class NoWaitClock:  # play at full speed
+        def tick(self, fps=0):
+            return 0
+
+    monkeypatch.setattr(pygame.time, "Clock", NoWaitClock)
+    assert main(["play", "counter"]) == 0
+    assert calls["n"] == 41
+    assert not pygame.display.get_init()

@@ -175,6 +175,14 @@ def test_rally_returns_bounces_and_rewards():
     assert ev.outcome == "double_bounce" and ev.loser == LEFT
 
 
+def test_rally_reports_net_crossings():
+    world, task = rally()
+    task.prev_x = 390.0
+    assert task.update(world, [], (410.0, 200.0, 300.0, 0.0, 0.0)).net_pass == 1
+    assert task.update(world, [], (420.0, 200.0, 300.0, 0.0, 0.0)).net_pass == 0
+    assert task.update(world, [], (380.0, 200.0, -300.0, 0.0, 0.0)).net_pass == -1
+
+
 def test_rally_bounce_counts_restart_at_each_return():
     world, task = rally()
     task.update(world, [floor(600.0)], FLYING)  # the serve bounces on the right

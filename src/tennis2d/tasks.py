@@ -225,6 +225,7 @@ class RallyEvents:
     bounces: list[tuple[int, float]] = field(default_factory=list)
     net_contact: bool = False
     ceiling_contact: bool = False
+    net_pass: int = 0  # +1: the ball crossed the net to the right this step, -1: to the left
     outcome: str = ""  # "" while playing; "double_bounce", "out" or "rest"
     loser: int | None = None  # the side that let the ball bounce twice
 
@@ -263,6 +264,7 @@ class RallyTask:
         self.drop_armed = False  # the last hit's first landing has not happened yet
         self.hits = 0
         self.slow_steps = 0
+        self.prev_x = physics.ball.position.x
 
     def racket_centre_x(self, physics: Physics, index: int) -> float:
         (x0, _), (x1, _) = physics.racket_segment(index)
@@ -303,6 +305,12 @@ class RallyTask:
             elif c.kind == "ceiling":
                 ev.ceiling_contact = True
         x, y, vx, vy, _ = ball
+        net_x = court.net_x
+        if self.prev_x < net_x <= x:
+            ev.net_pass = 1
+        elif x < net_x <= self.prev_x:
+            ev.net_pass = -1
+        self.prev_x = x
         if _out_of_world(x, y, court):
             ev.outcome = "out"
         elif vx * vx + vy * vy < REST_SPEED * REST_SPEED:

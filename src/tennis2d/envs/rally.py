@@ -23,7 +23,9 @@ Rewards by name (``reward=``): ``counter_hit`` (default; +1 to a hitter once the
 returns its ball) or ``drop`` (+1 to a hitter whose ball lands within 120 px of the other
 racket's centre). The rally ends like tennis (``tasks.RallyTask``); ``max_cycles`` (3000 control
 steps = 200 s) truncates. ``infos[agent]`` carries the step's events, the rally's ``hits`` so far
-and the ``params`` in force (one dict shared by both agents). ``reset(options={"params": {...}})`` starts the rally with the
+and the ``params`` in force (one dict shared by both agents): ``hitters`` (rackets that touched
+the ball, in order), ``returns``, ``bounces`` (side 0 = left, 1 = right, and x), ``net_contact``,
+``net_pass`` (+1 / -1: crossed the net rightwards / leftwards), ``outcome``, ``loser``, ``server``. ``reset(options={"params": {...}})`` starts the rally with the
 given physical parameters. The rally's out-of-distribution setting of the thesis is
 ``dynamics="gusts"``: the wind re-drawn every 100 control steps, the mass kept.
 """
@@ -143,7 +145,8 @@ class RallyEnv(ParallelEnv):
         if self.render_mode == "human":
             self.render()
         empty = {
-            "hitters": [], "returns": [], "bounces": [], "net_contact": False, "outcome": "",
+            "hitters": [], "returns": [], "bounces": [], "net_contact": False, "net_pass": 0,
+            "outcome": "",
             "loser": None, "server": self.task.server,
         }  # fmt: skip
         return self._observe(self.physics._ball_values()), self._infos(empty)
@@ -178,7 +181,8 @@ class RallyEnv(ParallelEnv):
         observations = self._observe(ball)
         infos = self._infos({
             "hitters": ev.hits, "returns": ev.returns, "bounces": ev.bounces,
-            "net_contact": ev.net_contact, "outcome": ev.outcome, "loser": ev.loser,
+            "net_contact": ev.net_contact, "net_pass": ev.net_pass, "outcome": ev.outcome,
+            "loser": ev.loser,
             "server": self.task.server,
         })  # fmt: skip
         terminations = {agent: terminated for agent in self.agents}
