@@ -25,8 +25,9 @@ racket's centre). The rally ends like tennis (``tasks.RallyTask``); ``max_cycles
 steps = 200 s) truncates. ``infos[agent]`` carries the step's events, the rally's ``hits`` so far
 and the ``params`` in force (one dict shared by both agents): ``hitters`` (rackets that touched
 the ball, in order), ``returns``, ``bounces`` (side 0 = left, 1 = right, and x), ``net_contact``,
-``net_pass`` (+1 / -1: crossed the net rightwards / leftwards), ``outcome``, ``loser``, ``server``. ``reset(options={"params": {...}})`` starts the rally with the
-given physical parameters. The rally's out-of-distribution setting of the thesis is
+``net_pass`` (+1 / -1: crossed the net rightwards / leftwards), ``outcome``, ``loser``,
+``server``. ``reset(options={"params": {...}})`` starts the rally with the given physical
+parameters. The rally's out-of-distribution setting of the thesis is
 ``dynamics="gusts"``: the wind re-drawn every 100 control steps, the mass kept.
 """
 
