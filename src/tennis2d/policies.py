@@ -87,6 +87,19 @@ def _f32(v: float) -> float:
     return float(np.float32(v))
 
 
+def _swing_bounds(court: Any, last_swing_step: int) -> dict[str, tuple[float, float]]:
+    """The search box of :class:`SwingPlan` parameters for a racket of ``court``."""
+    lo, hi = court.left_range
+    lim = court.angle_limit
+    return {
+        "x_ready": (lo, hi),
+        "angle_ready": (-lim, lim),
+        "t_swing": (0, last_swing_step),
+        "torque": (0.3, 1.0),
+        "force": (-1.0, 1.0),
+    }
+
+
 def _to_own(physics: Physics, index: int) -> tuple[float, float, float, float]:
     """Racket ``index``'s state in its own frame (the right racket mirrored to the left)."""
     x, vx, angle, w = physics._racket_values(index)
@@ -198,18 +211,6 @@ class HeuristicPolicy:
     def reset(self) -> None:
         self._plan = None
 
-    def _bounds(self) -> dict[str, tuple[float, float]]:
-        court = self.env.court
-        lo, hi = court.left_range
-        lim = court.angle_limit
-        return {
-            "x_ready": (lo, hi),
-            "angle_ready": (-lim, lim),
-            "t_swing": (0, 30),
-            "torque": (0.3, 1.0),
-            "force": (-1.0, 1.0),
-        }
-
     def _score(self, world: Physics, plan: SwingPlan) -> float:
         task = copy.copy(self.env.task)
         for step in range(self.planner.horizon):
@@ -229,8 +230,9 @@ class HeuristicPolicy:
     def __call__(self, observation: Any) -> np.ndarray:
         env = self.env
         if env._steps == 0 or self._plan is None:
+            bounds = _swing_bounds(env.court, 30)
             self._plan, self.expected_cost = self.planner.plan(
-                env.physics, self._score, self._bounds(), self.tolerance
+                env.physics, self._score, bounds, self.tolerance
             )
             self._step = 0
         action = self._plan.action(self._step, *env.physics._racket_values(0))
@@ -268,18 +270,6 @@ class RallyHeuristic:
     def _aim(self, index: int) -> float:
         lo, hi = self.env.court.right_range if index == LEFT else self.env.court.left_range
         return 0.5 * (lo + hi) + (-60.0 if index == LEFT else 60.0)
-
-    def _bounds(self) -> dict[str, tuple[float, float]]:
-        court = self.env.court
-        lo, hi = court.left_range
-        lim = court.angle_limit
-        return {
-            "x_ready": (lo, hi),
-            "angle_ready": (-lim, lim),
-            "t_swing": (0, 25),
-            "torque": (0.3, 1.0),
-            "force": (-1.0, 1.0),
-        }
 
     def _score_for(self, index: int) -> Any:
         env = self.env
@@ -348,7 +338,7 @@ class RallyHeuristic:
             key = (id(physics), task.hits, physics.params)
             if self._plan_keys[index] != key and physics._touching == 0:
                 self._plans[index], _ = self.planners[index].plan(
-                    physics, self._score_for(index), self._bounds(), self.tolerance
+                    physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance
                 )
                 self._plan_keys[index] = key
                 self._steps[index] = 0

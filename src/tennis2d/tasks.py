@@ -49,9 +49,17 @@ def _side(x: float, court: CourtConfig) -> int:
     return LEFT if x < court.net_x else RIGHT
 
 
-def _out_of_world(x: float, y: float, court: CourtConfig) -> bool:
+def _flight_end(task: SingleTask | RallyTask, x: float, y: float, vx: float, vy: float) -> str:
+    """ "out" when the ball has left the world, "rest" after REST_STEPS slow steps, else ""."""
+    court = task.court
     r = court.ball_radius
-    return x < -r or x > court.width + r or y < -r or y > court.height + r
+    if x < -r or x > court.width + r or y < -r or y > court.height + r:
+        return "out"
+    if vx * vx + vy * vy < REST_SPEED * REST_SPEED:
+        task.slow_steps += 1
+        return "rest" if task.slow_steps >= REST_STEPS else ""
+    task.slow_steps = 0
+    return ""
 
 
 @dataclass(slots=True)
@@ -161,14 +169,7 @@ class SingleTask:
         if self.hits and not self.passed_net and self.prev_x < court.net_x <= x:
             self.passed_net = ev.net_pass = True
         self.prev_x = x
-        if _out_of_world(x, y, court):
-            ev.outcome = "out"
-        elif vx * vx + vy * vy < REST_SPEED * REST_SPEED:
-            self.slow_steps += 1
-            if self.slow_steps >= REST_STEPS:
-                ev.outcome = "rest"
-        else:
-            self.slow_steps = 0
+        ev.outcome = _flight_end(self, x, y, vx, vy)
         return ev
 
 
@@ -311,14 +312,7 @@ class RallyTask:
         elif x < net_x <= self.prev_x:
             ev.net_pass = -1
         self.prev_x = x
-        if _out_of_world(x, y, court):
-            ev.outcome = "out"
-        elif vx * vx + vy * vy < REST_SPEED * REST_SPEED:
-            self.slow_steps += 1
-            if self.slow_steps >= REST_STEPS:
-                ev.outcome = "rest"
-        else:
-            self.slow_steps = 0
+        ev.outcome = _flight_end(self, x, y, vx, vy)
         return ev
 
 

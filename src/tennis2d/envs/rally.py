@@ -139,8 +139,6 @@ class RallyEnv(ParallelEnv):
         # A fresh world per rally: nothing carries over from the last one but the RNG.
         drawn = self.schedule.reset(self.np_random)
         self.physics = Physics(self.court, params or drawn, n_rackets=2)
-        if self._renderer is not None:
-            self._renderer.physics = self.physics
         self.task.reset(self.physics, self.np_random)
         self._steps = 0
         if self.render_mode == "human":
@@ -199,8 +197,8 @@ class RallyEnv(ParallelEnv):
             gymnasium.logger.warn("render() called without a render_mode; pass render_mode=...")
             return None
         if self._renderer is None:
-            self._renderer = Renderer(self.physics, self.render_mode, self.metadata["render_fps"])
-        return self._renderer.render(None, 0.0, self._steps / self.max_cycles)
+            self._renderer = Renderer(self.court, self.render_mode, self.metadata["render_fps"])
+        return self._renderer.render(self.physics, None, 0.0, self._steps / self.max_cycles)
 
     def close(self) -> None:
         if self._renderer is not None:

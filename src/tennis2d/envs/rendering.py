@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from tennis2d.physics import Physics
+from tennis2d.physics import CourtConfig, Physics
 
 __all__ = ["Renderer"]
 
@@ -29,13 +29,12 @@ LINE = (170, 130, 200)  # the racket's slide line (thesis Fig. 4.1's purple line
 
 
 class Renderer:
-    """Draws a :class:`Physics` world; one per environment."""
+    """Draws :class:`Physics` worlds of one court; one renderer per environment."""
 
-    def __init__(self, physics: Physics, render_mode: str, fps: int) -> None:
-        self.physics = physics
+    def __init__(self, court: CourtConfig, render_mode: str, fps: int) -> None:
         self.render_mode = render_mode
         self.fps = fps
-        self.width, self.height = int(physics.court.width), int(physics.court.height)
+        self.width, self.height = int(court.width), int(court.height)
         self._pygame: Any = None
         self._surface: Any = None
         self._window: Any = None
@@ -59,26 +58,28 @@ class Renderer:
     def _y(self, y: float) -> int:
         return round(self.height - y)  # the world is y-up, the screen y-down
 
-    def draw(self, target_x: float | None, target_width: float, time_fraction: float) -> None:
+    def draw(
+        self, physics: Physics, target_x: float | None, target_width: float, time_fraction: float
+    ) -> None:
         if self._pygame is None:
             self._init()
-        pg, s, court = self._pygame, self._surface, self.physics.court
+        pg, s, court = self._pygame, self._surface, physics.court
         s.fill(SKY)
         # The floor is y = 0, the picture's bottom edge; a band marks it.
         pg.draw.rect(s, FLOOR, (0, self.height - 6, self.width, 6))
         if target_x is not None:
             half = target_width / 2
             pg.draw.rect(s, TARGET, (int(target_x - half), self.height - 12, int(target_width), 12))
-        for r in self.physics.rackets:
+        for r in physics.rackets:
             pg.draw.line(s, LINE, (int(r.lo), self._y(r.y)), (int(r.hi), self._y(r.y)), 1)
         nx, nh, nt = court.net_x, court.net_height, court.net_half_thickness
         pg.draw.rect(s, NET, (int(nx - nt), self._y(nh), int(2 * nt), int(nh)))
-        for i, _ in enumerate(self.physics.rackets):
-            (x0, y0), (x1, y1) = self.physics.racket_segment(i)
+        for i, _ in enumerate(physics.rackets):
+            (x0, y0), (x1, y1) = physics.racket_segment(i)
             width = int(2 * court.racket_half_thickness)
             pg.draw.line(s, RACKETS[i], (x0, self._y(y0)), (x1, self._y(y1)), width)
             pg.draw.circle(s, (30, 30, 30), (int(x0), self._y(y0)), 4)
-        b = self.physics.ball
+        b = physics.ball
         (bx, by), r = b.position, court.ball_radius
         centre = (round(bx), self._y(by))
         pg.draw.circle(s, BALL, centre, int(r))
@@ -92,8 +93,10 @@ class Renderer:
         frac = min(max(time_fraction, 0.0), 1.0)
         pg.draw.rect(s, TIME_BAR, (0, 0, int(self.width * frac), 8))
 
-    def render(self, target_x: float | None, target_width: float, time_fraction: float) -> Any:
-        self.draw(target_x, target_width, time_fraction)
+    def render(
+        self, physics: Physics, target_x: float | None, target_width: float, time_fraction: float
+    ) -> Any:
+        self.draw(physics, target_x, target_width, time_fraction)
         if self.render_mode == "human":
             pg = self._pygame
             pg.event.pump()

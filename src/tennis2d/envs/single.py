@@ -178,8 +178,6 @@ class Tennis2DEnv(gym.Env):
         # episode depends on its seed alone, whatever ran before it.
         drawn = self.schedule.reset(self.np_random)  # drawn even when overridden: same RNG stream
         self.physics = Physics(self.court, params or drawn, n_rackets=1)
-        if self._renderer is not None:
-            self._renderer.physics = self.physics
         self.task.reset(self.physics, self.np_random)
         self._steps = 0
         if self.render_mode == "human":
@@ -210,9 +208,9 @@ class Tennis2DEnv(gym.Env):
             gym.logger.warn("render() called without a render_mode; pass render_mode=...")
             return None
         if self._renderer is None:
-            self._renderer = Renderer(self.physics, self.render_mode, self.metadata["render_fps"])
+            self._renderer = Renderer(self.court, self.render_mode, self.metadata["render_fps"])
         return self._renderer.render(
-            self.task.target_x, self.task.target_width, self._steps / self._max_steps
+            self.physics, self.task.target_x, self.task.target_width, self._steps / self._max_steps
         )
 
     def close(self) -> None:
