@@ -37,16 +37,19 @@ def test_heuristic_plans_play_out_exactly_as_simulated():
 
 
 def test_rally_heuristic_keeps_the_ball_in_play():
-    env = parallel_env()
-    heuristic = evaluate(RallyHeuristic(env, n_samples=40, iterations=4), env, 3, seed=0)
+    # Capped at 300 control steps (20 s) a rally to keep the suite short; the full rallies are
+    # in results/evaluation/rally-heuristic.json.
+    env = parallel_env(max_cycles=300)
+    heuristic = evaluate(RallyHeuristic(env, n_samples=32, iterations=3), env, 2, seed=0)
     rng = np.random.default_rng(0)
 
     def random(obs):
         return {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in obs}
 
     rand = evaluate(random, env, 10, seed=0)
-    assert heuristic["average_hits"] >= 3.0
-    assert heuristic["average_hits"] >= rand["average_hits"] + 2.0
+    assert rand["average_hits"] < 1.5
+    assert heuristic["average_hits"] >= 4.0
+    assert heuristic["average_hits"] >= rand["average_hits"] + 3.0
 
 
 def test_evaluation_is_reproducible_and_rejects_zero_episodes():

@@ -178,6 +178,43 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_dynamics_dataset(args: argparse.Namespace) -> int:
+    from tennis2d.experiments.dynamics import make_data
+
+    make_data(Path(args.out), args.trajectories, args.seed, args.workers, progress=True)
+    print(f"wrote train.npz and eval-{{training,interpolation,extrapolation}}.npz to {args.out}")
+    return 0
+
+
+def cmd_dynamics_train(args: argparse.Namespace) -> int:
+    from tennis2d.dynamics import datasets
+    from tennis2d.dynamics.training import TrainConfig, evaluate_model, train
+
+    config = TrainConfig(variant=args.model, seed=args.seed, epochs=args.epochs)
+    data = Path(args.data)
+    model, _ = train(config, datasets.load(data / "train.npz"), args.out, progress=True)
+    report = {}
+    for name in ("training", "interpolation", "extrapolation"):
+        path = data / f"eval-{name}.npz"
+        if path.exists():
+            m = evaluate_model(model, datasets.load(path))
+            report[name] = {k: m[k] for k in ("position_rmse", "velocity_rmse")}
+    print(json.dumps({"model": str(Path(args.out) / "model.pt"), "rmse": report}, indent=2))
+    return 0
+
+
+def cmd_reproduce(args: argparse.Namespace) -> int:
+    from tennis2d.experiments.dynamics import reproduce_table_6_1
+    from tennis2d.experiments.specs import SPECS
+
+    if args.table not in SPECS:
+        raise ValueError(f"unknown table {args.table!r}; known: {sorted(SPECS)}")
+    command = f"tennis2d reproduce {args.table} --profile {args.profile} --out {args.out}"
+    path = reproduce_table_6_1(args.out, args.profile, args.workers, args.seed, True, command)
+    print(f"wrote {path}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics"
@@ -219,12 +256,36 @@ def build_parser() -> argparse.ArgumentParser:
     d.add_argument("--gif-episodes", type=int, default=2)
     d.add_argument("--seed", type=int, default=0)
     d.set_defaults(func=cmd_demo)
+
+    dyn = sub.add_parser("dynamics", help="datasets and models of the flying ball (chapter 6)")
+    dsub = dyn.add_subparsers(dest="dynamics_command", required=True)
+    dd = dsub.add_parser("dataset", help="simulate the training and evaluation flights")
+    dd.add_argument("--out", required=True, help="directory for the .npz files")
+    dd.add_argument("--trajectories", type=int, default=100, help="flights per parameter")
+    dd.add_argument("--seed", type=int, default=0)
+    dd.add_argument("--workers", type=int, default=2)
+    dd.set_defaults(func=cmd_dynamics_dataset)
+    dt = dsub.add_parser("train", help="train one dynamics model")
+    dt.add_argument("--model", choices=["dm", "bilinear-cdm", "l2cdm"], default="l2cdm")
+    dt.add_argument("--seed", type=int, default=0)
+    dt.add_argument("--epochs", type=int, default=200)
+    dt.add_argument("--data", required=True, help="a directory made by `tennis2d dynamics dataset`")
+    dt.add_argument("--out", required=True, help="checkpoints and model.pt go here (resumes)")
+    dt.set_defaults(func=cmd_dynamics_train)
+
+    rp = sub.add_parser("reproduce", help="reproduce a thesis table into a report")
+    rp.add_argument("table", help="table-6.1")
+    rp.add_argument("--profile", choices=["quick", "full"], default="quick")
+    rp.add_argument("--out", required=True)
+    rp.add_argument("--workers", type=int, default=2)
+    rp.add_argument("--seed", type=int, default=0, help="seed of the datasets")
+    rp.set_defaults(func=cmd_reproduce)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    for name in ("episodes", "rally_episodes", "gif_episodes", "scale"):
+    for name in ("episodes", "rally_episodes", "gif_episodes", "scale", "trajectories", "workers"):
         if getattr(args, name, 1) < 1:
             print(f"tennis2d: error: --{name.replace('_', '-')} must be >= 1", file=sys.stderr)
             return 2

@@ -250,9 +250,9 @@ class RallyHeuristic:
     def __init__(
         self,
         env: Any,
-        n_samples: int = 64,
+        n_samples: int = 48,
         n_elite: int = 8,
-        iterations: int = 6,
+        iterations: int = 4,
         tolerance: float = 10.0,
         seed: int = 0,
     ) -> None:
@@ -337,10 +337,11 @@ class RallyHeuristic:
                 continue
             key = (id(physics), task.hits, physics.params)
             if self._plan_keys[index] != key and physics._touching == 0:
-                self._plans[index], _ = self.planners[index].plan(
+                self._plans[index], cost = self.planners[index].plan(
                     physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance
                 )
-                self._plan_keys[index] = key
+                # No good return found: search again next step from the ball's new state.
+                self._plan_keys[index] = key if cost < 1000.0 else None
                 self._steps[index] = 0
             plan = self._plans[index]
             if plan is None:

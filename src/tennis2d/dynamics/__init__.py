@@ -1,0 +1,1 @@
+"""Dynamics models of the flying ball (thesis chapter 6): datasets, models, predictors."""

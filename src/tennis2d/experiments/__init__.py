@@ -1,0 +1,1 @@
+"""Experiments as data: table specs, a resumable runner, reports."""

@@ -1,0 +1,266 @@
+"""Table 6.1 and Figs. 6.5-6.6: running the dynamics-model grid and writing its report.
+
+Data: ``data/train.npz`` (the training set, seed ``s``) and ``data/eval-{set}.npz`` for the
+training, interpolation and extrapolation sets (seed ``s + 1``: the same parameters, other
+flights — the thesis's "Training Dataset is only for evaluation"). Each run trains one
+(variant, seed) model, evaluates it on the three sets and probes its z (beyond the thesis,
+§6.7.2): a linear regression from z to (mass, wind) fitted on the training set's z, scored by R²
+on the interpolation and extrapolation sets — does z *estimate* the parameters or only cluster
+them?
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tennis2d.dynamics import datasets
+from tennis2d.experiments.runner import Run, run_all
+from tennis2d.experiments.specs import TABLE_6_1
+
+__all__ = ["make_data", "plan_runs", "reproduce_table_6_1", "write_report"]
+
+
+def make_data(
+    data_dir: Path, trajectories: int, seed: int = 0, workers: int = 2, progress: bool = True
+) -> None:
+    """Generate the four dataset files that are missing (identical for the same seed)."""
+    data_dir.mkdir(parents=True, exist_ok=True)
+    jobs = [("train", "training", seed)] + [
+        (f"eval-{s}", s, seed + 1) for s in TABLE_6_1["eval_sets"]
+    ]
+    for name, set_name, s in jobs:
+        path = data_dir / f"{name}.npz"
+        if path.exists():
+            ds = datasets.load(path)
+            if ds.meta["seed"] == s and ds.meta["n_trajectories"] == trajectories:
+                continue
+        datasets.generate(set_name, trajectories, seed=s, workers=workers, progress=progress).save(
+            path
+        )
+
+
+def plan_runs(profile: dict[str, Any]) -> list[Run]:
+    return [
+        Run(
+            f"{variant}-seed{seed}", {"variant": variant, "seed": seed, "epochs": profile["epochs"]}
+        )
+        for variant in TABLE_6_1["variants"]
+        for seed in range(profile["seeds"])
+    ]
+
+
+def _latents(model: Any, ds: datasets.TrajectoryDataset) -> tuple[np.ndarray, np.ndarray]:
+    import torch
+
+    x, _, labels = datasets.transitions(ds, model.config.history)
+    with torch.no_grad():
+        return model.latent(torch.from_numpy(x)).numpy(), labels
+
+
+def _probe(model: Any, data_dir: Path) -> dict[str, dict[str, float]]:
+    from sklearn.linear_model import LinearRegression
+    from sklearn.metrics import r2_score
+
+    sets = {s: datasets.load(data_dir / f"eval-{s}.npz") for s in TABLE_6_1["eval_sets"]}
+    z, labels = _latents(model, sets["training"])
+    reg = LinearRegression().fit(z, sets["training"].param_array()[labels])
+    out = {}
+    for name, ds in sets.items():
+        z, labels = _latents(model, ds)
+        truth, pred = ds.param_array()[labels], reg.predict(z)
+        out[name] = {
+            "mass_r2": float(r2_score(truth[:, 0], pred[:, 0])),
+            "wind_r2": float(r2_score(truth[:, 1], pred[:, 1])),
+        }
+    return out
+
+
+def execute(run: Run, run_dir: Path) -> dict[str, Any]:
+    """Train, evaluate and probe one model (a runner's ``execute``)."""
+    from tennis2d.dynamics.training import TrainConfig, evaluate_model, train
+
+    data_dir = run_dir.parent.parent / "data"
+    model, history = train(
+        TrainConfig.from_dict(run.config), datasets.load(data_dir / "train.npz"), run_dir
+    )
+    metrics = {
+        s: evaluate_model(model, datasets.load(data_dir / f"eval-{s}.npz"))
+        for s in TABLE_6_1["eval_sets"]
+    }
+    return {"metrics": metrics, "probe": _probe(model, data_dir), "final_loss": history[-1]}
+
+
+def _fmt(values: list[float], digits: int = 2) -> str:
+    return f"{np.mean(values):.{digits}f} ({np.std(values):.{digits}f})"
+
+
+def _tsne_figure(out_dir: Path, variant: str, seed: int, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from sklearn.manifold import TSNE
+
+    from tennis2d.dynamics.training import load_model
+
+    model = load_model(out_dir / "runs" / f"{variant}-seed{seed}" / "model.pt")
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    rng = np.random.default_rng(0)
+    for ax, set_name in zip(axes, ("training", "extrapolation"), strict=True):
+        ds = datasets.load(out_dir / "data" / f"eval-{set_name}.npz")
+        z, labels = _latents(model, ds)
+        keep = np.concatenate(
+            [rng.choice(np.flatnonzero(labels == i), 40, replace=False) for i in range(ds.n_params)]
+        )
+        emb = TSNE(2, perplexity=30, init="pca", random_state=0).fit_transform(z[keep])
+        params = ds.param_array()
+        # Colour by position in parameter space: hue from wind, lightness from mass.
+        order = np.lexsort((params[:, 1], params[:, 0]))
+        rank = np.empty(ds.n_params)
+        rank[order] = np.arange(ds.n_params)
+        ax.scatter(emb[:, 0], emb[:, 1], c=rank[labels[keep]], cmap="coolwarm", s=6)
+        ax.set_title(f"{set_name} set ({ds.n_params} parameters)")
+        ax.set_xticks([])
+        ax.set_yticks([])
+    fig.suptitle(
+        f"t-SNE of z: {TABLE_6_1['labels'][variant]} (seed {seed}); "
+        "colour = parameter, sorted by mass then wind"
+    )
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def write_report(
+    out_dir: Path,
+    profile_name: str,
+    profile: dict[str, Any],
+    results: dict[str, dict],
+    failures: dict[str, str],
+    command: str,
+) -> Path:
+    """Markdown Table 6.1 (ours beside the thesis's), rollout errors, the probe, t-SNE figures."""
+    spec, sets = TABLE_6_1, TABLE_6_1["eval_sets"]
+    lines = [
+        f"# {spec['title']}",
+        "",
+        f"Profile `{profile_name}`: {profile['seeds']} seeds × "
+        f"{profile['epochs']} epochs, {profile['trajectories']} flights per parameter. "
+        f"Command: `{command}`.",
+        "",
+        "Mean (std) over seeds of the one-step RMSE, position in px and velocity in px/s; "
+        "the thesis's Table 6.1 in the second row of each model.",
+        "",
+        "| model | " + " | ".join(f"{s} pos | {s} vel" for s in sets) + " |",
+        "|---|" + "---|---|" * len(sets),
+    ]
+    per_variant: dict[str, list[dict]] = {
+        v: [r for r in results.values() if r["config"]["variant"] == v] for v in spec["variants"]
+    }
+    for v in spec["variants"]:
+        rs = per_variant[v]
+        if rs:
+            cells = [
+                f"{_fmt([r['metrics'][s]['position_rmse'] for r in rs], 3)} | "
+                f"{_fmt([r['metrics'][s]['velocity_rmse'] for r in rs], 2)}"
+                for s in sets
+            ]
+            lines.append(f"| {spec['labels'][v]} (ours, n={len(rs)}) | " + " | ".join(cells) + " |")
+        t = spec["thesis"][v]
+        lines.append(
+            f"| {spec['labels'][v]} (thesis) | "
+            + " | ".join(
+                f"{t[s][0]:.2f} ({t[s][1]:.2f}) | {t[s][2]:.2f} ({t[s][3]:.2f})" for s in sets
+            )
+            + " |"
+        )
+    lines += [
+        "",
+        "The true-dynamics predictor is the floor: 0 px and 0 px/s (it equals the "
+        "simulator's free flight bit for bit; `tests/test_dynamics.py`).",
+        "",
+        "## Rollouts (what DynARL feeds its agents)",
+        "",
+        "Position RMSE (px) of k-step autoregressive rollouts, mean over seeds.",
+        "",
+        "| model | set | " + " | ".join(f"k={k}" for k in range(1, 5)) + " |",
+        "|---|---|" + "---|" * 4,
+    ]
+    for v in spec["variants"]:
+        for s in sets:
+            rs = per_variant[v]
+            if rs:
+                ks = [
+                    np.mean([r["metrics"][s]["rollout"][k]["position_rmse"] for r in rs])
+                    for k in range(4)
+                ]
+                lines.append(
+                    f"| {spec['labels'][v]} | {s} | " + " | ".join(f"{x:.3f}" for x in ks) + " |"
+                )
+    lines += [
+        "",
+        "## Does z estimate the parameters? (beyond the thesis, §6.7.2)",
+        "",
+        "A linear regression from z to (mass, wind) fitted on the training set's z; R² mean "
+        "(std) over seeds. R² near 1 off the training grid means z *measures* the "
+        "parameters; near 0 or negative, it only separates the ones it was trained on.",
+        "",
+        "| model | " + " | ".join(f"{s} mass | {s} wind" for s in sets) + " |",
+        "|---|" + "---|---|" * len(sets),
+    ]
+    for v in spec["variants"]:
+        rs = per_variant[v]
+        if rs:
+            cells = [
+                f"{_fmt([r['probe'][s]['mass_r2'] for r in rs])} | "
+                f"{_fmt([r['probe'][s]['wind_r2'] for r in rs])}"
+                for s in sets
+            ]
+            lines.append(f"| {spec['labels'][v]} | " + " | ".join(cells) + " |")
+    figures = []
+    for v in ("l2cdm", "dm", "bilinear-cdm"):
+        if per_variant[v]:
+            seed = min(r["config"]["seed"] for r in per_variant[v])
+            name = f"tsne-{v}.png"
+            _tsne_figure(out_dir, v, seed, out_dir / name)
+            figures.append(f"![t-SNE of z, {spec['labels'][v]}]({name})")
+    lines += ["", "## t-SNE of z (thesis Figs. 6.5, 6.6)", "", *figures]
+    if failures:
+        lines += ["", "## Failed runs", "", *[f"- `{k}`" for k in sorted(failures)]]
+    path = out_dir / "report.md"
+    path.write_text("\n".join(lines) + "\n")
+    (out_dir / "results.json").write_text(
+        json.dumps(
+            {
+                "profile": profile_name,
+                **profile,
+                "runs": sorted(results.values(), key=lambda r: r["id"]),
+            },
+            indent=2,
+            sort_keys=True,
+        )
+        + "\n"
+    )
+    return path
+
+
+def reproduce_table_6_1(
+    out_dir: str | Path,
+    profile_name: str = "quick",
+    workers: int = 2,
+    seed: int = 0,
+    progress: bool = True,
+    command: str = "",
+) -> Path:
+    spec = TABLE_6_1
+    if profile_name not in spec["profiles"]:
+        raise ValueError(f"unknown profile {profile_name!r}; known: {sorted(spec['profiles'])}")
+    profile = spec["profiles"][profile_name]
+    out_dir = Path(out_dir)
+    make_data(out_dir / "data", profile["trajectories"], seed, workers, progress)
+    results, failures = run_all(plan_runs(profile), execute, out_dir, workers, progress)
+    return write_report(out_dir, profile_name, profile, results, failures, command)
