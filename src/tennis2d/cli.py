@@ -157,13 +157,18 @@ def cmd_demo(args: argparse.Namespace) -> int:
             results.append({"task": task, "policy": name, "seed": args.seed, **m})
             tables.append(format_metrics(task, name, m))
             print(tables[-1], "\n", flush=True)
-        env = make_env(task, None, None, "rgb_array")
+        if task == "rally":  # one rally, at most 30 s of it, keeps the GIF small
+            env = parallel_env(render_mode="rgb_array", max_cycles=450)
+            gif_episodes = 1
+        else:
+            env = make_env(task, None, None, "rgb_array")
+            gif_episodes = args.gif_episodes
         record_episode(
             env,
             make_policy("heuristic", env, args.seed),
             out / f"{task}.gif",
             seed=args.seed,
-            episodes=args.gif_episodes,
+            episodes=gif_episodes,
             scale=2,
         )
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
@@ -252,7 +257,7 @@ def build_parser() -> argparse.ArgumentParser:
     d = sub.add_parser("demo", help="the heuristic and random policy on every task, with GIFs")
     d.add_argument("--out", default="results/demo")
     d.add_argument("--episodes", type=int, default=100)
-    d.add_argument("--rally-episodes", type=int, default=10)
+    d.add_argument("--rally-episodes", type=int, default=3)
     d.add_argument("--gif-episodes", type=int, default=2)
     d.add_argument("--seed", type=int, default=0)
     d.set_defaults(func=cmd_demo)

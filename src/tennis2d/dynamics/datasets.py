@@ -222,6 +222,7 @@ def generate(
         "min_steps": min_steps,
         "court": asdict(court),
     }
+    meta = json.loads(json.dumps(meta))  # as it will read back (tuples become lists)
     return TrajectoryDataset(states, lengths, params, meta)
 
 

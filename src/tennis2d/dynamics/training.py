@@ -179,11 +179,11 @@ def train(
             if similarity is not None:
                 nce = info_nce(model.p(z), labels[idx], similarity, config.temperature)
                 loss = loss + config.contrastive_weight * nce
-                totals["nce"] += float(nce)
+                totals["nce"] += nce.detach().item()
             optimiser.zero_grad(set_to_none=True)
             loss.backward()
             optimiser.step()
-            totals["mse"] += float(mse)
+            totals["mse"] += mse.detach().item()
         history.append({"epoch": epoch + 1, **{k: v / batches for k, v in totals.items()}})
         bar.set_postfix(mse=f"{history[-1]['mse']:.4f}")
         done = epoch + 1 == config.epochs
