@@ -149,7 +149,12 @@ def cmd_demo(args: argparse.Namespace) -> int:
     for task in TASK_NAMES:
         episodes = args.rally_episodes if task == "rally" else args.episodes
         for name in POLICIES:
-            env = make_env(task, None, None, None)
+            # Rallies are capped at 60 s (900 control steps) to keep the demo short.
+            env = (
+                parallel_env(max_cycles=900)
+                if task == "rally"
+                else make_env(task, None, None, None)
+            )
             m = evaluate(
                 make_policy(name, env, args.seed), env, episodes, seed=args.seed, progress=True
             )
@@ -174,6 +179,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
     (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
     (out / "metrics.md").write_text(
         "# Heuristic and random policies on every task\n\n"
+        "Rallies capped at 900 control steps (60 s); "
+        "`tennis2d evaluate rally` runs them in full.\n\n"
         f"Command: `tennis2d demo --out {args.out} --episodes {args.episodes} "
         f"--rally-episodes {args.rally_episodes} --seed {args.seed}`\n\n"
         + "\n\n".join(tables)
