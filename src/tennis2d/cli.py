@@ -53,28 +53,43 @@ def make_policy(name: str, env: Any, seed: int) -> Any:
     raise ValueError(f"unknown policy {name!r}; known: {list(POLICIES)}")
 
 
+def metrics_table(rows: list[tuple[str, str, dict[str, Any]]]) -> str:
+    """Markdown tables of evaluations ``(task, policy, metrics)``: single-agent, then rally."""
+
+    def outcomes(m: dict[str, Any]) -> str:
+        return ", ".join(f"{k} {v}" for k, v in m["outcomes"].items())
+
+    single = [r for r in rows if "average_hits" not in r[2]]
+    rally = [r for r in rows if "average_hits" in r[2]]
+    parts = []
+    if single:
+        lines = [
+            "| task | policy | episodes | HR (%) | NPR (%) | SR (%) | AR | outcomes |",
+            "|---|---|---|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {t} | {p} | {m['episodes']} | {m['HR']:.1f} | {m['NPR']:.1f} | {m['SR']:.1f} | "
+            f"{m['AR']:.3f} | {outcomes(m)} |"
+            for t, p, m in single
+        ]
+        parts.append("\n".join(lines))
+    if rally:
+        lines = [
+            "| task | policy | rallies | Average Hits | Max Hits | Min Hits | outcomes |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        lines += [
+            f"| {t} | {p} | {m['episodes']} | {m['average_hits']:.2f} | {m['max_hits']} | "
+            f"{m['min_hits']} | {outcomes(m)} |"
+            for t, p, m in rally
+        ]
+        parts.append("\n".join(lines))
+    return "\n\n".join(parts)
+
+
 def format_metrics(task: str, policy: str, m: dict[str, Any]) -> str:
     """A Markdown table of one evaluation."""
-    if "average_hits" in m:
-        head = (
-            "| task | policy | episodes | Average Hits | Max Hits | Min Hits |\n"
-            "|---|---|---|---|---|---|"
-        )
-        row = (
-            f"| {task} | {policy} | {m['episodes']} | {m['average_hits']:.2f} | "
-            f"{m['max_hits']} | {m['min_hits']} |"
-        )
-    else:
-        head = (
-            "| task | policy | episodes | HR (%) | NPR (%) | SR (%) | AR |\n"
-            "|---|---|---|---|---|---|---|"
-        )
-        row = (
-            f"| {task} | {policy} | {m['episodes']} | {m['HR']:.1f} | {m['NPR']:.1f} | "
-            f"{m['SR']:.1f} | {m['AR']:.3f} |"
-        )
-    outcomes = ", ".join(f"{k}: {v}" for k, v in m["outcomes"].items())
-    return f"{head}\n{row}\n\noutcomes: {outcomes}"
+    return metrics_table([(task, policy, m)])
 
 
 def _task(name: str) -> str:
@@ -145,7 +160,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    results, tables = [], []
+    results, rows = [], []
     for task in TASK_NAMES:
         episodes = args.rally_episodes if task == "rally" else args.episodes
         for name in POLICIES:
@@ -160,8 +175,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
             )
             m.pop("hits", None)
             results.append({"task": task, "policy": name, "seed": args.seed, **m})
-            tables.append(format_metrics(task, name, m))
-            print(tables[-1], "\n", flush=True)
+            rows.append((task, name, m))
+            print(format_metrics(task, name, m), "\n", flush=True)
         if task == "rally":  # one rally, at most 30 s of it, keeps the GIF small
             env = parallel_env(render_mode="rgb_array", max_cycles=450)
             gif_episodes = 1
@@ -183,7 +198,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
         "`tennis2d evaluate rally` runs them in full.\n\n"
         f"Command: `tennis2d demo --out {args.out} --episodes {args.episodes} "
         f"--rally-episodes {args.rally_episodes} --seed {args.seed}`\n\n"
-        + "\n\n".join(tables)
+        + metrics_table(rows)
         + "\n"
     )
     print(f"wrote {out / 'metrics.md'}, {out / 'metrics.json'} and a GIF per task")
@@ -222,7 +237,11 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.table not in SPECS:
         raise ValueError(f"unknown table {args.table!r}; known: {sorted(SPECS)}")
     command = f"tennis2d reproduce {args.table} --profile {args.profile} --out {args.out}"
-    path = reproduce_table_6_1(args.out, args.profile, args.workers, args.seed, True, command)
+    if args.report_only:
+        command += " --report-only"
+    path = reproduce_table_6_1(
+        args.out, args.profile, args.workers, args.seed, True, command, args.report_only
+    )
     print(f"wrote {path}")
     return 0
 
@@ -291,6 +310,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--out", required=True)
     rp.add_argument("--workers", type=int, default=2)
     rp.add_argument("--seed", type=int, default=0, help="seed of the datasets")
+    rp.add_argument("--report-only", action="store_true", help="report on finished runs; run none")
     rp.set_defaults(func=cmd_reproduce)
     return p
 

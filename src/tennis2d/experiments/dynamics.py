@@ -44,12 +44,13 @@ def make_data(
 
 
 def plan_runs(profile: dict[str, Any]) -> list[Run]:
+    # Seed by seed, so that a sweep stopped part-way has every variant at the same seeds.
     return [
         Run(
             f"{variant}-seed{seed}", {"variant": variant, "seed": seed, "epochs": profile["epochs"]}
         )
-        for variant in TABLE_6_1["variants"]
         for seed in range(profile["seeds"])
+        for variant in TABLE_6_1["variants"]
     ]
 
 
@@ -230,7 +231,10 @@ def write_report(
             figures.append(f"![t-SNE of z, {spec['labels'][v]}]({name})")
     lines += ["", "## t-SNE of z (thesis Figs. 6.5, 6.6)", "", *figures]
     if failures:
-        lines += ["", "## Failed runs", "", *[f"- `{k}`" for k in sorted(failures)]]
+        lines += ["", "## Runs not in this report", ""]
+        lines += [
+            f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
+        ]
     path = out_dir / "report.md"
     path.write_text("\n".join(lines) + "\n")
     (out_dir / "results.json").write_text(
@@ -255,12 +259,31 @@ def reproduce_table_6_1(
     seed: int = 0,
     progress: bool = True,
     command: str = "",
+    report_only: bool = False,
 ) -> Path:
+    """Run what is missing of the table's grid, then write the report.
+
+    With ``report_only``, run nothing: report on the runs finished so far (a partial report of
+    a sweep still in progress, or stopped part-way).
+    """
     spec = TABLE_6_1
     if profile_name not in spec["profiles"]:
         raise ValueError(f"unknown profile {profile_name!r}; known: {sorted(spec['profiles'])}")
     profile = spec["profiles"][profile_name]
     out_dir = Path(out_dir)
+    if report_only:
+        from tennis2d.experiments.runner import load_result
+
+        results, failures = {}, {}
+        for run in plan_runs(profile):
+            done = load_result(out_dir, run)
+            if done is not None and done.get("config") == run.config:
+                results[run.id] = done
+            else:
+                failures[run.id] = "not finished yet"
+        if not results:
+            raise ValueError(f"no finished runs of profile {profile_name!r} in {out_dir}")
+        return write_report(out_dir, profile_name, profile, results, failures, command)
     make_data(out_dir / "data", profile["trajectories"], seed, workers, progress)
     results, failures = run_all(plan_runs(profile), execute, out_dir, workers, progress)
     return write_report(out_dir, profile_name, profile, results, failures, command)
