@@ -72,6 +72,8 @@ def param_set(name: str) -> tuple[PhysicalParams, ...]:
 class Schedule:
     """Decides the physical parameters: at reset and after each control step."""
 
+    within_episodes = False  # True when after_step may change parameters (environments ask)
+
     def reset(self, rng: np.random.Generator) -> PhysicalParams:
         raise NotImplementedError
 
@@ -80,9 +82,6 @@ class Schedule:
     ) -> PhysicalParams | None:
         """New parameters to apply after control step ``step`` (1-based), or None to keep."""
         return None
-
-    def describe(self) -> dict[str, Any]:
-        raise NotImplementedError
 
 
 @dataclass(frozen=True)
@@ -93,9 +92,6 @@ class Fixed(Schedule):
 
     def reset(self, rng: np.random.Generator) -> PhysicalParams:
         return self.params
-
-    def describe(self) -> dict[str, Any]:
-        return {"schedule": "fixed", "params": self.params.as_dict()}
 
 
 def _check_ranges(ranges: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
@@ -150,11 +146,6 @@ class EpisodeDraw(Schedule):
             **{k: float(rng.uniform(lo, hi)) for k, (lo, hi) in self.ranges.items()}
         )
 
-    def describe(self) -> dict[str, Any]:
-        if self.ranges is not None:
-            return {"schedule": "episode", "ranges": self.ranges}
-        return {"schedule": "episode", "set": self.name or [p.as_dict() for p in self.choices]}
-
 
 class WindGusts(Schedule):
     """The wind re-drawn every ``every`` control steps inside an episode; the mass kept.
@@ -163,6 +154,8 @@ class WindGusts(Schedule):
     a sequence of values, or a ``(low, high)`` range given as ``wind_range``). The first wind
     is drawn at reset; ``base`` gives every other parameter.
     """
+
+    within_episodes = True
 
     def __init__(
         self,
@@ -188,7 +181,6 @@ class WindGusts(Schedule):
             for w in values:
                 base.replace(wind=w)
             self.winds, self.wind_range = tuple(values), None
-            self.winds_name = winds if isinstance(winds, str) else None
 
     def _draw(self, rng: np.random.Generator) -> PhysicalParams:
         if self.winds is not None:
@@ -203,14 +195,6 @@ class WindGusts(Schedule):
         self, step: int, current: PhysicalParams, rng: np.random.Generator
     ) -> PhysicalParams | None:
         return self._draw(rng) if step % self.every == 0 else None
-
-    def describe(self) -> dict[str, Any]:
-        return {
-            "schedule": "wind-gusts",
-            "every": self.every,
-            "winds": list(self.winds) if self.winds is not None else None,
-            "wind_range": self.wind_range,
-        }
 
 
 def make_schedule(spec: Any) -> Schedule:

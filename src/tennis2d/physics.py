@@ -176,11 +176,6 @@ class PhysicalParams:
             object.__setattr__(self, f.name, v)
 
     @classmethod
-    def field_ranges(cls) -> dict[str, tuple[float, float, bool, str]]:
-        """``{name: (low, high, low_open, description)}`` for every parameter."""
-        return {f.name: (*f.metadata["range"], f.metadata["doc"]) for f in fields(cls)}
-
-    @classmethod
     def from_dict(cls, values: dict[str, Any]) -> PhysicalParams:
         """Build from a mapping, rejecting unknown keys with the list of known ones."""
         known = {f.name for f in fields(cls)}
@@ -324,7 +319,6 @@ class _Racket:
 
     def __init__(self, space: pymunk.Space, court: CourtConfig, index: int) -> None:
         self.index = index
-        self.side = -1 if index == 0 else 1  # -1: left half, +1: right half
         self.lo, self.hi = court.left_range if index == 0 else court.right_range
         self.forward = 1.0 if index == 0 else -1.0  # direction of the net along x
         y = court.racket_line_y

@@ -32,6 +32,7 @@ from tennis2d.physics import Physics
 from tennis2d.tasks import LEFT, RIGHT
 
 _NO_COLLISION = pymunk.ShapeFilter(mask=0)
+PLAN_HORIZON = 90  # control steps a candidate swing is simulated for (6 s)
 
 __all__ = ["HeuristicPolicy", "KeyboardPolicy", "RallyHeuristic", "RandomPolicy", "SwingPlan"]
 
@@ -118,17 +119,9 @@ class _Planner:
     """CEM over :class:`SwingPlan` parameters, simulated in a private world."""
 
     def __init__(
-        self,
-        index: int,
-        n_samples: int,
-        n_elite: int,
-        iterations: int,
-        horizon: int,
-        rng: np.random.Generator,
+        self, n_samples: int, n_elite: int, iterations: int, rng: np.random.Generator
     ) -> None:
-        self.index = index
         self.n_samples, self.n_elite, self.iterations = n_samples, n_elite, iterations
-        self.horizon = horizon
         self.rng = rng
 
     def plan(
@@ -202,9 +195,8 @@ class HeuristicPolicy:
     ) -> None:
         self.env = env.unwrapped
         self.tolerance = tolerance
-        self.planner = _Planner(0, n_samples, n_elite, iterations, 90, np.random.default_rng(seed))
+        self.planner = _Planner(n_samples, n_elite, iterations, np.random.default_rng(seed))
         self._plan: SwingPlan | None = None
-        self._episode_start = -1
         self._step = 0
         self.expected_cost = math.nan
 
@@ -213,7 +205,7 @@ class HeuristicPolicy:
 
     def _score(self, world: Physics, plan: SwingPlan) -> float:
         task = copy.copy(self.env.task)
-        for step in range(self.planner.horizon):
+        for step in range(PLAN_HORIZON):
             world.set_action(0, *plan.action(step, *world._racket_values(0)))
             contacts = world.step()
             ev = task.update(world, contacts, world._ball_values())
@@ -260,9 +252,7 @@ class RallyHeuristic:
         self.tolerance = tolerance
         self.min_apex = 250.0  # px: returns below this apex are penalised
         rng = np.random.default_rng(seed)
-        self.planners = [
-            _Planner(i, n_samples, n_elite, iterations, 90, rng) for i in (LEFT, RIGHT)
-        ]
+        self.planners = [_Planner(n_samples, n_elite, iterations, rng) for _ in (LEFT, RIGHT)]
         self._plans: list[SwingPlan | None] = [None, None]
         self._plan_keys: list[Any] = [None, None]
         self._steps = [0, 0]
@@ -283,7 +273,7 @@ class RallyHeuristic:
             task = copy.copy(env.task)
             task.bounce_counts = list(task.bounce_counts)
             hit, apex = False, 0.0
-            for step in range(90):
+            for step in range(PLAN_HORIZON):
                 world.set_action(
                     index, *_to_world(index, *plan.action(step, *_to_own(world, index)))
                 )

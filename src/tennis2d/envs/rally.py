@@ -81,7 +81,6 @@ class RallyEnv(ParallelEnv):
             raise ValueError(f"max_cycles must be a positive integer, got {max_cycles!r}")
         self.court = court = court or CourtConfig()
         self.task = RallyTask(court)
-        self.reward_name = reward if isinstance(reward, str) else getattr(reward, "__name__", "")
         self.reward_fn = rally_reward(reward)
         self.schedule = make_schedule(dynamics)
         self.physics = Physics(court, n_rackets=2)
@@ -172,9 +171,10 @@ class RallyEnv(ParallelEnv):
             agent: float(self.reward_fn(i, ev.returns, ev.returned, ev.drops))
             for i, agent in enumerate(self.possible_agents)
         }
-        new = self.schedule.after_step(self._steps, physics.params, self.np_random)
-        if new is not None:
-            physics.set_params(new)
+        if self.schedule.within_episodes:
+            new = self.schedule.after_step(self._steps, physics.params, self.np_random)
+            if new is not None:
+                physics.set_params(new)
         terminated = ev.terminated
         truncated = not terminated and self._steps >= self.max_cycles
         observations = self._observe(ball)

@@ -129,7 +129,6 @@ class Tennis2DEnv(gym.Env):
             )
         self.court = court = court or CourtConfig()
         self.task = make_task(task, court)
-        self.reward_name = reward if isinstance(reward, str) else getattr(reward, "__name__", "")
         self.reward_fn = single_reward(reward)
         self.schedule = make_schedule(dynamics)
         self.physics = Physics(court, n_rackets=1)
@@ -195,9 +194,10 @@ class Tennis2DEnv(gym.Env):
         reward = 0.0
         if ev.landing_x is not None:
             reward = float(self.reward_fn(self.task.distance(ev.landing_x)))
-        new = self.schedule.after_step(self._steps, physics.params, self.np_random)
-        if new is not None:
-            physics.set_params(new)
+        if self.schedule.within_episodes:
+            new = self.schedule.after_step(self._steps, physics.params, self.np_random)
+            if new is not None:
+                physics.set_params(new)
         if self.render_mode == "human":
             self.render()
         # Gymnasium's TimeLimit (max_episode_steps at registration) truncates.
