@@ -30,6 +30,7 @@ def main() -> None:
     print(f"dataset generation 2-worker speed-up: {rates[2] / rates[1]:.2f}")
     x, _, _ = datasets.transitions(data)
     print(f"\ntraining set: {n} flights, {len(x)} transitions, {len(x) // 125} batches per epoch")
+    train(TrainConfig(variant="dm", epochs=1), data)  # warm-up: torch's first calls are slow
     for variant in ("dm", "bilinear-cdm", "l2cdm"):
         t0 = time.perf_counter()
         train(TrainConfig(variant=variant, epochs=args.epochs), data)

@@ -181,3 +181,18 @@ def test_runner_skips_finished_runs_and_retries_once(tmp_path, workers):
     )
     again, _ = run_all(runs[:2], _flaky, tmp_path, workers=workers, progress=False)
     assert again["a"]["value"] == 99  # finished: not run again
+
+
+def test_runner_will_not_run_a_run_another_process_holds(tmp_path):
+    import fcntl
+
+    run_dir = tmp_path / "runs" / "a"
+    run_dir.mkdir(parents=True)
+    with open(run_dir / ".lock", "w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        results, failures = run_all(
+            [Run("a", {"x": 1})], _flaky, tmp_path, workers=2, progress=False
+        )
+    assert results == {} and "being run by another process" in failures["a"]
+    results, failures = run_all([Run("a", {"x": 1})], _flaky, tmp_path, workers=1, progress=False)
+    assert results["a"]["value"] == 2 and not failures

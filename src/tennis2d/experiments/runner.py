@@ -3,13 +3,19 @@
 A run is ``Run(id, config)``; ``execute(run, run_dir) -> dict`` does it and returns its result.
 Each finished run leaves ``run_dir/result.json`` (written atomically), so a runner started again
 — after a crash, a kill or on another day — skips what is done. A failed run is retried once,
-then reported in the returned failures. Workers are separate processes (one torch thread each).
+then reported in the returned failures. Workers are separate processes (one torch thread each)
+that die with the runner, and a run holds a lock on its directory while it runs, so two runners
+started on the same output never train the same run twice at once.
 """
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import fcntl
 import json
 import os
+import signal
 import traceback
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
@@ -39,6 +45,9 @@ def _write_json(path: Path, obj: Any) -> None:
 
 
 def _worker_init() -> None:
+    # Die with the runner (Linux): a killed runner must not leave workers training on.
+    with contextlib.suppress(OSError, AttributeError):  # not Linux: no such safeguard
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     try:
         import torch
@@ -51,9 +60,14 @@ def _worker_init() -> None:
 def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
     run_dir = out_dir / "runs" / run.id
     run_dir.mkdir(parents=True, exist_ok=True)
-    result = execute(run, run_dir)
-    result = {"id": run.id, "config": run.config, **result}
-    _write_json(_result_path(out_dir, run), result)
+    with open(run_dir / ".lock", "w") as lock:
+        try:
+            fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise RuntimeError(f"run {run.id} is being run by another process") from None
+        result = execute(run, run_dir)
+        result = {"id": run.id, "config": run.config, **result}
+        _write_json(_result_path(out_dir, run), result)
     return result
 
 
