@@ -109,28 +109,28 @@ def _tsne_figure(out_dir: Path, variant: str, seed: int, path: Path) -> None:
     from tennis2d.dynamics.training import load_model
 
     model = load_model(out_dir / "runs" / f"{variant}-seed{seed}" / "model.pt")
-    fig, axes = plt.subplots(1, 2, figsize=(11, 5))
+    # One embedding per set, shown twice: coloured by the wind and by the ball mass, the two
+    # halves of a physical parameter (a single colour per parameter hides which one z keeps).
+    fig, axes = plt.subplots(2, 2, figsize=(11, 9.5))
     rng = np.random.default_rng(0)
-    for ax, set_name in zip(axes, ("training", "extrapolation"), strict=True):
+    for col, set_name in enumerate(("training", "extrapolation")):
         ds = datasets.load(out_dir / "data" / f"eval-{set_name}.npz")
         z, labels = _latents(model, ds)
         keep = np.concatenate(
             [rng.choice(np.flatnonzero(labels == i), 40, replace=False) for i in range(ds.n_params)]
         )
         emb = TSNE(2, perplexity=30, init="pca", random_state=0).fit_transform(z[keep])
-        params = ds.param_array()
-        # Colour by position in parameter space: hue from wind, lightness from mass.
-        order = np.lexsort((params[:, 1], params[:, 0]))
-        rank = np.empty(ds.n_params)
-        rank[order] = np.arange(ds.n_params)
-        ax.scatter(emb[:, 0], emb[:, 1], c=rank[labels[keep]], cmap="coolwarm", s=6)
-        ax.set_title(f"{set_name} set ({ds.n_params} parameters)")
-        ax.set_xticks([])
-        ax.set_yticks([])
-    fig.suptitle(
-        f"t-SNE of z: {TABLE_6_1['labels'][variant]} (seed {seed}); "
-        "colour = parameter, sorted by mass then wind"
-    )
+        params = ds.param_array()[labels[keep]]
+        for row, (what, values, cmap) in enumerate(
+            (("wind", params[:, 1], "coolwarm"), ("ball mass", params[:, 0], "viridis"))
+        ):
+            ax = axes[row, col]
+            points = ax.scatter(emb[:, 0], emb[:, 1], c=values, cmap=cmap, s=6)
+            fig.colorbar(points, ax=ax, label=what)
+            ax.set_title(f"{set_name} set ({ds.n_params} parameters), colour = {what}")
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.suptitle(f"t-SNE of z: {TABLE_6_1['labels'][variant]} (seed {seed})")
     fig.tight_layout()
     fig.savefig(path, dpi=90)
     plt.close(fig)
