@@ -235,8 +235,10 @@ class HeuristicPolicy:
 class RallyHeuristic:
     """Oracle planners for both rackets of the rally; call it with the observations dict.
 
-    Each racket plans a swing when the ball has left the other racket (or at the serve) and
-    aims at the middle of the other racket's range; after its hit it returns to a ready pose.
+    Each racket plans a swing when the ball has left the other racket (or at the serve),
+    aiming 60 px in front of the middle of the other racket's range on a high arc, and searches
+    again at the next step while no returning swing is found; once the ball is on the other
+    side it goes back to a ready pose.
     """
 
     def __init__(
@@ -253,9 +255,19 @@ class RallyHeuristic:
         self.min_apex = 250.0  # px: returns below this apex are penalised
         rng = np.random.default_rng(seed)
         self.planners = [_Planner(n_samples, n_elite, iterations, rng) for _ in (LEFT, RIGHT)]
+        self.reset()
+
+    def reset(self) -> None:
         self._plans: list[SwingPlan | None] = [None, None]
         self._plan_keys: list[Any] = [None, None]
         self._steps = [0, 0]
+
+    def _play(self, index: int, plan: SwingPlan) -> np.ndarray:
+        """The plan's next action for racket ``index``, in world terms."""
+        own = _to_own(self.env.physics, index)
+        action = _to_world(index, *plan.action(self._steps[index], *own))
+        self._steps[index] += 1
+        return np.array(action, dtype=np.float32)
 
     def _aim(self, index: int) -> float:
         lo, hi = self.env.court.right_range if index == LEFT else self.env.court.left_range
@@ -318,14 +330,10 @@ class RallyHeuristic:
                 continue
             if task.last_hitter == index and self._plans[index] is not None:
                 # Just hit: the plan (which may touch the ball again) runs on as simulated.
-                own = _to_own(physics, index)
-                plan = self._plans[index]
-                actions[agent] = np.array(
-                    _to_world(index, *plan.action(self._steps[index], *own)), dtype=np.float32
-                )
-                self._steps[index] += 1
+                actions[agent] = self._play(index, self._plans[index])
                 continue
-            key = (id(physics), task.hits, physics.params)
+            # The world itself (not its id, which a new world may reuse) marks the rally.
+            key = (physics, task.hits, physics.params)
             if self._plan_keys[index] != key and physics._touching == 0:
                 self._plans[index], cost = self.planners[index].plan(
                     physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance
@@ -336,12 +344,8 @@ class RallyHeuristic:
             plan = self._plans[index]
             if plan is None:
                 actions[agent] = np.array(self._ready(index), dtype=np.float32)
-                continue
-            own = _to_own(physics, index)
-            actions[agent] = np.array(
-                _to_world(index, *plan.action(self._steps[index], *own)), dtype=np.float32
-            )
-            self._steps[index] += 1
+            else:
+                actions[agent] = self._play(index, plan)
         return actions
 
 
