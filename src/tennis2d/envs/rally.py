@@ -42,7 +42,7 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
-from tennis2d.envs.rendering import Renderer
+from tennis2d.envs.rendering import Renderer, check_render_mode
 from tennis2d.envs.single import OBS_BOUND, _reset_params, check_action
 from tennis2d.params import make_schedule
 from tennis2d.physics import CourtConfig, Physics
@@ -72,11 +72,7 @@ class RallyEnv(ParallelEnv):
         max_cycles: int = MAX_CYCLES,
         court: CourtConfig | None = None,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
+        check_render_mode(render_mode, self.metadata["render_modes"])
         if int(max_cycles) != max_cycles or max_cycles < 1:
             raise ValueError(f"max_cycles must be a positive integer, got {max_cycles!r}")
         self.court = court = court or CourtConfig()

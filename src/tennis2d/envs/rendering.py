@@ -15,7 +15,7 @@ import numpy as np
 
 from tennis2d.physics import CourtConfig, Physics
 
-__all__ = ["Renderer"]
+__all__ = ["Renderer", "check_render_mode"]
 
 SKY = (236, 242, 248)
 FLOOR = (70, 140, 80)
@@ -26,6 +26,12 @@ RACKETS = ((40, 70, 200), (200, 110, 30))
 TARGET = (220, 30, 30)
 TIME_BAR = (40, 110, 230)
 LINE = (170, 130, 200)  # the racket's slide line (thesis Fig. 4.1's purple line)
+
+
+def check_render_mode(render_mode: str | None, modes: list[str]) -> None:
+    """Raise ``ValueError`` unless ``render_mode`` is None or one of ``modes``."""
+    if render_mode is not None and render_mode not in modes:
+        raise ValueError(f"render_mode must be one of {modes} or None, got {render_mode!r}")
 
 
 class Renderer:

@@ -57,7 +57,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from tennis2d.envs.rendering import Renderer
+from tennis2d.envs.rendering import Renderer, check_render_mode
 from tennis2d.params import make_schedule
 from tennis2d.physics import CourtConfig, PhysicalParams, Physics
 from tennis2d.rewards import single_reward
@@ -122,11 +122,7 @@ class Tennis2DEnv(gym.Env):
         render_mode: str | None = None,
         court: CourtConfig | None = None,
     ) -> None:
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
+        check_render_mode(render_mode, self.metadata["render_modes"])
         self.court = court = court or CourtConfig()
         self.task = make_task(task, court)
         self.reward_fn = single_reward(reward)
