@@ -430,8 +430,7 @@ class Physics:
                 data=("racket", racket.index),
             )
         self.substep_hook: Any = None  # tests: called after every substep with (physics, k)
-        self.params = PhysicalParams()
-        self.set_params(params or PhysicalParams())
+        self.set_params(params or PhysicalParams())  # sets self.params
         self.time = 0.0
 
     # -- parameters ---------------------------------------------------------------------
