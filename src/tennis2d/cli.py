@@ -101,9 +101,27 @@ def _task(name: str) -> str:
     return name
 
 
+def _checkpoint_env_policy(args: argparse.Namespace, render_mode: str | None) -> tuple[Any, Any, str]:
+    """The environment a trained agent was trained in (its dynamics replaceable) and its policy."""
+    from tennis2d.experiments import rl
+
+    cfg = rl.read_run_config(args.checkpoint)
+    if cfg["task"] != args.task:
+        raise ValueError(f"{args.checkpoint} holds a {cfg['task']} agent, not a {args.task} one")
+    if args.reward is not None and args.reward != cfg["reward"]:
+        cfg["reward"] = args.reward
+    dynamics = args.dynamics if args.dynamics is not None else "train"
+    env = rl.make_env(cfg, dynamics, render_mode)
+    name = f"{cfg['algo']} ({Path(args.checkpoint).name})"
+    return env, rl.load_policy(args.checkpoint), name
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
-    env = make_env(args.task, args.reward, args.dynamics, None)
-    policy = make_policy(args.policy, env, args.seed)
+    if args.checkpoint:
+        env, policy, args.policy = _checkpoint_env_policy(args, None)
+    else:
+        env = make_env(args.task, args.reward, args.dynamics, None)
+        policy = make_policy(args.policy, env, args.seed)
     m = evaluate(
         policy, env, args.episodes, seed=args.seed, progress=not args.json and sys.stderr.isatty()
     )
@@ -117,8 +135,11 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 def cmd_record(args: argparse.Namespace) -> int:
     from tennis2d.video import record_episode
 
-    env = make_env(args.task, args.reward, args.dynamics, "rgb_array")
-    policy = make_policy(args.policy, env, args.seed)
+    if args.checkpoint:
+        env, policy, _ = _checkpoint_env_policy(args, "rgb_array")
+    else:
+        env = make_env(args.task, args.reward, args.dynamics, "rgb_array")
+        policy = make_policy(args.policy, env, args.seed)
     out = record_episode(
         env, policy, args.out, seed=args.seed, episodes=args.episodes, scale=args.scale
     )
@@ -230,18 +251,67 @@ def cmd_dynamics_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_train(args: argparse.Namespace) -> int:
+    from tennis2d.experiments import rl
+    from tennis2d.experiments.runner import Run
+
+    config: dict[str, Any] = {
+        "task": args.task, "algo": args.algo, "style": args.style, "episodes": args.episodes,
+        "seed": args.seed,
+    }  # fmt: skip
+    for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes"):
+        if getattr(args, key) is not None:
+            config[key] = getattr(args, key)
+    if args.agent:
+        try:
+            config["agent"] = json.loads(args.agent)
+        except json.JSONDecodeError as e:
+            raise ValueError(f"--agent must be a JSON object: {e}") from None
+    cfg = rl.resolve(config)
+    rl.make_agents(cfg, rl.make_env(cfg), "cpu")  # a bad agent key fails before any training
+    out = Path(args.out)
+    result = rl.execute(Run(out.name, cfg), out, progress=True, device=args.device)
+    result = {"config": cfg, **result}
+    for e in result["evaluations"].values():
+        e.pop("flights", None)
+    (out / "result.json").write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
+    m = result["evaluations"]["in"]
+    print(format_metrics(args.task, f"{args.algo} ({out.name})", {"task": args.task, **m}))
+    print(f"best model: {out / 'best.pt'}; logs: {out}/episodes.csv, evals.csv, tb/")
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
+    from tennis2d.experiments import tables
     from tennis2d.experiments.dynamics import reproduce_table_6_1
     from tennis2d.experiments.specs import SPECS
 
-    if args.table not in SPECS:
-        raise ValueError(f"unknown table {args.table!r}; known: {sorted(SPECS)}")
+    if args.table != "all" and args.table not in SPECS:
+        raise ValueError(f"unknown table {args.table!r}; known: {sorted(SPECS)} or all")
     command = f"tennis2d reproduce {args.table} --profile {args.profile} --out {args.out}"
     if args.report_only:
         command += " --report-only"
-    path = reproduce_table_6_1(
-        args.out, args.profile, args.workers, args.seed, True, command, args.report_only
-    )
+    if args.table == "all":
+        paths = tables.reproduce_all(
+            args.out, args.profile, workers=args.workers, progress=True, command=command,
+            report_only=args.report_only, backend=args.backend, address=args.address,
+        )  # fmt: skip
+        index = Path(args.out) / "README.md"
+        index.write_text(
+            f"# Reproduced tables (`{command}`)\n\n"
+            + "".join(f"- [{p.parent.name}]({p.parent.name}/report.md)\n" for p in paths)
+        )
+        print(f"wrote {index}")
+        return 0
+    if SPECS[args.table]["kind"] == "rl":
+        path = tables.reproduce(
+            args.table, args.out, args.profile, args.workers, True, command, args.report_only,
+            args.backend, args.address,
+        )  # fmt: skip
+    else:
+        path = reproduce_table_6_1(
+            args.out, args.profile, args.workers, args.seed, True, command, args.report_only
+        )
     print(f"wrote {path}")
     return 0
 
@@ -266,7 +336,25 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument("--policy", choices=POLICIES, default="heuristic")
     e.add_argument("--episodes", type=int, default=100)
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    e.add_argument("--checkpoint", help="a `tennis2d train --out` directory: its best model")
     e.set_defaults(func=cmd_evaluate)
+
+    t = sub.add_parser("train", help="train an agent (resumes an interrupted run in --out)")
+    t.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
+    t.add_argument("--algo", choices=["ddpg", "td3", "sac"], default="ddpg")
+    t.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
+    t.add_argument("--style", choices=["fe", "he", "sfe", "she"], default="fe",
+                   help="planning style (chapter 5)")  # fmt: skip
+    t.add_argument("--dynamics", help="training dynamics (as for evaluate)")
+    t.add_argument("--episodes", type=int, default=1000)
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--eval-every", type=int, help="episodes between evaluations (default 50)")
+    t.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 50)")
+    t.add_argument("--final-eval-episodes", type=int, help="of the best model (default 1000)")
+    t.add_argument("--agent", help='agent config overrides as JSON, e.g. \'{"hidden": [256, 128]}\'')
+    t.add_argument("--device", default="auto", help="auto (GPU if present) | cpu | cuda")
+    t.add_argument("--out", required=True, help="run directory (checkpoints, logs, best.pt)")
+    t.set_defaults(func=cmd_train)
 
     r = sub.add_parser("record", help="write episodes of a policy to a GIF or MP4")
     common(r)
@@ -274,6 +362,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
     r.add_argument("--episodes", type=int, default=1)
     r.add_argument("--scale", type=int, default=1, help="2 halves the picture")
+    r.add_argument("--checkpoint", help="a `tennis2d train --out` directory: its best model")
     r.set_defaults(func=cmd_record)
 
     pl = sub.add_parser("play", help="play a task with the keyboard")
@@ -305,12 +394,14 @@ def build_parser() -> argparse.ArgumentParser:
     dt.set_defaults(func=cmd_dynamics_train)
 
     rp = sub.add_parser("reproduce", help="reproduce a thesis table into a report")
-    rp.add_argument("table", help="table-6.1")
+    rp.add_argument("table", help="table-4.1 | table-4.2 | table-5.1 | table-6.1 | all")
     rp.add_argument("--profile", choices=["quick", "full"], default="quick")
     rp.add_argument("--out", required=True)
     rp.add_argument("--workers", type=int, default=2)
     rp.add_argument("--seed", type=int, default=0, help="seed of the datasets")
     rp.add_argument("--report-only", action="store_true", help="report on finished runs; run none")
+    rp.add_argument("--backend", choices=["local", "ray"], default="local")
+    rp.add_argument("--address", help="Ray cluster address (default: start Ray locally)")
     rp.set_defaults(func=cmd_reproduce)
     return p
 

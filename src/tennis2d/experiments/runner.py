@@ -1,4 +1,4 @@
-"""A resumable runner of independent runs in local worker processes.
+"""A resumable runner of independent runs, in local worker processes or on a Ray cluster.
 
 A run is ``Run(id, config)``; ``execute(run, run_dir) -> dict`` does it and returns its result.
 Each finished run leaves ``run_dir/result.json`` (written atomically), so a runner started again
@@ -6,6 +6,12 @@ Each finished run leaves ``run_dir/result.json`` (written atomically), so a runn
 then reported in the returned failures. Workers are separate processes (one torch thread each)
 that die with the runner, and a run holds a lock on its directory while it runs, so two runners
 started on the same output never train the same run twice at once.
+
+``backend="ray"`` sends each run to a Ray cluster as a one-CPU task (``address`` of the cluster;
+``None`` starts a local Ray instance). The driver writes each ``result.json`` it gets back, so
+finished runs land in the driver's ``out_dir`` even without a shared file system; the workers'
+checkpoints and logs go to the same path on their own machines (use a shared directory, or
+``rsync`` them back, to keep those too).
 """
 
 from __future__ import annotations
@@ -81,6 +87,54 @@ def load_result(out_dir: str | Path, run: Run) -> dict | None:
         return None  # a torn file from an old crash: run it again
 
 
+def _ray_do(execute: Callable[[Run, Path], dict], run: Run, out_dir: str) -> dict:
+    _worker_init()
+    return _do(execute, run, Path(out_dir))
+
+
+def _run_ray(
+    todo: list[Run],
+    execute: Callable[[Run, Path], dict],
+    out_dir: Path,
+    workers: int,
+    address: str | None,
+    retries: int,
+    results: dict[str, dict],
+    failures: dict[str, str],
+    bar: Any,
+) -> None:
+    try:
+        import ray
+    except ImportError:
+        raise RuntimeError(
+            "the ray backend needs Ray: pip install 'tennis2d[ray]' (or ray>=2.9)"
+        ) from None
+    started = not ray.is_initialized()
+    if started:
+        if address:
+            ray.init(address=address, log_to_driver=False)
+        else:
+            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+    try:
+        # max_retries covers a worker that died (killed, lost node); retry_exceptions a run
+        # that raised. Either way a run is tried 1 + retries times.
+        remote = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_do)
+        refs = {remote.remote(execute, run, str(out_dir.resolve())): run for run in todo}
+        while refs:
+            ready, _ = ray.wait(list(refs), num_returns=1)
+            run = refs.pop(ready[0])
+            try:
+                result = ray.get(ready[0])
+                _write_json(_result_path(out_dir, run), result)
+                results[run.id] = result
+            except Exception as e:
+                failures[run.id] = "".join(traceback.format_exception(e))
+            bar.update()
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def run_all(
     runs: Sequence[Run],
     execute: Callable[[Run, Path], dict],
@@ -88,8 +142,16 @@ def run_all(
     workers: int = 2,
     progress: bool = True,
     retries: int = 1,
+    backend: str = "local",
+    address: str | None = None,
 ) -> tuple[dict[str, dict], dict[str, str]]:
-    """Run what is not finished yet; return ``(results by id, failures by id)``."""
+    """Run what is not finished yet; return ``(results by id, failures by id)``.
+
+    ``backend``: ``local`` (``workers`` processes on this machine) or ``ray`` (see the module
+    docstring; ``workers`` is the CPU count of a local Ray instance).
+    """
+    if backend not in ("local", "ray"):
+        raise ValueError(f"unknown backend {backend!r}; known: local, ray")
     out_dir = Path(out_dir)
     ids = [r.id for r in runs]
     if len(set(ids)) != len(ids):
@@ -107,7 +169,10 @@ def run_all(
 
     bar = tqdm(total=len(runs), initial=len(results), desc="runs", unit="run", disable=not progress)
     attempts = dict.fromkeys((r.id for r in todo), 0)
-    if workers <= 1:
+    if backend == "ray":
+        if todo:
+            _run_ray(todo, execute, out_dir, workers, address, retries, results, failures, bar)
+    elif workers <= 1:
         for run in todo:
             while True:
                 try:

@@ -1,0 +1,211 @@
+"""What every off-policy agent shares: acting with exploration, storing, updating, checkpoints.
+
+An agent sees vectors, never tennis: ``act(obs)``, ``observe(obs, action, reward, next_obs,
+terminated)`` (which stores the transition and runs the updates it is due), ``start_episode``
+(which resets and decays the exploration noise) and ``state_dict`` / ``load_state_dict`` (the
+whole training state, tensors and plain values only, so ``torch.load(weights_only=True)`` can
+read it back). Subclasses build their networks and implement ``update(batch)``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from collections.abc import Callable
+from typing import Any, ClassVar
+
+import numpy as np
+import torch
+from torch import nn
+
+from tennis2d.agents.buffer import Batch, ReplayBuffer
+from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
+
+__all__ = ["OffPolicyAgent", "config_from_dict", "resolve_device", "soft_update"]
+
+
+def resolve_device(device: str = "auto") -> torch.device:
+    """``auto``: the GPU when one is present, else the CPU."""
+    if device == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(device)
+
+
+def config_from_dict(cls: type, values: dict[str, Any] | None) -> Any:
+    """Build a config dataclass, refusing keys it does not have (a typo must not pass silently)."""
+    values = dict(values or {})
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(values) - names)
+    if unknown:
+        raise ValueError(f"unknown {cls.__name__} key(s) {unknown}; known: {sorted(names)}")
+    for key in ("hidden",):
+        if key in values:
+            values[key] = tuple(int(h) for h in values[key])
+    return cls(**values)
+
+
+@torch.no_grad()
+def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
+    """``θ' ← (1 − τ)θ' + τθ`` in one fused call over all parameters."""
+    torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
+
+
+def _adam(params: Any, lr: float, device: torch.device) -> torch.optim.Adam:
+    # The fused kernel updates all parameters at once (CPU and CUDA); it is deterministic.
+    return torch.optim.Adam(params, lr=lr, fused=True)
+
+
+class OffPolicyAgent:
+    """Base class; see the module docstring. ``config`` is the subclass's dataclass."""
+
+    config_class: ClassVar[type]
+    algo: ClassVar[str]
+
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        config: Any = None,
+        seed: int = 0,
+        device: str = "auto",
+    ) -> None:
+        if isinstance(config, dict) or config is None:
+            config = config_from_dict(self.config_class, config)
+        self.config = config
+        self.obs_dim, self.act_dim, self.seed = int(obs_dim), int(act_dim), int(seed)
+        self.device = resolve_device(device)
+        # The networks are drawn from the seed without disturbing anyone else's global RNG.
+        with torch.random.fork_rng(devices=[]):
+            torch.manual_seed(seed)
+            self._build()
+        self.rng = np.random.default_rng(seed)
+        self.generator = torch.Generator(self.device).manual_seed(seed + 1)
+        self.buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim, seed + 2, str(self.device))
+        self.noise = self._make_noise()
+        self.steps = 0
+        self.updates = 0
+        self._losses: dict[str, list[float]] = {}
+
+    # -- to implement ---------------------------------------------------------------------
+    def _build(self) -> None:
+        raise NotImplementedError
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        raise NotImplementedError
+
+    def _modules(self) -> dict[str, Any]:
+        """Every module and optimiser whose state is training state."""
+        raise NotImplementedError
+
+    # -- acting ---------------------------------------------------------------------------
+    def _make_noise(self) -> Any:
+        c = self.config
+        if c.noise == "ou":
+            return OrnsteinUhlenbeckNoise(self.act_dim, self.rng, c.noise_theta, c.noise_sigma)
+        if c.noise == "gaussian":
+            return GaussianNoise(self.act_dim, self.rng, c.noise_sigma)
+        if c.noise == "none":
+            return None
+        raise ValueError(f"unknown noise {c.noise!r}; known: ou, gaussian, none")
+
+    @torch.inference_mode()
+    def _policy_action(self, obs: np.ndarray) -> np.ndarray:
+        x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device).unsqueeze(0)
+        return self.actor(x)[0].cpu().numpy()
+
+    def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
+        """An action in [-1, 1]^act_dim: the policy's, plus exploration noise if ``explore``."""
+        action = self._explore_action(obs) if explore else self._policy_action(obs)
+        return np.clip(action, -1.0, 1.0).astype(np.float32)
+
+    def _explore_action(self, obs: np.ndarray) -> np.ndarray:
+        if self.steps < self.config.random_steps:  # warm-up: uniform actions fill the buffer
+            return self.rng.uniform(-1.0, 1.0, self.act_dim)
+        action = self._policy_action(obs)
+        if self.noise is not None:
+            action = action + self.noise()
+        return action
+
+    def policy(self) -> Callable[[np.ndarray], np.ndarray]:
+        """The deterministic policy, as a function of one observation."""
+        return lambda obs: self.act(obs, explore=False)
+
+    def start_episode(self, episode: int, episodes: int) -> None:
+        if self.noise is not None:
+            c = self.config
+            self.noise.scale = linear_decay(episode, episodes, c.noise_start, c.noise_end)
+            self.noise.reset()
+
+    # -- learning -------------------------------------------------------------------------
+    def observe(
+        self,
+        obs: np.ndarray,
+        action: np.ndarray,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+    ) -> None:
+        """Store one transition and run the updates that are due."""
+        self.buffer.add(obs, action, reward, next_obs, terminated)
+        self.steps += 1
+        c = self.config
+        if len(self.buffer) >= max(c.learning_starts, c.batch_size) and self.steps % c.train_freq == 0:
+            for _ in range(c.gradient_steps):
+                losses = self.update(self.buffer.sample(c.batch_size))
+                self.updates += 1
+                for k, v in losses.items():
+                    self._losses.setdefault(k, []).append(v)
+
+    def pop_losses(self) -> dict[str, float]:
+        """Mean of each loss since the last call (for the per-episode log)."""
+        out = {k: float(np.mean(v)) for k, v in self._losses.items() if v}
+        self._losses = {}
+        return out
+
+    # -- state ----------------------------------------------------------------------------
+    def policy_state(self) -> dict[str, Any]:
+        """What it takes to act: the actor's weights and the shapes and config."""
+        return {
+            "algo": self.algo,
+            "obs_dim": self.obs_dim,
+            "act_dim": self.act_dim,
+            "config": json.dumps(dataclasses.asdict(self.config)),
+            "actor": {k: v.detach().cpu() for k, v in self.actor.state_dict().items()},
+        }
+
+    def load_policy_state(self, state: dict[str, Any]) -> None:
+        if (state["obs_dim"], state["act_dim"]) != (self.obs_dim, self.act_dim):
+            raise ValueError(
+                f"policy is for obs {state['obs_dim']} / act {state['act_dim']}, "
+                f"this agent has {self.obs_dim} / {self.act_dim}"
+            )
+        self.actor.load_state_dict(state["actor"])
+
+    def state_dict(self) -> dict[str, Any]:
+        noise_x = getattr(self.noise, "x", None)
+        return {
+            **self.policy_state(),
+            "modules": {k: m.state_dict() for k, m in self._modules().items()},
+            "buffer": self.buffer.state_dict(),
+            "rng": json.dumps(self.rng.bit_generator.state),
+            "generator": self.generator.get_state(),
+            "noise_x": None if noise_x is None else torch.from_numpy(noise_x.copy()),
+            "steps": self.steps,
+            "updates": self.updates,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        if state.get("algo") != self.algo:
+            raise ValueError(f"checkpoint is for {state.get('algo')!r}, not {self.algo!r}")
+        self.load_policy_state(state)
+        modules = self._modules()
+        if set(state["modules"]) != set(modules):
+            raise ValueError(f"checkpoint modules {sorted(state['modules'])} != {sorted(modules)}")
+        for k, m in modules.items():
+            m.load_state_dict(state["modules"][k])
+        self.buffer.load_state_dict(state["buffer"])
+        self.rng.bit_generator.state = json.loads(state["rng"])
+        self.generator.set_state(state["generator"])
+        if state["noise_x"] is not None and self.noise is not None:
+            self.noise.x = state["noise_x"].numpy().astype(np.float64)
+        self.steps, self.updates = int(state["steps"]), int(state["updates"])

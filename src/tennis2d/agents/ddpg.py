@@ -1,0 +1,94 @@
+"""DDPG (Lillicrap et al., 2016) with the thesis's settings as defaults (thesis §4.2.2).
+
+One update, top to bottom:
+
+1. critic: ``y = r + γ(1 − done) Q'(s', μ'(s'))``; minimise ``(Q(s, a) − y)²``;
+2. actor: maximise ``Q(s, μ(s))`` (the critic's weights are frozen for this backward pass, so
+   no gradient is computed for them: it would be thrown away);
+3. targets: ``θ' ← (1 − τ)θ' + τθ`` for actor and critic.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+import torch.nn.functional as F
+
+from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
+from tennis2d.agents.buffer import Batch
+from tennis2d.agents.networks import DeterministicActor, QNetwork
+
+__all__ = ["DDPG", "DDPGConfig"]
+
+
+@dataclass
+class DDPGConfig:
+    """Hyperparameters; the defaults are the thesis's (single-agent tasks)."""
+
+    hidden: tuple[int, ...] = (512, 256, 128)
+    gamma: float = 1.0  # episodes are short and end on landing: no discount
+    tau: float = 0.01  # 0.001 in the rally
+    buffer_size: int = 10_000
+    actor_lr: float = 1e-4
+    critic_lr: float = 1e-4
+    batch_size: int = 128
+    learning_starts: int = 128  # transitions stored before the first update
+    random_steps: int = 1000  # first steps taken with uniform random actions (thesis: silent)
+    train_freq: int = 1  # environment steps between updates
+    gradient_steps: int = 1  # updates each time
+    noise: str = "ou"  # ou | gaussian | none
+    noise_sigma: float = 0.5  # the thesis does not give it; 0.2 found no reward in 200 episodes
+    noise_theta: float = 0.15
+    noise_start: float = 1.0  # noise scale at the first episode ...
+    noise_end: float = 0.1  # ... falling linearly to this at the last
+
+
+def freeze(module: torch.nn.Module, frozen: bool) -> None:
+    for p in module.parameters():
+        p.requires_grad_(not frozen)
+
+
+class DDPG(OffPolicyAgent):
+    config_class = DDPGConfig
+    algo = "ddpg"
+
+    def _build(self) -> None:
+        c, dev = self.config, self.device
+        self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_opt = _adam(self.actor.parameters(), c.actor_lr, dev)
+        self.critic_opt = _adam(self.critic.parameters(), c.critic_lr, dev)
+
+    def _modules(self) -> dict[str, Any]:
+        return {
+            "actor": self.actor, "critic": self.critic,
+            "actor_target": self.actor_target, "critic_target": self.critic_target,
+            "actor_opt": self.actor_opt, "critic_opt": self.critic_opt,
+        }  # fmt: skip
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        c = self.config
+        obs, actions, rewards, next_obs, dones = batch
+        with torch.no_grad():
+            next_q = self.critic_target(next_obs, self.actor_target(next_obs))
+            target = rewards + c.gamma * (1.0 - dones) * next_q
+        critic_loss = F.mse_loss(self.critic(obs, actions), target)
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        freeze(self.critic, True)
+        actor_loss = -self.critic(obs, self.actor(obs)).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_opt.step()
+        freeze(self.critic, False)
+
+        soft_update(self.actor_target, self.actor, c.tau)
+        soft_update(self.critic_target, self.critic, c.tau)
+        return {"critic_loss": critic_loss.item(), "actor_loss": actor_loss.item()}

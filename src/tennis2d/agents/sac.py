@@ -1,0 +1,137 @@
+"""SAC (Haarnoja et al., 2018) with twin critics and an automatically tuned entropy temperature.
+
+The thesis proposes SAC for the rally's overfitting (§7.4.1). Same interface as DDPG; the shared
+defaults are the thesis's, exploration comes from the stochastic policy itself (no added noise).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
+from tennis2d.agents.buffer import Batch
+from tennis2d.agents.ddpg import freeze
+from tennis2d.agents.networks import GaussianActor, QNetwork
+
+__all__ = ["SAC", "SACConfig"]
+
+
+@dataclass
+class SACConfig:
+    hidden: tuple[int, ...] = (512, 256, 128)
+    gamma: float = 1.0
+    tau: float = 0.01
+    buffer_size: int = 10_000
+    actor_lr: float = 1e-4
+    critic_lr: float = 1e-4
+    alpha_lr: float = 1e-4
+    batch_size: int = 128
+    learning_starts: int = 128
+    random_steps: int = 1000
+    train_freq: int = 1
+    gradient_steps: int = 1
+    init_alpha: float = 0.1  # entropy temperature at the start
+    target_entropy: float | None = None  # None: −act_dim
+    noise: str = "none"  # the policy explores by itself
+    noise_sigma: float = 0.0
+    noise_theta: float = 0.0
+    noise_start: float = 1.0
+    noise_end: float = 1.0
+
+
+class SAC(OffPolicyAgent):
+    config_class = SACConfig
+    algo = "sac"
+
+    def _build(self) -> None:
+        c, dev = self.config, self.device
+        self.actor = GaussianActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic1 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic2 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic1_target = copy.deepcopy(self.critic1).requires_grad_(False)
+        self.critic2_target = copy.deepcopy(self.critic2).requires_grad_(False)
+        self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(c.init_alpha)), device=dev))
+        self.target_entropy = (
+            -float(self.act_dim) if c.target_entropy is None else float(c.target_entropy)
+        )
+        self.actor_opt = _adam(self.actor.parameters(), c.actor_lr, dev)
+        critic_params = [*self.critic1.parameters(), *self.critic2.parameters()]
+        self.critic_opt = _adam(critic_params, c.critic_lr, dev)
+        self.alpha_opt = _adam([self.log_alpha], c.alpha_lr, dev)
+
+    def _modules(self) -> dict[str, Any]:
+        return {
+            "actor": self.actor, "critic1": self.critic1, "critic2": self.critic2,
+            "critic1_target": self.critic1_target, "critic2_target": self.critic2_target,
+            "log_alpha": _ParamHolder(self.log_alpha),
+            "actor_opt": self.actor_opt, "critic_opt": self.critic_opt,
+            "alpha_opt": self.alpha_opt,
+        }  # fmt: skip
+
+    @torch.inference_mode()
+    def _explore_action(self, obs: np.ndarray) -> np.ndarray:
+        if self.steps < self.config.random_steps:
+            return self.rng.uniform(-1.0, 1.0, self.act_dim)
+        x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device).unsqueeze(0)
+        return self.actor.sample(x, self.generator)[0][0].cpu().numpy()
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        c = self.config
+        obs, actions, rewards, next_obs, dones = batch
+        alpha = self.log_alpha.detach().exp()
+        with torch.no_grad():
+            next_a, next_logp = self.actor.sample(next_obs, self.generator)
+            next_q = torch.minimum(
+                self.critic1_target(next_obs, next_a), self.critic2_target(next_obs, next_a)
+            )
+            target = rewards + c.gamma * (1.0 - dones) * (next_q - alpha * next_logp)
+        critic_loss = F.mse_loss(self.critic1(obs, actions), target) + F.mse_loss(
+            self.critic2(obs, actions), target
+        )
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+
+        freeze(self.critic1, True)
+        freeze(self.critic2, True)
+        new_a, logp = self.actor.sample(obs, self.generator)
+        q = torch.minimum(self.critic1(obs, new_a), self.critic2(obs, new_a))
+        actor_loss = (alpha * logp - q).mean()
+        self.actor_opt.zero_grad(set_to_none=True)
+        actor_loss.backward()
+        self.actor_opt.step()
+        freeze(self.critic1, False)
+        freeze(self.critic2, False)
+
+        alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
+        self.alpha_opt.zero_grad(set_to_none=True)
+        alpha_loss.backward()
+        self.alpha_opt.step()
+
+        soft_update(self.critic1_target, self.critic1, c.tau)
+        soft_update(self.critic2_target, self.critic2, c.tau)
+        return {
+            "critic_loss": critic_loss.item(),
+            "actor_loss": actor_loss.item(),
+            "alpha": float(alpha),
+        }
+
+
+class _ParamHolder:
+    """A lone parameter with the state_dict interface of a module."""
+
+    def __init__(self, p: torch.nn.Parameter) -> None:
+        self.p = p
+
+    def state_dict(self) -> dict[str, torch.Tensor]:
+        return {"value": self.p.detach().clone()}
+
+    def load_state_dict(self, state: dict[str, torch.Tensor]) -> None:
+        with torch.no_grad():
+            self.p.copy_(state["value"])

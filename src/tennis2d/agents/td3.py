@@ -1,0 +1,87 @@
+"""TD3 (Fujimoto et al., 2018): DDPG with twin critics, delayed actor updates and target smoothing.
+
+The same interface and defaults as :class:`~tennis2d.agents.ddpg.DDPG`, plus ``policy_delay``,
+``target_noise`` and ``target_noise_clip``; exploration is Gaussian by default.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import torch
+import torch.nn.functional as F
+
+from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
+from tennis2d.agents.buffer import Batch
+from tennis2d.agents.ddpg import DDPGConfig, freeze
+from tennis2d.agents.networks import DeterministicActor, QNetwork
+
+__all__ = ["TD3", "TD3Config"]
+
+
+@dataclass
+class TD3Config(DDPGConfig):
+    noise: str = "gaussian"
+    noise_sigma: float = 0.3
+    policy_delay: int = 2  # critic updates per actor (and target) update
+    target_noise: float = 0.2  # std of the smoothing noise on the target action
+    target_noise_clip: float = 0.5
+
+
+class TD3(OffPolicyAgent):
+    config_class = TD3Config
+    algo = "td3"
+
+    def _build(self) -> None:
+        c, dev = self.config, self.device
+        self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic1 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic2 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic1_target = copy.deepcopy(self.critic1).requires_grad_(False)
+        self.critic2_target = copy.deepcopy(self.critic2).requires_grad_(False)
+        self.actor_opt = _adam(self.actor.parameters(), c.actor_lr, dev)
+        critic_params = [*self.critic1.parameters(), *self.critic2.parameters()]
+        self.critic_opt = _adam(critic_params, c.critic_lr, dev)
+
+    def _modules(self) -> dict[str, Any]:
+        return {
+            "actor": self.actor, "critic1": self.critic1, "critic2": self.critic2,
+            "actor_target": self.actor_target, "critic1_target": self.critic1_target,
+            "critic2_target": self.critic2_target,
+            "actor_opt": self.actor_opt, "critic_opt": self.critic_opt,
+        }  # fmt: skip
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        c = self.config
+        obs, actions, rewards, next_obs, dones = batch
+        with torch.no_grad():
+            noise = torch.randn(actions.shape, generator=self.generator, device=actions.device)
+            noise = (noise * c.target_noise).clamp(-c.target_noise_clip, c.target_noise_clip)
+            next_a = (self.actor_target(next_obs) + noise).clamp(-1.0, 1.0)
+            next_q = torch.minimum(
+                self.critic1_target(next_obs, next_a), self.critic2_target(next_obs, next_a)
+            )
+            target = rewards + c.gamma * (1.0 - dones) * next_q
+        critic_loss = F.mse_loss(self.critic1(obs, actions), target) + F.mse_loss(
+            self.critic2(obs, actions), target
+        )
+        self.critic_opt.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_opt.step()
+        losses = {"critic_loss": critic_loss.item()}
+
+        if (self.updates + 1) % c.policy_delay == 0:
+            freeze(self.critic1, True)
+            actor_loss = -self.critic1(obs, self.actor(obs)).mean()
+            self.actor_opt.zero_grad(set_to_none=True)
+            actor_loss.backward()
+            self.actor_opt.step()
+            freeze(self.critic1, False)
+            soft_update(self.actor_target, self.actor, c.tau)
+            soft_update(self.critic1_target, self.critic1, c.tau)
+            soft_update(self.critic2_target, self.critic2, c.tau)
+            losses["actor_loss"] = actor_loss.item()
+        return losses

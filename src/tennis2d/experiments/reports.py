@@ -1,0 +1,254 @@
+"""Reports of the RL tables: Markdown in the thesis's format beside its numbers, and PNG figures.
+
+Cells are mean (std) over seeds of each run's final evaluation; Max / Min Hits (rally) are the
+extremes over all episodes and seeds, as in the thesis. Figures: learning curves (the periodic
+evaluations, mean ± std over seeds; thesis Figs. 5.1-5.2, 7.2-7.4), ball-flight distributions
+(mean ± std of x and y per step; Figs. 4.7-4.10, 7.7-7.10) and hit scatters (speed and angle
+of the ball after the hit against its distance to the target; Figs. 5.3-5.4).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["write_rl_report"]
+
+
+def _fmt(values: list[float], digits: int = 1) -> str:
+    if not values:
+        return "–"
+    mean = float(np.mean(values))
+    if len(values) == 1:
+        return f"{mean:.{digits}f}"
+    return f"{mean:.{digits}f} ({float(np.std(values)):.{digits}f})"
+
+
+def _digits(metric: str) -> int:
+    return 2 if metric in ("AR", "average_hits") else 1
+
+
+def _cell(metric: str, runs: list[dict], evaluation: str) -> str:
+    evals = [r["evaluations"][evaluation] for r in runs if evaluation in r.get("evaluations", {})]
+    if not evals:
+        return "–"
+    if metric == "max_hits":
+        return str(max(e["max_hits"] for e in evals))
+    if metric == "min_hits":
+        return str(min(e["min_hits"] for e in evals))
+    return _fmt([float(e[metric]) for e in evals], _digits(metric))
+
+
+def _thesis_cell(metric: str, value: Any) -> str:
+    if value is None:
+        return "–"
+    mean, std = value
+    if std is None:
+        return f"{mean:g}"
+    d = _digits(metric)
+    return f"{mean:.{d}f} ({std:.{d}f})"
+
+
+METRIC_NAMES = {
+    "HR": "HR", "NPR": "NPR", "SR": "SR", "AR": "AR", "average_hits": "Average Hits",
+    "max_hits": "Max Hits", "min_hits": "Min Hits",
+}  # fmt: skip
+EVAL_NAMES = {"in": "in-distribution", "out": "out-of-distribution"}
+
+
+def _learning_curves(spec: dict, group: str, by_row: dict[str, list[dict]], out_dir: Path, path: Path) -> bool:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    drawn = False
+    for row, runs in by_row.items():
+        curves = []
+        for r in runs:
+            f = out_dir / "runs" / r["id"] / "evals.csv"
+            if f.exists():
+                with open(f) as fh:
+                    rows = list(csv.DictReader(fh))
+                curves.append({int(x["episode"]): float(x["score"]) for x in rows})
+        if not curves:
+            continue
+        episodes = sorted(set.intersection(*(set(c) for c in curves)))
+        if not episodes:
+            continue
+        values = np.array([[c[e] for e in episodes] for c in curves])
+        mean, std = values.mean(0), values.std(0)
+        ax.plot(episodes, mean, label=f"{spec['labels'].get(row, row)} (n={len(curves)})")
+        ax.fill_between(episodes, mean - std, mean + std, alpha=0.2)
+        drawn = True
+    if not drawn:
+        plt.close(fig)
+        return False
+    score = "average hits" if spec["protocol"] == "rally" else "average return"
+    ax.set_xlabel("training episode")
+    ax.set_ylabel(f"evaluation {score}")
+    ax.set_title(f"{spec['labels'].get(group, group)}: learning curves (mean ± std over seeds)")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def _flights(label: str, runs_by_eval: dict[str, list[dict]], path: Path) -> bool:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    drawn = False
+    for evaluation, runs in runs_by_eval.items():
+        for r in runs[:1]:  # one seed's evaluation episodes: the distribution is the task's
+            fl = r["evaluations"].get(evaluation, {}).get("flights")
+            if not fl:
+                continue
+            tr = fl["trajectory"]
+            t = np.arange(len(tr["n"])) / 15.0
+            for ax, c in zip(axes, "xy", strict=True):
+                m, s = np.array(tr[f"{c}_mean"]), np.array(tr[f"{c}_std"])
+                ax.plot(t, m, label=EVAL_NAMES.get(evaluation, evaluation))
+                ax.fill_between(t, m - s, m + s, alpha=0.25)
+                ax.set_xlabel("time (s)")
+                ax.set_ylabel(f"ball {c} (px)")
+            drawn = True
+    if not drawn:
+        plt.close(fig)
+        return False
+    axes[0].legend(fontsize=8)
+    fig.suptitle(f"{label}: ball position per step, mean ± std over evaluation episodes")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def _hits(label: str, runs: list[dict], evaluation: str, path: Path) -> bool:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = []
+    for r in runs:
+        fl = r["evaluations"].get(evaluation, {}).get("flights")
+        if fl:
+            rows += fl["hits"]["rows"]
+    if not rows:
+        return False
+    a = np.array(rows, dtype=float)
+    ok = a[:, 3] > 0
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.4))
+    for ax, col, name in ((axes[0], 0, "ball speed after the hit (px/s)"),
+                          (axes[1], 1, "ball angle after the hit (deg)")):  # fmt: skip
+        ax.scatter(a[~ok, 2], a[~ok, col], s=4, c="tab:red", alpha=0.5, label="miss")
+        ax.scatter(a[ok, 2], a[ok, col], s=4, c="tab:green", alpha=0.5, label="success")
+        ax.set_xlabel("distance ball – target at the hit (px)")
+        ax.set_ylabel(name)
+    axes[0].legend(fontsize=8, markerscale=3)
+    fig.suptitle(f"{label}: hits of the evaluation episodes, all seeds")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return True
+
+
+def write_rl_report(
+    spec: dict[str, Any],
+    out_dir: Path,
+    profile_name: str,
+    profile: dict[str, Any],
+    runs: list[Any],
+    results: dict[str, dict],
+    failures: dict[str, str],
+    command: str,
+) -> Path:
+    """Write ``report.md`` and ``results.json`` of an RL table into ``out_dir``."""
+    out_dir = Path(out_dir)
+    labels = spec["labels"]
+    lines = [
+        f"# {spec['title']}",
+        "",
+        f"Profile `{profile_name}`: {profile['seeds']} seeds × {profile['episodes']} training "
+        f"episodes, best model (by {profile['eval_episodes']}-episode evaluations every "
+        f"{profile['eval_every']} episodes) evaluated on {profile['final_eval_episodes']} "
+        f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
+        "",
+        "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*.",
+    ]
+    for group in spec["groups"]:
+        for evaluation in spec["evaluations"]:
+            title = labels.get(group, group)
+            if len(spec["evaluations"]) > 1:
+                title += f", {EVAL_NAMES.get(evaluation, evaluation)}"
+            lines += ["", f"## {title}", ""]
+            lines.append("| method | " + " | ".join(METRIC_NAMES[m] for m in spec["metrics"]) + " |")
+            lines.append("|---|" + "---|" * len(spec["metrics"]))
+            for row in spec["rows"]:
+                mine = [r for r in results.values() if r["group"] == group and r["row"] == row]
+                name = labels.get(row, row)
+                if mine:
+                    cells = [_cell(m, mine, evaluation) for m in spec["metrics"]]
+                    lines.append(f"| {name} (ours, n={len(mine)}) | " + " | ".join(cells) + " |")
+                thesis = spec.get("thesis", {}).get(group, {}).get(row)
+                if isinstance(thesis, dict) and evaluation in thesis:
+                    thesis = thesis[evaluation]
+                if thesis:
+                    cells = [_thesis_cell(m, thesis.get(m)) for m in spec["metrics"]]
+                    lines.append(f"| {name} (thesis) | " + " | ".join(cells) + " |")
+    # Beyond the thesis's columns: what ended the episodes of the first evaluation.
+    figures = spec.get("figures", {})
+    fig_lines = []
+    for group in spec["groups"]:
+        by_row = {
+            row: [r for r in results.values() if r["group"] == group and r["row"] == row]
+            for row in spec["rows"]
+        }
+        if figures.get("learning_curves"):
+            name = f"learning-{group}.png"
+            if _learning_curves(spec, group, by_row, out_dir, out_dir / name):
+                fig_lines.append(f"![learning curves, {labels.get(group, group)}]({name})")
+        if group in figures.get("flights", []):
+            for row, rs in by_row.items():
+                if rs:
+                    name = f"flights-{group}-{row}.png"
+                    if _flights(f"{labels.get(group, group)}, {labels.get(row, row)}",
+                                {e: rs for e in spec["evaluations"]}, out_dir / name):  # fmt: skip
+                        fig_lines.append(f"![ball flights, {group}, {row}]({name})")
+                    break  # the incoming flights are the task's: one row shows them
+        hit_row = figures.get("hits", {}).get(group)
+        if hit_row and by_row.get(hit_row):
+            name = f"hits-{group}-{hit_row}.png"
+            label = f"{labels.get(group, group)}, {labels.get(hit_row, hit_row)}"
+            if _hits(label, by_row[hit_row], spec["evaluations"][0], out_dir / name):
+                fig_lines.append(f"![hits, {group}]({name})")
+    if fig_lines:
+        lines += ["", "## Figures", "", *fig_lines]
+    if failures:
+        lines += ["", "## Runs not in this report", ""]
+        lines += [f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())]
+    path = out_dir / "report.md"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    path.write_text("\n".join(lines) + "\n")
+    slim = []
+    for r in sorted(results.values(), key=lambda r: r["id"]):
+        evals = {
+            k: {m: v for m, v in e.items() if m != "flights"} for k, e in r["evaluations"].items()
+        }
+        slim.append({"id": r["id"], "group": r["group"], "row": r["row"], "seed": r["seed"],
+                     "train": r["train"], "evaluations": evals})  # fmt: skip
+    (out_dir / "results.json").write_text(
+        json.dumps({"table": spec["name"], "profile": profile_name, **profile, "runs": slim},
+                   indent=2, sort_keys=True) + "\n"  # fmt: skip
+    )
+    return path

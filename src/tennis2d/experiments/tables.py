@@ -1,0 +1,101 @@
+"""Reproducing an RL table: its spec and profile give the runs, the runner runs them, a report.
+
+``reproduce("table-4.1", out_dir, "quick")`` runs what is missing and writes
+``out_dir/report.md``; started again it skips finished runs, so a ``full`` sweep can be
+continued across days and machines (``backend="ray"``).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from tennis2d.experiments import rl
+from tennis2d.experiments.reports import write_rl_report
+from tennis2d.experiments.runner import Run, load_result, run_all
+from tennis2d.experiments.specs import RL_PROFILES, SPECS
+
+__all__ = ["execute", "plan_runs", "reproduce", "reproduce_all"]
+
+
+def profile_of(spec: dict[str, Any], profile_name: str) -> dict[str, Any]:
+    profiles = spec.get("profiles") or RL_PROFILES
+    if profile_name not in profiles:
+        raise ValueError(f"unknown profile {profile_name!r}; known: {sorted(profiles)}")
+    p = profiles[profile_name]
+    return dict(p[spec["protocol"]]) if "protocol" in spec else dict(p)
+
+
+def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
+    """Seed-major, so a sweep stopped part-way has every cell at the same seeds."""
+    runs = []
+    settings = {k: v for k, v in profile.items() if k != "seeds"}
+    for seed in range(profile["seeds"]):
+        for group, g in spec["groups"].items():
+            for row, r in spec["rows"].items():
+                config = {**spec["fixed"], **g, **r, **settings, "seed": seed}
+                if "evaluation_dynamics" in spec:
+                    config["evaluations"] = dict(spec["evaluation_dynamics"])
+                rl.resolve(config)  # a bad spec fails here, before anything runs
+                runs.append(Run(f"{group}-{row}-seed{seed}", config))
+    return runs
+
+
+def execute(run: Run, run_dir: Path) -> dict[str, Any]:
+    """The runner's execute: one training run and its evaluations, tagged for the report."""
+    group, row, _ = run.id.rsplit("-", 2)
+    return {"group": group, "row": row, "seed": run.config["seed"], **rl.execute(run, run_dir)}
+
+
+def reproduce(
+    name: str,
+    out_dir: str | Path,
+    profile_name: str = "quick",
+    workers: int = 2,
+    progress: bool = True,
+    command: str = "",
+    report_only: bool = False,
+    backend: str = "local",
+    address: str | None = None,
+) -> Path:
+    """Run what is missing of table ``name`` and write its report (``report_only``: run nothing)."""
+    if name not in SPECS or SPECS[name]["kind"] != "rl":
+        rl_tables = sorted(k for k, s in SPECS.items() if s["kind"] == "rl")
+        raise ValueError(f"unknown RL table {name!r}; known: {rl_tables}")
+    spec = SPECS[name]
+    profile = profile_of(spec, profile_name)
+    runs = plan_runs(spec, profile)
+    out_dir = Path(out_dir)
+    if report_only:
+        results, failures = {}, {}
+        for run in runs:
+            done = load_result(out_dir, run)
+            if done is not None and done.get("config") == run.config:
+                results[run.id] = done
+            else:
+                failures[run.id] = "not finished yet"
+        if not results:
+            raise ValueError(f"no finished runs of {name} ({profile_name}) in {out_dir}")
+    else:
+        results, failures = run_all(
+            runs, execute, out_dir, workers, progress, backend=backend, address=address
+        )
+    return write_rl_report(spec, out_dir, profile_name, profile, runs, results, failures, command)
+
+
+def reproduce_all(
+    out_root: str | Path, profile_name: str = "quick", **kwargs: Any
+) -> list[Path]:
+    """Every table, each into ``out_root/<table>`` (Table 6.1 through its own pipeline)."""
+    from tennis2d.experiments.dynamics import reproduce_table_6_1
+
+    out_root = Path(out_root)
+    paths = []
+    for name, spec in SPECS.items():
+        out = out_root / name
+        if spec["kind"] == "rl":
+            paths.append(reproduce(name, out, profile_name, **kwargs))
+        else:
+            keep = {k: v for k, v in kwargs.items() if k in ("workers", "progress", "command", "report_only")}
+            paths.append(reproduce_table_6_1(out, profile_name, **keep))
+    return paths

@@ -1,0 +1,162 @@
+"""Environment wrappers: stacked observations and the thesis's planning styles (chapter 5).
+
+* :class:`FrameStack` (Gymnasium) and :class:`RallyFrameStack` (PettingZoo parallel) give the
+  agent ``[s_t, s_{t-1}, s_{t-2}, s_{t-3}]`` flattened, newest first (thesis §4.2.2); at reset
+  the missing history is the first observation repeated.
+* :class:`PlanningStyle` turns a single-agent task into one of the four styles:
+
+  ====== ===================== ==================================================================
+  style  name                  what the agent does
+  ====== ===================== ==================================================================
+  fe     full-episode          acts at every step (the plain environment)
+  he     half-episode          acts at every step once the ball has crossed the net towards it;
+                               until then the racket is sent the rest action (0, 0)
+  sfe    single-step, full     one action from the first observation, repeated to the end: the
+                               episode is a bandit, one step long for the agent
+  she    single-step, half     the same, from the first observation after the net crossing
+  ====== ===================== ==================================================================
+
+  Rewards earned during steps the agent does not see are added to its next reward, so a
+  style never loses return; an episode that ends before the agent's first step (a serve that
+  never crosses the net) ends on that first step with its outcome in ``info``.
+
+Apply :class:`PlanningStyle` first and :class:`FrameStack` around it (``make_training_env``
+does), so the stack holds only what the agent observed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from pettingzoo.utils import BaseParallelWrapper
+
+__all__ = ["STYLES", "FrameStack", "PlanningStyle", "RallyFrameStack", "stack_space"]
+
+STYLES = {
+    "fe": "Full-Episode",
+    "he": "Half-Episode",
+    "sfe": "Single-Step Full-Episode",
+    "she": "Single-Step Half-Episode",
+}
+REST_ACTION = np.zeros(2, dtype=np.float32)
+
+
+def stack_space(space: spaces.Box, n: int) -> spaces.Box:
+    """The Box of ``n`` flattened copies of ``space``."""
+    if n < 1:
+        raise ValueError(f"frame stack size must be >= 1, got {n}")
+    low = np.tile(space.low.ravel(), n)
+    high = np.tile(space.high.ravel(), n)
+    return spaces.Box(low, high, dtype=space.dtype)
+
+
+class _Stack:
+    """The last ``n`` observations, newest first, as one flat array."""
+
+    def __init__(self, n: int, dim: int) -> None:
+        self.frames = np.zeros((n, dim), dtype=np.float32)
+
+    def reset(self, obs: np.ndarray) -> np.ndarray:
+        self.frames[:] = obs
+        return self.frames.ravel().copy()
+
+    def push(self, obs: np.ndarray) -> np.ndarray:
+        self.frames[1:] = self.frames[:-1]
+        self.frames[0] = obs
+        return self.frames.ravel().copy()
+
+
+class FrameStack(gym.Wrapper):
+    """Observations ``[s_t, …, s_{t−n+1}]`` flattened, newest first."""
+
+    def __init__(self, env: gym.Env, n: int = 4) -> None:
+        super().__init__(env)
+        self.n = int(n)
+        self.observation_space = stack_space(env.observation_space, self.n)
+        self._stack = _Stack(self.n, int(np.prod(env.observation_space.shape)))
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        return self._stack.reset(obs), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        return self._stack.push(obs), reward, terminated, truncated, info
+
+
+class RallyFrameStack(BaseParallelWrapper):
+    """:class:`FrameStack` for every agent of a PettingZoo parallel environment."""
+
+    def __init__(self, env: Any, n: int = 4) -> None:
+        super().__init__(env)
+        self.n = int(n)
+        self._spaces = {a: stack_space(env.observation_space(a), self.n) for a in env.possible_agents}
+        self._stacks = {
+            a: _Stack(self.n, int(np.prod(env.observation_space(a).shape)))
+            for a in env.possible_agents
+        }
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        observations, infos = self.env.reset(seed=seed, options=options)
+        return {a: self._stacks[a].reset(o) for a, o in observations.items()}, infos
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        observations, rewards, terms, truncs, infos = self.env.step(actions)
+        stacked = {a: self._stacks[a].push(o) for a, o in observations.items()}
+        return stacked, rewards, terms, truncs, infos
+
+
+class PlanningStyle(gym.Wrapper):
+    """One of the thesis's planning styles (see the module docstring) for a single-agent task."""
+
+    def __init__(self, env: gym.Env, style: str = "fe") -> None:
+        if style not in STYLES:
+            raise ValueError(f"unknown planning style {style!r}; known: {sorted(STYLES)}")
+        super().__init__(env)
+        self.style = style
+        self.half = style in ("he", "she")
+        self.single_step = style in ("sfe", "she")
+        self._pending: tuple[float, bool, bool, dict[str, Any]] | None = None
+        self._carry = 0.0
+        self._obs: np.ndarray | None = None
+
+    def _ball_on_agent_side(self) -> bool:
+        base = self.env.unwrapped
+        return base.physics._ball_values()[0] < base.court.net_x
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._pending, self._carry = None, 0.0
+        if self.half:
+            # Idle until the ball is over the net on the agent's side (already there in Serve).
+            while not self._ball_on_agent_side():
+                obs, reward, terminated, truncated, info = self.env.step(REST_ACTION)
+                self._carry += float(reward)
+                if terminated or truncated:
+                    self._pending = (self._carry, terminated, truncated, info)
+                    break
+        self._obs = obs
+        return obs, info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._pending is not None:  # the episode ended before the agent could act
+            reward, terminated, truncated, info = self._pending
+            self._pending = None
+            return self._obs, reward, terminated, truncated, info
+        total, self._carry = self._carry, 0.0
+        while True:
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            total += float(reward)
+            if not self.single_step or terminated or truncated:
+                break
+        if self.single_step:
+            # A bandit: the agent's only step ends its episode, whichever way the flight ended.
+            terminated, truncated = True, False
+        self._obs = obs
+        return obs, total, terminated, truncated, info
