@@ -71,9 +71,14 @@ def run(algo: str, steps: int, seed: int, eval_episodes: int) -> dict:
             done = terminated or truncated
         returns.append(total)
     return {
-        "algo": algo, "steps": steps, "seed": seed, "mean_return": float(np.mean(returns)),
-        "std_return": float(np.std(returns)), "published": PUBLISHED[algo], "train_seconds": train_s,
-    }  # fmt: skip
+        "algo": algo,
+        "steps": steps,
+        "seed": seed,
+        "mean_return": float(np.mean(returns)),
+        "std_return": float(np.std(returns)),
+        "published": PUBLISHED[algo],
+        "train_seconds": train_s,
+    }
 
 
 def main() -> None:

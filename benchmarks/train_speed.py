@@ -29,8 +29,10 @@ import torch
 
 def _fill(add, n: int, obs_dim: int, rng: np.random.Generator) -> None:
     for _ in range(n):
-        add(rng.standard_normal(obs_dim).astype(np.float32), rng.uniform(-1, 1, 2).astype(np.float32),
-            float(rng.random()), rng.standard_normal(obs_dim).astype(np.float32), bool(rng.random() < 0.05))  # fmt: skip
+        obs = rng.standard_normal(obs_dim).astype(np.float32)
+        action = rng.uniform(-1, 1, 2).astype(np.float32)
+        next_obs = rng.standard_normal(obs_dim).astype(np.float32)
+        add(obs, action, float(rng.random()), next_obs, bool(rng.random() < 0.05))
 
 
 class _Box40(gym.Env):
@@ -39,10 +41,10 @@ class _Box40(gym.Env):
     observation_space = gym.spaces.Box(-5, 5, (40,), np.float32)
     action_space = gym.spaces.Box(-1, 1, (2,), np.float32)
 
-    def reset(self, *, seed=None, options=None):  # noqa: ANN001, ANN201
+    def reset(self, *, seed=None, options=None):
         return np.zeros(40, np.float32), {}
 
-    def step(self, action):  # noqa: ANN001, ANN201
+    def step(self, action):
         return np.zeros(40, np.float32), 0.0, False, False, {}
 
 
@@ -53,13 +55,24 @@ def update_times(rounds: int, updates: int, device: str) -> tuple[list[float], l
     from tennis2d.agents import DDPG
 
     ours = DDPG(40, 2, {"batch_size": 128}, seed=0, device=device)
-    sb3 = SB3DDPG("MlpPolicy", _Box40(), policy_kwargs={"net_arch": [512, 256, 128]},
-                  batch_size=128, buffer_size=10_000, learning_starts=0, device=device, seed=0)  # fmt: skip
+    sb3 = SB3DDPG(
+        "MlpPolicy",
+        _Box40(),
+        policy_kwargs={"net_arch": [512, 256, 128]},
+        batch_size=128,
+        buffer_size=10_000,
+        learning_starts=0,
+        device=device,
+        seed=0,
+    )
     sb3.set_logger(configure(None, []))
     rng = np.random.default_rng(0)
     _fill(ours.buffer.add, 2000, 40, rng)
-    _fill(lambda o, a, r, n, d: sb3.replay_buffer.add(o[None], n[None], a[None], np.array([r]),
-                                                       np.array([d]), [{}]), 2000, 40, rng)  # fmt: skip
+
+    def sb3_add(o, a, r, n, d):
+        sb3.replay_buffer.add(o[None], n[None], a[None], np.array([r]), np.array([d]), [{}])
+
+    _fill(sb3_add, 2000, 40, rng)
 
     def time_ours() -> float:
         t = time.perf_counter()
@@ -88,8 +101,16 @@ def _throughput(workers: int, runs: int, episodes: int) -> float:
     out = Path(tempfile.mkdtemp(prefix="tennis2d-bench-"))
     try:
         plan = [
-            Run(f"serve-rbf-seed{s}", {"task": "serve", "episodes": episodes, "seed": s,
-                                       "eval_every": 0, "final_eval_episodes": 1})  # fmt: skip
+            Run(
+                f"serve-rbf-seed{s}",
+                {
+                    "task": "serve",
+                    "episodes": episodes,
+                    "seed": s,
+                    "eval_every": 0,
+                    "final_eval_episodes": 1,
+                },
+            )
             for s in range(runs)
         ]
         t = time.perf_counter()

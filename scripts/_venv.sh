@@ -28,7 +28,8 @@ if [ ! -f "$STAMP" ]; then
     if grep -q '"torch' "$ROOT/pyproject.toml"; then
         "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "$TORCH_PIN"
     fi
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[dev]"
+    # The pin again, so no dependency resolution can swap the torch build.
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[dev]" "$TORCH_PIN"
     rm -f "$VENV"/.installed-*
     touch "$STAMP"
 fi

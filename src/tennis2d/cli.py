@@ -101,7 +101,9 @@ def _task(name: str) -> str:
     return name
 
 
-def _checkpoint_env_policy(args: argparse.Namespace, render_mode: str | None) -> tuple[Any, Any, str]:
+def _checkpoint_env_policy(
+    args: argparse.Namespace, render_mode: str | None
+) -> tuple[Any, Any, str]:
     """The environment a trained agent was trained in (its dynamics replaceable) and its policy."""
     from tennis2d.experiments import rl
 
@@ -259,7 +261,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         "task": args.task, "algo": args.algo, "style": args.style, "episodes": args.episodes,
         "seed": args.seed,
     }  # fmt: skip
-    for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes"):
+    for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes",
+                "checkpoint_every"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
     if args.agent:
@@ -351,7 +354,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--eval-every", type=int, help="episodes between evaluations (default 50)")
     t.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 50)")
     t.add_argument("--final-eval-episodes", type=int, help="of the best model (default 1000)")
-    t.add_argument("--agent", help='agent config overrides as JSON, e.g. \'{"hidden": [256, 128]}\'')
+    t.add_argument("--checkpoint-every", type=int, help="episodes between checkpoints (25)")
+    t.add_argument(
+        "--agent", help="agent config overrides as JSON, e.g. '{\"hidden\": [256, 128]}'"
+    )
     t.add_argument("--device", default="auto", help="auto (GPU if present) | cpu | cuda")
     t.add_argument("--out", required=True, help="run directory (checkpoints, logs, best.pt)")
     t.set_defaults(func=cmd_train)

@@ -93,7 +93,9 @@ class RallyFrameStack(BaseParallelWrapper):
     def __init__(self, env: Any, n: int = 4) -> None:
         super().__init__(env)
         self.n = int(n)
-        self._spaces = {a: stack_space(env.observation_space(a), self.n) for a in env.possible_agents}
+        self._spaces = {
+            a: stack_space(env.observation_space(a), self.n) for a in env.possible_agents
+        }
         self._stacks = {
             a: _Stack(self.n, int(np.prod(env.observation_space(a).shape)))
             for a in env.possible_agents

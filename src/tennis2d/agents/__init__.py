@@ -9,7 +9,17 @@ from tennis2d.agents.ddpg import DDPG, DDPGConfig
 from tennis2d.agents.sac import SAC, SACConfig
 from tennis2d.agents.td3 import TD3, TD3Config
 
-__all__ = ["ALGOS", "DDPG", "SAC", "TD3", "DDPGConfig", "OffPolicyAgent", "SACConfig", "TD3Config", "make_agent"]
+__all__ = [
+    "ALGOS",
+    "DDPG",
+    "SAC",
+    "TD3",
+    "DDPGConfig",
+    "OffPolicyAgent",
+    "SACConfig",
+    "TD3Config",
+    "make_agent",
+]
 
 ALGOS: dict[str, type[OffPolicyAgent]] = {"ddpg": DDPG, "td3": TD3, "sac": SAC}
 

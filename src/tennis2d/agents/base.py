@@ -149,7 +149,10 @@ class OffPolicyAgent:
         self.buffer.add(obs, action, reward, next_obs, terminated)
         self.steps += 1
         c = self.config
-        if len(self.buffer) >= max(c.learning_starts, c.batch_size) and self.steps % c.train_freq == 0:
+        if (
+            len(self.buffer) >= max(c.learning_starts, c.batch_size)
+            and self.steps % c.train_freq == 0
+        ):
             for _ in range(c.gradient_steps):
                 losses = self.update(self.buffer.sample(c.batch_size))
                 self.updates += 1

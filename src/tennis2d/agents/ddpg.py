@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import torch
-import torch.nn.functional as F
+from torch.nn.functional import mse_loss
 
 from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
 from tennis2d.agents.buffer import Batch
@@ -77,7 +77,7 @@ class DDPG(OffPolicyAgent):
         with torch.no_grad():
             next_q = self.critic_target(next_obs, self.actor_target(next_obs))
             target = rewards + c.gamma * (1.0 - dones) * next_q
-        critic_loss = F.mse_loss(self.critic(obs, actions), target)
+        critic_loss = mse_loss(self.critic(obs, actions), target)
         self.critic_opt.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_opt.step()

@@ -12,7 +12,9 @@ __all__ = ["DeterministicActor", "GaussianActor", "QNetwork", "mlp"]
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
-def mlp(in_dim: int, hidden: Sequence[int], out_dim: int, final_scale: float | None = None) -> nn.Sequential:
+def mlp(
+    in_dim: int, hidden: Sequence[int], out_dim: int, final_scale: float | None = None
+) -> nn.Sequential:
     """Linear → ReLU blocks, then a linear output layer.
 
     ``final_scale`` draws the output layer from U(−s, s) (DDPG's 3e-3) so that the first
@@ -80,6 +82,10 @@ class GaussianActor(nn.Module):
         u = mean + std * eps
         action = torch.tanh(u)
         # log N(u; mean, std) minus the tanh Jacobian, in the numerically stable softplus form.
-        log_prob = (-0.5 * eps.pow(2) - log_std - 0.5 * torch.log(torch.tensor(2 * torch.pi))).sum(-1)
-        log_prob = log_prob - (2 * (torch.log(torch.tensor(2.0)) - u - nn.functional.softplus(-2 * u))).sum(-1)
+        log_prob = (-0.5 * eps.pow(2) - log_std - 0.5 * torch.log(torch.tensor(2 * torch.pi))).sum(
+            -1
+        )
+        log_prob = log_prob - (
+            2 * (torch.log(torch.tensor(2.0)) - u - nn.functional.softplus(-2 * u))
+        ).sum(-1)
         return action, log_prob

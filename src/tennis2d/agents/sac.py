@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 import torch
-import torch.nn.functional as F
+from torch.nn.functional import mse_loss
 
 from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
 from tennis2d.agents.buffer import Batch
@@ -91,7 +91,7 @@ class SAC(OffPolicyAgent):
                 self.critic1_target(next_obs, next_a), self.critic2_target(next_obs, next_a)
             )
             target = rewards + c.gamma * (1.0 - dones) * (next_q - alpha * next_logp)
-        critic_loss = F.mse_loss(self.critic1(obs, actions), target) + F.mse_loss(
+        critic_loss = mse_loss(self.critic1(obs, actions), target) + mse_loss(
             self.critic2(obs, actions), target
         )
         self.critic_opt.zero_grad(set_to_none=True)

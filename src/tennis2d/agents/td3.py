@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import torch
-import torch.nn.functional as F
+from torch.nn.functional import mse_loss
 
 from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
 from tennis2d.agents.buffer import Batch
@@ -65,7 +65,7 @@ class TD3(OffPolicyAgent):
                 self.critic1_target(next_obs, next_a), self.critic2_target(next_obs, next_a)
             )
             target = rewards + c.gamma * (1.0 - dones) * next_q
-        critic_loss = F.mse_loss(self.critic1(obs, actions), target) + F.mse_loss(
+        critic_loss = mse_loss(self.critic1(obs, actions), target) + mse_loss(
             self.critic2(obs, actions), target
         )
         self.critic_opt.zero_grad(set_to_none=True)

@@ -237,7 +237,9 @@ def train(
             actions = {name: agents[name].act(o) for name, o in observations.items()}
             next_obs, rewards, terms, truncs = penv.step(actions)[:4]
             for name, agent in agents.items():
-                agent.observe(observations[name], actions[name], rewards[name], next_obs[name], terms[name])
+                agent.observe(
+                    observations[name], actions[name], rewards[name], next_obs[name], terms[name]
+                )
                 returns[name] += float(rewards[name])
             observations = next_obs
             length += 1
@@ -253,7 +255,7 @@ def train(
                 if k != "episode":
                     writer.add_scalar(f"train/{k}", v, episode + 1)
         done = episode + 1
-        if config.eval_every and done % config.eval_every == 0 or done == config.episodes:
+        if (config.eval_every and done % config.eval_every == 0) or done == config.episodes:
             evaluate(done)
             bar.set_postfix(best=f"{best['score']:.3f}", at=best["episode"])
         if done % config.checkpoint_every == 0 or done == config.episodes:

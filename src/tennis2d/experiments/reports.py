@@ -60,7 +60,9 @@ METRIC_NAMES = {
 EVAL_NAMES = {"in": "in-distribution", "out": "out-of-distribution"}
 
 
-def _learning_curves(spec: dict, group: str, by_row: dict[str, list[dict]], out_dir: Path, path: Path) -> bool:
+def _learning_curves(
+    spec: dict, group: str, by_row: dict[str, list[dict]], out_dir: Path, path: Path
+) -> bool:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -192,7 +194,9 @@ def write_rl_report(
             if len(spec["evaluations"]) > 1:
                 title += f", {EVAL_NAMES.get(evaluation, evaluation)}"
             lines += ["", f"## {title}", ""]
-            lines.append("| method | " + " | ".join(METRIC_NAMES[m] for m in spec["metrics"]) + " |")
+            lines.append(
+                "| method | " + " | ".join(METRIC_NAMES[m] for m in spec["metrics"]) + " |"
+            )
             lines.append("|---|" + "---|" * len(spec["metrics"]))
             for row in spec["rows"]:
                 mine = [r for r in results.values() if r["group"] == group and r["row"] == row]
@@ -236,7 +240,9 @@ def write_rl_report(
         lines += ["", "## Figures", "", *fig_lines]
     if failures:
         lines += ["", "## Runs not in this report", ""]
-        lines += [f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())]
+        lines += [
+            f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
+        ]
     path = out_dir / "report.md"
     out_dir.mkdir(parents=True, exist_ok=True)
     path.write_text("\n".join(lines) + "\n")
@@ -248,7 +254,11 @@ def write_rl_report(
         slim.append({"id": r["id"], "group": r["group"], "row": r["row"], "seed": r["seed"],
                      "train": r["train"], "evaluations": evals})  # fmt: skip
     (out_dir / "results.json").write_text(
-        json.dumps({"table": spec["name"], "profile": profile_name, **profile, "runs": slim},
-                   indent=2, sort_keys=True) + "\n"  # fmt: skip
+        json.dumps(
+            {"table": spec["name"], "profile": profile_name, **profile, "runs": slim},
+            indent=2,
+            sort_keys=True,
+        )
+        + "\n"
     )
     return path

@@ -79,9 +79,7 @@ def resolve(config: dict[str, Any]) -> dict[str, Any]:
     return cfg
 
 
-def make_env(
-    cfg: dict[str, Any], dynamics: Any = "train", render_mode: str | None = None
-) -> Any:
+def make_env(cfg: dict[str, Any], dynamics: Any = "train", render_mode: str | None = None) -> Any:
     """The environment stack the agent of ``cfg`` sees; ``dynamics="train"``: the training one.
 
     Single tasks: ``Tennis2DEnv`` → time limit → planning style → frame stack. Rally:
@@ -90,7 +88,10 @@ def make_env(
     dyn = cfg["dynamics"] if dynamics == "train" else dynamics
     if cfg["task"] == "rally":
         env: Any = RallyEnv(
-            reward=cfg["reward"], dynamics=dyn, render_mode=render_mode, max_cycles=cfg["max_cycles"]
+            reward=cfg["reward"],
+            dynamics=dyn,
+            render_mode=render_mode,
+            max_cycles=cfg["max_cycles"],
         )
         return RallyFrameStack(env, cfg["frame_stack"])
     env = Tennis2DEnv(cfg["task"], reward=cfg["reward"], dynamics=dyn, render_mode=render_mode)
@@ -111,7 +112,9 @@ def _spaces(env: Any) -> dict[str, tuple[int, int]]:
 def make_agents(cfg: dict[str, Any], env: Any, device: str = "auto") -> dict[str, Any]:
     """One agent per player, each seeded differently, all from the run's seed."""
     return {
-        name: make_agent(cfg["algo"], o, a, dict(cfg["agent"]), seed=cfg["seed"] * 100 + i, device=device)
+        name: make_agent(
+            cfg["algo"], o, a, dict(cfg["agent"]), seed=cfg["seed"] * 100 + i, device=device
+        )
         for i, (name, (o, a)) in enumerate(_spaces(env).items())
     }
 
@@ -121,13 +124,17 @@ def load_policy(run_dir: str | Path, which: str = "best", device: str = "cpu") -
     run_dir = Path(run_dir)
     path = run_dir / f"{which}.pt"
     if not path.exists():
-        raise FileNotFoundError(f"no {path.name} in {run_dir}: is it a tennis2d train --out directory?")
+        raise FileNotFoundError(
+            f"no {path.name} in {run_dir}: is it a tennis2d train --out directory?"
+        )
     state = load_checkpoint(path)
     if which == "checkpoint":
         state = state["agents"]
     agents = {}
     for name, s in state.items():
-        agent = make_agent(s["algo"], s["obs_dim"], s["act_dim"], json.loads(s["config"]), device=device)
+        agent = make_agent(
+            s["algo"], s["obs_dim"], s["act_dim"], json.loads(s["config"]), device=device
+        )
         agent.load_policy_state(s)
         agents[name] = agent
     return joint_policy(agents)
@@ -136,7 +143,9 @@ def load_policy(run_dir: str | Path, which: str = "best", device: str = "cpu") -
 def read_run_config(run_dir: str | Path) -> dict[str, Any]:
     path = Path(run_dir) / "run.json"
     if not path.exists():
-        raise FileNotFoundError(f"no run.json in {run_dir}: is it a tennis2d train --out directory?")
+        raise FileNotFoundError(
+            f"no run.json in {run_dir}: is it a tennis2d train --out directory?"
+        )
     return resolve(json.loads(path.read_text()))
 
 
@@ -181,10 +190,15 @@ def _flight_summary(episodes: list[dict[str, Any]]) -> dict[str, Any]:
             stats[f"{c}_mean"].append(round(float(pts[:, i].mean()), 2))
             stats[f"{c}_std"].append(round(float(pts[:, i].std()), 2))
     hits = [[round(v, 2) for v in e["hit"]] + [int(e["success"])] for e in episodes if e["hit"]]
-    return {"trajectory": stats, "hits": {"columns": ["speed", "angle", "distance", "success"], "rows": hits}}
+    return {
+        "trajectory": stats,
+        "hits": {"columns": ["speed", "angle", "distance", "success"], "rows": hits},
+    }
 
 
-def final_evaluation(cfg: dict[str, Any], policy: Any, dynamics: Any, progress: bool = False) -> dict[str, Any]:
+def final_evaluation(
+    cfg: dict[str, Any], policy: Any, dynamics: Any, progress: bool = False
+) -> dict[str, Any]:
     """The thesis's evaluation of a trained policy: ``final_eval_episodes`` episodes from seed 0."""
     episodes = cfg["final_eval_episodes"]
     if cfg["task"] == "rally":
@@ -194,13 +208,18 @@ def final_evaluation(cfg: dict[str, Any], policy: Any, dynamics: Any, progress: 
         return m
     base = Tennis2DEnv(cfg["task"], reward=cfg["reward"], dynamics=dynamics)
     log = _FlightLog(base)
-    env = FrameStack(PlanningStyle(gym.wrappers.TimeLimit(log, MAX_EPISODE_STEPS), cfg["style"]), cfg["frame_stack"])
+    env = FrameStack(
+        PlanningStyle(gym.wrappers.TimeLimit(log, MAX_EPISODE_STEPS), cfg["style"]),
+        cfg["frame_stack"],
+    )
     m = evaluate(policy, env, episodes, seed=0, progress=progress)
     m["flights"] = _flight_summary(log.episodes)
     return m
 
 
-def execute(run: Run, run_dir: Path, progress: bool = False, device: str = "auto") -> dict[str, Any]:
+def execute(
+    run: Run, run_dir: Path, progress: bool = False, device: str = "auto"
+) -> dict[str, Any]:
     """Train the run (or continue it) and evaluate its best model; the runner's ``execute``."""
     cfg = resolve(run.config)
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -225,6 +244,7 @@ def execute(run: Run, run_dir: Path, progress: bool = False, device: str = "auto
     summary = train(env, agents, tc, run_dir, evaluate_fn, score_key, meta=cfg)
     policy = load_policy(run_dir, device=device)
     evaluations = {
-        name: final_evaluation(cfg, policy, dyn, progress) for name, dyn in cfg["evaluations"].items()
+        name: final_evaluation(cfg, policy, dyn, progress)
+        for name, dyn in cfg["evaluations"].items()
     }
     return {"train": summary, "evaluations": evaluations}

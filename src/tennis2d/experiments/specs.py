@@ -78,8 +78,10 @@ TABLE_4_1: dict[str, Any] = {
     "title": "Table 4.1: DDPG trained with different reward functions (HR / NPR / SR, %)",
     "protocol": "single",
     "fixed": {"algo": "ddpg", "style": "fe"},
-    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"}, "smash": {"task": "smash"}},
-    "rows": {"linear": {"reward": "linear"}, "polynomial": {"reward": "polynomial"}, "rbf": {"reward": "rbf"}},
+    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
+               "smash": {"task": "smash"}},
+    "rows": {"linear": {"reward": "linear"}, "polynomial": {"reward": "polynomial"},
+             "rbf": {"reward": "rbf"}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
@@ -112,7 +114,8 @@ TABLE_4_2: dict[str, Any] = {
     "figures": {"learning_curves": True},
     # Max / Min Hits are over all episodes and seeds: the thesis gives no std for them.
     "thesis": {
-        "rally": {"drop": {"average_hits": (6.81, 4.6), "max_hits": (108, None), "min_hits": (0, None)},
+        "rally": {"drop": {"average_hits": (6.81, 4.6), "max_hits": (108, None),
+                           "min_hits": (0, None)},
                   "counter_hit": {"average_hits": (11.1, 3.9), "max_hits": (33, None),
                                   "min_hits": (0, None)}},
     },

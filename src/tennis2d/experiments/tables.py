@@ -83,9 +83,7 @@ def reproduce(
     return write_rl_report(spec, out_dir, profile_name, profile, runs, results, failures, command)
 
 
-def reproduce_all(
-    out_root: str | Path, profile_name: str = "quick", **kwargs: Any
-) -> list[Path]:
+def reproduce_all(out_root: str | Path, profile_name: str = "quick", **kwargs: Any) -> list[Path]:
     """Every table, each into ``out_root/<table>`` (Table 6.1 through its own pipeline)."""
     from tennis2d.experiments.dynamics import reproduce_table_6_1
 
@@ -96,6 +94,10 @@ def reproduce_all(
         if spec["kind"] == "rl":
             paths.append(reproduce(name, out, profile_name, **kwargs))
         else:
-            keep = {k: v for k, v in kwargs.items() if k in ("workers", "progress", "command", "report_only")}
+            keep = {
+                k: v
+                for k, v in kwargs.items()
+                if k in ("workers", "progress", "command", "report_only")
+            }
             paths.append(reproduce_table_6_1(out, profile_name, **keep))
     return paths

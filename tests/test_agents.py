@@ -1,0 +1,164 @@
+"""Agents: buffer, noise, the three algorithms, checkpoints, learning, SB3 on our env."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import tennis2d  # noqa: F401  (registers the ids)
+from tennis2d.agents import ALGOS, DDPG, DDPGConfig, make_agent
+from tennis2d.agents.buffer import ReplayBuffer
+from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
+from tennis2d.agents.training import load_checkpoint
+
+SMALL = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 0}
+
+
+def test_buffer_is_a_ring_and_round_trips():
+    buf = ReplayBuffer(5, 3, 2, seed=0)
+    for i in range(7):
+        buf.add(np.full(3, i), np.full(2, i), float(i), np.full(3, i + 1), i == 6)
+    assert len(buf) == 5
+    assert sorted(buf.rewards.tolist()) == [2.0, 3.0, 4.0, 5.0, 6.0]  # 0 and 1 overwritten
+    batch = buf.sample(64)
+    assert batch.obs.shape == (64, 3) and batch.actions.shape == (64, 2)
+    assert batch.rewards.shape == (64,) and batch.dones.shape == (64,)
+    assert torch.equal(batch.next_obs[:, 0], batch.obs[:, 0] + 1)  # rows stay together
+    other = ReplayBuffer(5, 3, 2, seed=99)
+    other.load_state_dict(buf.state_dict())
+    assert torch.equal(other.sample(8).obs, buf.sample(8).obs)  # the generator travelled too
+    with pytest.raises(ValueError, match="capacity"):
+        ReplayBuffer(6, 3, 2).load_state_dict(buf.state_dict())
+
+
+def test_ou_noise_has_the_stationary_spread_of_its_recursion():
+    theta, sigma = 0.15, 0.5
+    noise = OrnsteinUhlenbeckNoise(2, np.random.default_rng(0), theta, sigma)
+    xs = np.array([noise() for _ in range(60_000)])[1000:]
+    # x' = (1 - θ)x + σε has variance σ² / (1 - (1 - θ)²).
+    expected = sigma / np.sqrt(1 - (1 - theta) ** 2)
+    assert xs.std(axis=0) == pytest.approx([expected, expected], rel=0.05)
+    lag1 = np.corrcoef(xs[:-1, 0], xs[1:, 0])[0, 1]
+    assert lag1 == pytest.approx(1 - theta, abs=0.02)  # correlated in time, unlike Gaussian
+    g = GaussianNoise(2, np.random.default_rng(0), 0.3)
+    ys = np.array([g() for _ in range(20_000)])
+    assert ys.std() == pytest.approx(0.3, rel=0.03)
+    assert abs(np.corrcoef(ys[:-1, 0], ys[1:, 0])[0, 1]) < 0.03
+
+
+def test_noise_scale_decays_linearly_over_episodes():
+    assert linear_decay(0, 100, 1.0, 0.1) == 1.0
+    assert linear_decay(99, 100, 1.0, 0.1) == pytest.approx(0.1)
+    assert linear_decay(49.5, 100, 1.0, 0.1) == pytest.approx(0.55)
+    agent = DDPG(4, 2, SMALL, seed=0, device="cpu")
+    agent.start_episode(99, 100)
+    assert agent.noise.scale == pytest.approx(agent.config.noise_end)
+
+
+def test_thesis_defaults():
+    c = DDPGConfig()
+    assert c.hidden == (512, 256, 128) and c.gamma == 1.0 and c.tau == 0.01
+    assert c.buffer_size == 10_000 and c.actor_lr == c.critic_lr == 1e-4 and c.batch_size == 128
+    assert c.noise == "ou"
+    agent = DDPG(40, 2, seed=0, device="cpu")
+    sizes = [m.out_features for m in agent.actor.modules() if isinstance(m, torch.nn.Linear)]
+    assert sizes == [512, 256, 128, 2]
+    sizes = [m.in_features for m in agent.critic.modules() if isinstance(m, torch.nn.Linear)]
+    assert sizes[0] == 42  # state and action join at the critic's input
+
+
+def test_bad_config_is_refused():
+    with pytest.raises(ValueError, match="unknown DDPGConfig key"):
+        DDPG(4, 2, {"hiden": [8]})
+    with pytest.raises(ValueError, match="unknown algo"):
+        make_agent("ppo", 4, 2)
+    with pytest.raises(ValueError, match="unknown noise"):
+        DDPG(4, 2, {**SMALL, "noise": "pink"})
+
+
+def _fill(agent, n=64, seed=0):
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        agent.observe(rng.standard_normal(agent.obs_dim), rng.uniform(-1, 1, 2),
+                      float(rng.random()), rng.standard_normal(agent.obs_dim), False)  # fmt: skip
+
+
+@pytest.mark.parametrize("algo", sorted(ALGOS))
+def test_each_algorithm_fits_a_constant_reward(algo):
+    # One-step episodes with reward 1 everywhere: Q(s, a) must learn 1 for every s, a.
+    agent = make_agent(algo, 4, 2, {**SMALL, "critic_lr": 3e-3, "actor_lr": 1e-3}, device="cpu")
+    rng = np.random.default_rng(0)
+    for _ in range(600):
+        obs = rng.standard_normal(4)
+        agent.observe(obs, agent.act(obs), 1.0, rng.standard_normal(4), True)
+    critic = getattr(agent, "critic", None) or agent.critic1
+    x = torch.as_tensor(rng.standard_normal((256, 4)), dtype=torch.float32)
+    a = torch.as_tensor(rng.uniform(-1, 1, (256, 2)), dtype=torch.float32)
+    with torch.no_grad():
+        q = critic(x, a)
+    if algo == "sac":  # SAC's soft Q adds nothing at a terminal step: still 1
+        pass
+    assert float((q - 1.0).abs().mean()) < 0.1
+    act = agent.act(rng.standard_normal(4), explore=False)
+    assert act.shape == (2,) and act.dtype == np.float32 and np.all(np.abs(act) <= 1)
+
+
+@pytest.mark.parametrize("algo", sorted(ALGOS))
+def test_state_round_trips_through_a_safe_load(algo, tmp_path):
+    a = make_agent(algo, 6, 2, SMALL, seed=3, device="cpu")
+    _fill(a, 80)
+    torch.save(a.state_dict(), tmp_path / "s.pt")
+    b = make_agent(algo, 6, 2, SMALL, seed=4, device="cpu")
+    b.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
+    _fill(a, 20, seed=1)
+    _fill(b, 20, seed=1)
+    obs = np.ones(6, dtype=np.float32)
+    assert np.array_equal(a.act(obs), b.act(obs))  # noise, RNGs, buffer and nets all resumed
+    assert a.updates == b.updates
+    for (k, p), q in zip(a.actor.state_dict().items(), b.actor.state_dict().values(), strict=True):
+        assert torch.equal(p, q), k
+    with pytest.raises(ValueError, match="checkpoint is for"):
+        other = "td3" if algo != "td3" else "ddpg"
+        make_agent(other, 6, 2, SMALL).load_state_dict(a.state_dict())
+
+
+def test_corrupt_checkpoint_is_a_clear_error(tmp_path):
+    path = tmp_path / "checkpoint.pt"
+    path.write_bytes(b"not a checkpoint at all")
+    with pytest.raises(ValueError, match="not a readable tennis2d checkpoint"):
+        load_checkpoint(path)
+
+
+def test_sb3_td3_trains_on_counter_unchanged():
+    from stable_baselines3 import TD3
+    from stable_baselines3.common.env_checker import check_env
+
+    env = gym.make("Tennis2D/Counter-v0")
+    check_env(env.unwrapped)
+    model = TD3("MlpPolicy", env, learning_starts=100, batch_size=64, seed=0, device="cpu",
+                policy_kwargs={"net_arch": [64, 64]})  # fmt: skip
+    model.learn(400)
+    assert model.num_timesteps >= 400 and model.replay_buffer.size() >= 400
+    assert model._n_updates > 0
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action.astype(np.float32))
+
+
+@pytest.mark.slow
+def test_ddpg_learns_pendulum_on_a_reduced_budget():
+    # The full check against the published returns (20,000 steps per algorithm) is
+    # benchmarks/published_returns.py; this is its reduced form: 12,000 steps, and the return
+    # must beat a random policy's (about -1,200) by a wide margin.
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).parents[1] / "benchmarks" / "published_returns.py"
+    spec = importlib.util.spec_from_file_location("published_returns", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    mod.ZOO["ddpg"] = {**mod.ZOO["ddpg"], "learning_starts": 2000, "random_steps": 2000}
+    r = mod.run("ddpg", 12_000, seed=0, eval_episodes=10)
+    assert r["mean_return"] > -400, r

@@ -1,0 +1,153 @@
+"""The training loop, the run pipeline and the runner: resume after SIGKILL, determinism, Ray."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from tennis2d.cli import main
+from tennis2d.experiments import rl, tables
+from tennis2d.experiments.runner import Run, run_all
+from tennis2d.metrics import evaluate
+from tennis2d.policies import RandomPolicy
+
+TINY_AGENT = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 20}
+
+
+def _tiny(**kw):
+    cfg = {"task": "serve", "episodes": 8, "eval_every": 4, "eval_episodes": 3,
+           "final_eval_episodes": 5, "checkpoint_every": 2, "agent": TINY_AGENT}  # fmt: skip
+    return {**cfg, **kw}
+
+
+def _same_weights(a: Path, b: Path) -> bool:
+    sa, sb = torch.load(a, weights_only=True), torch.load(b, weights_only=True)
+    return all(
+        torch.equal(x, y)
+        for name in sa
+        for x, y in zip(sa[name]["actor"].values(), sb[name]["actor"].values(), strict=True)
+    )
+
+
+def test_same_seed_same_run_bit_for_bit(tmp_path):
+    r1 = rl.execute(Run("a", _tiny()), tmp_path / "a")
+    r2 = rl.execute(Run("b", _tiny()), tmp_path / "b")
+    assert (tmp_path / "a" / "episodes.csv").read_text() == (
+        tmp_path / "b" / "episodes.csv"
+    ).read_text()
+    assert _same_weights(tmp_path / "a" / "best.pt", tmp_path / "b" / "best.pt")
+    assert r1["evaluations"] == r2["evaluations"]
+    r3 = rl.execute(Run("c", _tiny(seed=1)), tmp_path / "c")
+    assert r3["evaluations"] != r1["evaluations"] or not _same_weights(
+        tmp_path / "a" / "best.pt", tmp_path / "c" / "best.pt"
+    )
+
+
+def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
+    args = ["train", "counter", "--episodes", "30", "--eval-every", "10", "--eval-episodes", "2",
+            "--final-eval-episodes", "5", "--checkpoint-every", "3",
+            "--agent", json.dumps(TINY_AGENT)]  # fmt: skip
+    assert main([*args, "--out", str(tmp_path / "ref")]) == 0
+    cmd = [sys.executable, "-m", "tennis2d.cli", *args, "--out", str(tmp_path / "k")]
+    env = {**os.environ, "OMP_NUM_THREADS": "1"}
+    proc = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    ckpt = tmp_path / "k" / "checkpoint.pt"
+    deadline = time.time() + 120
+    while time.time() < deadline and proc.poll() is None:
+        if ckpt.exists() and torch.load(ckpt, weights_only=True)["episode"] >= 9:
+            break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the run finished before it could be killed"
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    done = torch.load(ckpt, weights_only=True)["episode"]
+    assert 9 <= done < 30
+    assert main([*args, "--out", str(tmp_path / "k")]) == 0  # resumes from the checkpoint
+    ref, k = tmp_path / "ref", tmp_path / "k"
+    for name in ("episodes.csv", "evals.csv"):
+        assert (k / name).read_text() == (ref / name).read_text(), name
+    assert _same_weights(ref / "best.pt", k / "best.pt")
+    rk, rr = (
+        json.loads((k / "result.json").read_text()),
+        json.loads((ref / "result.json").read_text()),
+    )
+    assert rk["evaluations"] == rr["evaluations"]
+
+
+def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
+    rl.execute(Run("a", _tiny(episodes=2)), tmp_path)
+    with pytest.raises(ValueError, match="other settings"):
+        rl.execute(Run("a", _tiny(episodes=2, reward="linear")), tmp_path)
+
+
+def test_unknown_run_config_keys_are_refused():
+    with pytest.raises(ValueError, match="unknown run config key"):
+        rl.resolve({"task": "serve", "epsiodes": 3})
+    with pytest.raises(ValueError, match="planning styles"):
+        rl.resolve({"task": "rally", "style": "he"})
+    assert rl.resolve({"task": "rally"})["agent"]["tau"] == 0.001  # the thesis's rally τ
+    assert main(["train", "serve", "--out", "/tmp/never", "--agent", '{"nope": 1}']) == 2
+
+
+def test_rally_trains_two_independent_agents(tmp_path):
+    cfg = {"task": "rally", "episodes": 2, "eval_every": 1, "eval_episodes": 1,
+           "final_eval_episodes": 2, "max_cycles": 60, "agent": TINY_AGENT}  # fmt: skip
+    result = rl.execute(Run("r", cfg), tmp_path)
+    state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    a0, a1 = state["agents"]["player_0"], state["agents"]["player_1"]
+    assert a0["buffer"]["size"] == a1["buffer"]["size"] > 0  # one buffer each
+    w0, w1 = a0["actor"]["net.0.weight"], a1["actor"]["net.0.weight"]
+    assert not torch.equal(w0, w1)  # separate networks (seeded apart)
+    assert "average_hits" in result["evaluations"]["in"]
+
+
+def test_cli_train_evaluate_record_with_checkpoint(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert main(["train", "smash", "--episodes", "3", "--eval-every", "2", "--eval-episodes", "2",
+                 "--final-eval-episodes", "3", "--agent", json.dumps(TINY_AGENT),
+                 "--out", str(out)]) == 0  # fmt: skip
+    capsys.readouterr()
+    assert main(["evaluate", "smash", "--checkpoint", str(out), "--episodes", "4", "--json"]) == 0
+    m = json.loads(capsys.readouterr().out)
+    assert m["episodes"] == 4 and 0 <= m["SR"] <= 100
+    assert main(["evaluate", "serve", "--checkpoint", str(out)]) == 2  # wrong task: clear error
+    gif = tmp_path / "smash.gif"
+    assert main(["record", "smash", "--checkpoint", str(out), "--out", str(gif)]) == 0
+    assert gif.stat().st_size > 1000
+
+
+def test_ray_backend_runs_and_skips_finished_runs(tmp_path):
+    pytest.importorskip("ray")
+    runs = [Run(f"serve-rbf-seed{s}", _tiny(episodes=2, seed=s)) for s in range(2)]
+    results, failures = run_all(
+        runs, tables.execute, tmp_path, workers=2, progress=False, backend="ray"
+    )
+    assert not failures and set(results) == {r.id for r in runs}
+    for r in runs:
+        assert (tmp_path / "runs" / r.id / "result.json").exists()
+        assert (tmp_path / "runs" / r.id / "best.pt").exists()
+    local, _ = run_all(runs, tables.execute, tmp_path, workers=1, progress=False)
+    assert local == results  # nothing re-ran: the finished files were read back
+
+
+@pytest.mark.slow
+def test_ddpg_on_serve_beats_random_by_a_margin(tmp_path):
+    # The thesis's DDPG, defaults unchanged, 200 training episodes (about a minute on 1 core).
+    cfg = {"task": "serve", "episodes": 200, "eval_every": 25, "eval_episodes": 20,
+           "final_eval_episodes": 100}  # fmt: skip
+    torch.set_num_threads(1)
+    result = rl.execute(Run("serve", cfg), tmp_path)["evaluations"]["in"]
+    env = rl.make_env(rl.resolve(cfg))
+    rand = evaluate(RandomPolicy(env.action_space, 0), env, 100, seed=0)
+    assert result["AR"] >= rand["AR"] + 0.25, (result["AR"], rand["AR"])
+    assert result["NPR"] >= rand["NPR"] + 30, (result["NPR"], rand["NPR"])
+    assert np.isfinite(result["AR"])
