@@ -30,7 +30,8 @@ def _tiny(**kw):
 
 
 def _same_weights(a: Path, b: Path) -> bool:
-    sa, sb = torch.load(a, weights_only=True), torch.load(b, weights_only=True)
+    sa = torch.load(a, weights_only=True)["agents"]
+    sb = torch.load(b, weights_only=True)["agents"]
     return all(
         torch.equal(x, y)
         for name in sa

@@ -113,9 +113,10 @@ def _checkpoint_env_policy(
     if args.reward is not None and args.reward != cfg["reward"]:
         cfg["reward"] = args.reward
     dynamics = args.dynamics if args.dynamics is not None else "train"
-    env = rl.make_env(cfg, dynamics, render_mode)
     name = f"{cfg['algo']} ({Path(args.checkpoint).name})"
-    return env, rl.load_policy(args.checkpoint), name
+    policy, predictor = rl.load_run(args.checkpoint)
+    env = rl.make_env(cfg, dynamics, render_mode, predictor=predictor)
+    return env, policy, name
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:

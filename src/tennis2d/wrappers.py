@@ -20,8 +20,11 @@
   style never loses return; an episode that ends before the agent's first step (a serve that
   never crosses the net) ends on that first step with its outcome in ``info``.
 
-Apply :class:`PlanningStyle` first and :class:`FrameStack` around it (``make_training_env``
-does), so the stack holds only what the agent observed.
+* :class:`DynamicsAugment` / :class:`RallyDynamicsAugment` (DynARL, chapter 7) append the
+  ball's next ``k`` predicted states to the observation.
+
+Apply :class:`PlanningStyle` first, :class:`FrameStack` around it and the augmentation last
+(``tennis2d.experiments.rl.make_env`` does), so the stack holds only what the agent observed.
 """
 
 from __future__ import annotations
@@ -33,7 +36,15 @@ import numpy as np
 from gymnasium import spaces
 from pettingzoo.utils import BaseParallelWrapper
 
-__all__ = ["STYLES", "FrameStack", "PlanningStyle", "RallyFrameStack", "stack_space"]
+__all__ = [
+    "STYLES",
+    "DynamicsAugment",
+    "FrameStack",
+    "PlanningStyle",
+    "RallyDynamicsAugment",
+    "RallyFrameStack",
+    "stack_space",
+]
 
 STYLES = {
     "fe": "Full-Episode",
@@ -42,6 +53,7 @@ STYLES = {
     "she": "Single-Step Half-Episode",
 }
 REST_ACTION = np.zeros(2, dtype=np.float32)
+OBS_BOUND = 5.0  # as the environments' observations
 
 
 def stack_space(space: spaces.Box, n: int) -> spaces.Box:
@@ -162,3 +174,115 @@ class PlanningStyle(gym.Wrapper):
             terminated, truncated = True, False
         self._obs = obs
         return obs, total, terminated, truncated, info
+
+
+# -- DynARL (thesis chapter 7) ---------------------------------------------------------------
+def _ball_state(base: Any) -> np.ndarray:
+    return np.array(base.physics._ball_values()[:4], dtype=np.float64)
+
+
+class _Foresight:
+    """The ball's recent true states and the predictor's next ``k``, normalised like the
+    observation (x / 400 − 1, y / 300 − 1, v / 1000), for one environment."""
+
+    def __init__(self, base: Any, predictor: Any, k: int, learn: bool) -> None:
+        if k < 1:
+            raise ValueError(f"the number of predicted states k must be >= 1, got {k}")
+        self.base, self.predictor, self.k, self.learn = base, predictor, int(k), learn
+        c = base.court
+        self.scale = np.array([2.0 / c.width, 2.0 / c.height, 1e-3, 1e-3])
+        self.offset = np.array([-1.0, -1.0, 0.0, 0.0])
+        self.window = np.zeros((max(1, predictor.history), 4))
+        self.space = spaces.Box(-OBS_BOUND, OBS_BOUND, (4 * self.k,), np.float32)
+
+    def reset(self) -> np.ndarray:
+        self.window[:] = _ball_state(self.base)  # no history yet: the current state repeated
+        self._steps = self.base._steps
+        return self.predict()
+
+    def step(self, clean: bool) -> np.ndarray:
+        state = _ball_state(self.base)
+        one_step = self.base._steps == self._steps + 1
+        observe = getattr(self.predictor, "observe", None)
+        if self.learn and observe is not None and clean and one_step:
+            # A free-flight transition of the ball (no contact this step) for online fine-tuning,
+            # labelled by the parameters in force, as in pretraining: which transitions share
+            # dynamics, not what the dynamics are. (Floats hash alike in every process.)
+            label = hash(tuple(self.base.physics.params.as_dict().values()))
+            observe(self.window.copy(), state, label)
+        self.window[1:] = self.window[:-1]
+        self.window[0] = state
+        self._steps = self.base._steps
+        return self.predict()
+
+    def predict(self) -> np.ndarray:
+        future = self.predictor.rollout(self.window[None], self.k)[0]  # (k, 4), px and px/s
+        out = (future * self.scale + self.offset).ravel().astype(np.float32)
+        return np.clip(out, -OBS_BOUND, OBS_BOUND)
+
+
+class DynamicsAugment(gym.Wrapper):
+    """DynARL's input: the observation followed by the ball's next ``k`` predicted states.
+
+    ``predictor`` is any object with ``history`` (true states it needs, newest first) and
+    ``rollout(states (B, history, 4), k) -> (B, k, 4)`` in px and px/s — the true dynamics or
+    a learnt model (:mod:`tennis2d.dynamics.predictors`); it rolls out from the true current
+    state at every agent step. If the predictor has ``observe(window, next_state, label)`` and
+    ``learn`` is true, it is shown every free-flight transition (online fine-tuning).
+    """
+
+    def __init__(self, env: gym.Env, predictor: Any, k: int = 4, learn: bool = True) -> None:
+        super().__init__(env)
+        self.foresight = _Foresight(env.unwrapped, predictor, k, learn)
+        inner = env.observation_space
+        self.observation_space = spaces.Box(
+            np.concatenate([inner.low, self.foresight.space.low]),
+            np.concatenate([inner.high, self.foresight.space.high]),
+            dtype=np.float32,
+        )
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        return np.concatenate([obs, self.foresight.reset()]), info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        clean = not (
+            info["hit"] or info["bounces"] or info["net_contact"] or info["ceiling_contact"]
+        )
+        future = self.foresight.step(clean and not terminated)
+        return np.concatenate([obs, future]), reward, terminated, truncated, info
+
+
+class RallyDynamicsAugment(BaseParallelWrapper):
+    """:class:`DynamicsAugment` for the rally: both players get the same predicted flight."""
+
+    def __init__(self, env: Any, predictor: Any, k: int = 4, learn: bool = True) -> None:
+        super().__init__(env)
+        self.foresight = _Foresight(env.unwrapped, predictor, k, learn)
+        f = self.foresight.space
+        self._spaces = {
+            a: spaces.Box(
+                np.concatenate([env.observation_space(a).low, f.low]),
+                np.concatenate([env.observation_space(a).high, f.high]),
+                dtype=np.float32,
+            )
+            for a in env.possible_agents
+        }
+
+    def observation_space(self, agent: str) -> spaces.Box:
+        return self._spaces[agent]
+
+    def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
+        observations, infos = self.env.reset(seed=seed, options=options)
+        future = self.foresight.reset()
+        return {a: np.concatenate([o, future]) for a, o in observations.items()}, infos
+
+    def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
+        observations, rewards, terms, truncs, infos = self.env.step(actions)
+        info = next(iter(infos.values()), {})
+        ended = any(terms.values())
+        clean = not (info.get("hitters") or info.get("bounces") or info.get("net_contact"))
+        future = self.foresight.step(clean and not ended)
+        stacked = {a: np.concatenate([o, future]) for a, o in observations.items()}
+        return stacked, rewards, terms, truncs, infos

@@ -9,7 +9,7 @@ Files in ``out_dir``:
 
 * ``checkpoint.pt``: everything needed to continue (agents with buffers, optimisers and RNG
   states, the logs so far), written atomically every ``checkpoint_every`` episodes;
-* ``best.pt``: the policies of the best evaluation so far;
+* ``best.pt``: the policies of the best evaluation so far (``{"agents": ..., "extras": ...}``);
 * ``episodes.csv``, ``evals.csv``: one row per training episode / evaluation, rewritten with
   each checkpoint, so they always agree with it; ``tb/``: the same as TensorBoard scalars.
 
@@ -143,12 +143,16 @@ def train(
     evaluate_fn: Callable[[Callable], dict[str, Any]] | None = None,
     score_key: str = "AR",
     meta: dict[str, Any] | None = None,
+    extras: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Train (or continue training) ``agents`` on ``env``; return a summary of the run.
 
     ``meta`` (JSON-able) is stored with the checkpoint; a checkpoint written under different
-    ``meta`` or ``config`` is refused rather than silently continued.
+    ``meta`` or ``config`` is refused rather than silently continued. ``extras`` are other
+    objects whose state is part of the run (``state_dict`` / ``load_state_dict``: e.g. a
+    dynamics model fine-tuned online); they are checkpointed, and saved with the best policy.
     """
+    extras = extras or {}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(agents, OffPolicyAgent):
@@ -176,6 +180,8 @@ def train(
             )
         for name, agent in agents.items():
             agent.load_state_dict(ckpt["agents"][name])
+        for name, obj in extras.items():
+            obj.load_state_dict(ckpt["extras"][name])
         start = int(ckpt["episode"])
         episode_rows, eval_rows = json.loads(ckpt["episodes"]), json.loads(ckpt["evals"])
         best, elapsed = json.loads(ckpt["best"]), float(ckpt["elapsed"])
@@ -201,13 +207,21 @@ def train(
                     writer.add_scalar(f"eval/{k}", v, episode)
         if score > best["score"]:
             best.update(score=score, episode=episode)
-            save_atomic({name: a.policy_state() for name, a in agents.items()}, out / "best.pt")
+            save_best()
+
+    def save_best() -> None:
+        state = {
+            "agents": {name: a.policy_state() for name, a in agents.items()},
+            "extras": {name: obj.state_dict() for name, obj in extras.items()},
+        }
+        save_atomic(state, out / "best.pt")
 
     def checkpoint(episode: int) -> None:
         state = {
             "identity": identity,
             "episode": episode,
             "agents": {name: a.state_dict() for name, a in agents.items()},
+            "extras": {name: obj.state_dict() for name, obj in extras.items()},
             "episodes": json.dumps(episode_rows),
             "evals": json.dumps(eval_rows),
             "best": json.dumps(best),
@@ -265,7 +279,7 @@ def train(
     if writer is not None:
         writer.close()
     if not (out / "best.pt").exists():  # no evaluation at all: the last policy is the one kept
-        save_atomic({name: a.policy_state() for name, a in agents.items()}, out / "best.pt")
+        save_best()
     final = load_checkpoint(ckpt_path)
     return {
         "episodes": config.episodes,

@@ -205,8 +205,8 @@ def write_rl_report(
                     cells = [_cell(m, mine, evaluation) for m in spec["metrics"]]
                     lines.append(f"| {name} (ours, n={len(mine)}) | " + " | ".join(cells) + " |")
                 thesis = spec.get("thesis", {}).get(group, {}).get(row)
-                if isinstance(thesis, dict) and evaluation in thesis:
-                    thesis = thesis[evaluation]
+                if isinstance(thesis, dict) and thesis and set(thesis) <= set(EVAL_NAMES):
+                    thesis = thesis.get(evaluation)  # per-evaluation numbers (chapter 7)
                 if thesis:
                     cells = [_thesis_cell(m, thesis.get(m)) for m in spec["metrics"]]
                     lines.append(f"| {name} (thesis) | " + " | ".join(cells) + " |")

@@ -8,6 +8,12 @@ under each named dynamics of ``evaluations`` and returns the result the runner s
 Evaluation seeds: periodic evaluations use episodes ``10**6 + i``; the final one uses ``0 + i``,
 the same episodes ``tennis2d evaluate`` plays by default, so a trained agent, the heuristic and
 the random policy are compared on the very same serves.
+
+DynARL (chapter 7) is the ``augment`` key: the environment stack ends with the augmentation
+wrapper, whose predictor is the true dynamics (bound to each environment's own physics) or a
+pretrained model (``dm``, ``l2cdm``: shipped in ``tennis2d/pretrained``; or a model file),
+frozen, or fine-tuned online (``finetune``), in which case it is checkpointed with the agents
+and its state at the best evaluation is saved with the best policy.
 """
 
 from __future__ import annotations
@@ -26,11 +32,27 @@ from tennis2d.envs.rally import MAX_CYCLES, RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
 from tennis2d.experiments.runner import Run
 from tennis2d.metrics import evaluate
-from tennis2d.wrappers import STYLES, FrameStack, PlanningStyle, RallyFrameStack
+from tennis2d.wrappers import (
+    STYLES,
+    DynamicsAugment,
+    FrameStack,
+    PlanningStyle,
+    RallyDynamicsAugment,
+    RallyFrameStack,
+)
 
-__all__ = ["DEFAULTS", "execute", "load_policy", "make_env", "resolve"]
+__all__ = [
+    "DEFAULTS",
+    "execute",
+    "load_policy",
+    "load_run",
+    "make_env",
+    "make_predictor",
+    "resolve",
+]
 
 PERIODIC_EVAL_SEED = 10**6
+PRETRAINED = Path(__file__).resolve().parents[1] / "pretrained"
 
 DEFAULTS: dict[str, Any] = {
     "task": "counter",
@@ -48,7 +70,11 @@ DEFAULTS: dict[str, Any] = {
     "agent": {},  # overrides of the algorithm's config dataclass
     "max_cycles": MAX_CYCLES,  # rally only
     "checkpoint_every": 25,
+    # DynARL: None, or {"predictor": "true" | "dm" | "l2cdm" | a model file, "k": 4,
+    # "finetune": false | true | {FinetunedPredictor options}}
+    "augment": None,
 }
+AUGMENT_KEYS = {"predictor", "k", "finetune"}
 TASKS = ("serve", "counter", "smash", "rally")
 
 
@@ -76,15 +102,80 @@ def resolve(config: dict[str, Any]) -> dict[str, Any]:
             raise ValueError(f"run config {key!r} must be a positive integer, got {cfg[key]!r}")
     if not isinstance(cfg["evaluations"], dict) or not cfg["evaluations"]:
         raise ValueError("run config 'evaluations' must be a non-empty dict name -> dynamics")
+    aug = cfg["augment"]
+    if aug is not None:
+        if not isinstance(aug, dict) or "predictor" not in aug:
+            raise ValueError("run config 'augment' must be a dict with a 'predictor'")
+        unknown = sorted(set(aug) - AUGMENT_KEYS)
+        if unknown:
+            raise ValueError(f"unknown augment key(s) {unknown}; known: {sorted(AUGMENT_KEYS)}")
+        cfg["augment"] = aug = {"k": 4, "finetune": False, **aug}
+        if aug["predictor"] == "true" and aug["finetune"]:
+            raise ValueError("the true dynamics cannot be fine-tuned; use a learnt predictor")
+        if aug["predictor"] != "true":
+            _model_path(aug["predictor"])  # a missing model fails now, not mid-sweep
     return cfg
 
 
-def make_env(cfg: dict[str, Any], dynamics: Any = "train", render_mode: str | None = None) -> Any:
+def _model_path(name: str) -> Path:
+    path = PRETRAINED / f"{name}.pt" if name in ("dm", "l2cdm") else Path(name)
+    if not path.exists():
+        raise ValueError(f"no dynamics model {name!r} (looked for {path}); use dm, l2cdm or a file")
+    return path
+
+
+def make_predictor(cfg: dict[str, Any]) -> Any:
+    """The run's learnt predictor (one object for its training and evaluation environments),
+    or None: no DynARL, or the true dynamics (bound to each environment's own physics)."""
+    aug = cfg["augment"]
+    if aug is None or aug["predictor"] == "true":
+        return None
+    from tennis2d.dynamics.online import FinetunedPredictor
+    from tennis2d.dynamics.predictors import LearntPredictor
+    from tennis2d.dynamics.training import load_model
+
+    model = load_model(_model_path(aug["predictor"]))
+    if not aug["finetune"]:
+        return LearntPredictor(model)
+    options = aug["finetune"] if isinstance(aug["finetune"], dict) else {}
+    variant = "dm" if aug["predictor"] == "dm" else "l2cdm"
+    return FinetunedPredictor(model, **{"variant": variant, "seed": cfg["seed"], **options})
+
+
+def _augment(env: Any, cfg: dict[str, Any], predictor: Any, learn: bool) -> Any:
+    aug = cfg["augment"]
+    if aug is None:
+        return env
+    if predictor is None:
+        from tennis2d.dynamics.predictors import TruePredictor
+
+        base = env.unwrapped
+        predictor = TruePredictor(lambda: base.physics.params, base.court)
+    wrapper = RallyDynamicsAugment if cfg["task"] == "rally" else DynamicsAugment
+    return wrapper(env, predictor, aug["k"], learn=learn)
+
+
+def _wrap_single(env: gym.Env, cfg: dict[str, Any], predictor: Any, learn: bool) -> Any:
+    env = gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS)
+    env = PlanningStyle(env, cfg["style"])
+    return _augment(FrameStack(env, cfg["frame_stack"]), cfg, predictor, learn)
+
+
+def make_env(
+    cfg: dict[str, Any],
+    dynamics: Any = "train",
+    render_mode: str | None = None,
+    predictor: Any = None,
+    learn: bool = False,
+) -> Any:
     """The environment stack the agent of ``cfg`` sees; ``dynamics="train"``: the training one.
 
-    Single tasks: ``Tennis2DEnv`` → time limit → planning style → frame stack. Rally:
-    ``RallyEnv`` → frame stack.
+    Single tasks: ``Tennis2DEnv`` → time limit → planning style → frame stack (→ DynARL
+    augmentation). Rally: ``RallyEnv`` → frame stack (→ augmentation). ``predictor``: the
+    learnt one to use (default: a fresh one from the config); ``learn``: let it fine-tune.
     """
+    if predictor is None:
+        predictor = make_predictor(cfg)
     dyn = cfg["dynamics"] if dynamics == "train" else dynamics
     if cfg["task"] == "rally":
         env: Any = RallyEnv(
@@ -93,11 +184,9 @@ def make_env(cfg: dict[str, Any], dynamics: Any = "train", render_mode: str | No
             render_mode=render_mode,
             max_cycles=cfg["max_cycles"],
         )
-        return RallyFrameStack(env, cfg["frame_stack"])
+        return _augment(RallyFrameStack(env, cfg["frame_stack"]), cfg, predictor, learn)
     env = Tennis2DEnv(cfg["task"], reward=cfg["reward"], dynamics=dyn, render_mode=render_mode)
-    env = gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS)
-    env = PlanningStyle(env, cfg["style"])
-    return FrameStack(env, cfg["frame_stack"])
+    return _wrap_single(env, cfg, predictor, learn)
 
 
 def _spaces(env: Any) -> dict[str, tuple[int, int]]:
@@ -119,27 +208,6 @@ def make_agents(cfg: dict[str, Any], env: Any, device: str = "auto") -> dict[str
     }
 
 
-def load_policy(run_dir: str | Path, which: str = "best", device: str = "cpu") -> Any:
-    """The trained policy of a run directory (``best`` or ``checkpoint``), ready to act."""
-    run_dir = Path(run_dir)
-    path = run_dir / f"{which}.pt"
-    if not path.exists():
-        raise FileNotFoundError(
-            f"no {path.name} in {run_dir}: is it a tennis2d train --out directory?"
-        )
-    state = load_checkpoint(path)
-    if which == "checkpoint":
-        state = state["agents"]
-    agents = {}
-    for name, s in state.items():
-        agent = make_agent(
-            s["algo"], s["obs_dim"], s["act_dim"], json.loads(s["config"]), device=device
-        )
-        agent.load_policy_state(s)
-        agents[name] = agent
-    return joint_policy(agents)
-
-
 def read_run_config(run_dir: str | Path) -> dict[str, Any]:
     path = Path(run_dir) / "run.json"
     if not path.exists():
@@ -147,6 +215,36 @@ def read_run_config(run_dir: str | Path) -> dict[str, Any]:
             f"no run.json in {run_dir}: is it a tennis2d train --out directory?"
         )
     return resolve(json.loads(path.read_text()))
+
+
+def load_run(run_dir: str | Path, which: str = "best", device: str = "cpu") -> tuple[Any, Any]:
+    """``(policy, predictor)`` of a run directory (``best`` or ``checkpoint``): the trained
+    policy, ready to act, and its learnt predictor as it was then (None if it has none)."""
+    run_dir = Path(run_dir)
+    path = run_dir / f"{which}.pt"
+    if not path.exists():
+        raise FileNotFoundError(
+            f"no {path.name} in {run_dir}: is it a tennis2d train --out directory?"
+        )
+    blob = load_checkpoint(path)
+    predictor = make_predictor(read_run_config(run_dir))
+    if predictor is not None and "predictor" in blob.get("extras", {}):
+        predictor.load_state_dict(blob["extras"]["predictor"])
+    agents = {}
+    for name, s in blob["agents"].items():
+        if which == "checkpoint":
+            s = {k: s[k] for k in ("algo", "obs_dim", "act_dim", "config", "actor")}
+        agent = make_agent(
+            s["algo"], s["obs_dim"], s["act_dim"], json.loads(s["config"]), device=device
+        )
+        agent.load_policy_state(s)
+        agents[name] = agent
+    return joint_policy(agents), predictor
+
+
+def load_policy(run_dir: str | Path, which: str = "best", device: str = "cpu") -> Any:
+    """The trained policy of a run directory (``best`` or ``checkpoint``), ready to act."""
+    return load_run(run_dir, which, device)[0]
 
 
 class _FlightLog(gym.Wrapper):
@@ -197,21 +295,18 @@ def _flight_summary(episodes: list[dict[str, Any]]) -> dict[str, Any]:
 
 
 def final_evaluation(
-    cfg: dict[str, Any], policy: Any, dynamics: Any, progress: bool = False
+    cfg: dict[str, Any], policy: Any, dynamics: Any, predictor: Any = None, progress: bool = False
 ) -> dict[str, Any]:
-    """The thesis's evaluation of a trained policy: ``final_eval_episodes`` episodes from seed 0."""
+    """The thesis's evaluation of a trained policy: ``final_eval_episodes`` episodes from seed 0
+    (a learnt predictor stays frozen)."""
     episodes = cfg["final_eval_episodes"]
     if cfg["task"] == "rally":
-        env = make_env(cfg, dynamics)
+        env = make_env(cfg, dynamics, predictor=predictor)
         m = evaluate(policy, env, episodes, seed=0, progress=progress)
         m.pop("hits", None)
         return m
-    base = Tennis2DEnv(cfg["task"], reward=cfg["reward"], dynamics=dynamics)
-    log = _FlightLog(base)
-    env = FrameStack(
-        PlanningStyle(gym.wrappers.TimeLimit(log, MAX_EPISODE_STEPS), cfg["style"]),
-        cfg["frame_stack"],
-    )
+    log = _FlightLog(Tennis2DEnv(cfg["task"], reward=cfg["reward"], dynamics=dynamics))
+    env = _wrap_single(log, cfg, predictor or make_predictor(cfg), learn=False)
     m = evaluate(policy, env, episodes, seed=0, progress=progress)
     m["flights"] = _flight_summary(log.episodes)
     return m
@@ -224,10 +319,12 @@ def execute(
     cfg = resolve(run.config)
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / "run.json").write_text(json.dumps(cfg, indent=2, sort_keys=True) + "\n")
-    env, eval_env = make_env(cfg), make_env(cfg)
+    predictor = make_predictor(cfg)
+    env = make_env(cfg, predictor=predictor, learn=True)
+    eval_env = make_env(cfg, predictor=predictor, learn=False)
     agents = make_agents(cfg, env, device)
-    rally = cfg["task"] == "rally"
-    score_key = "average_hits" if rally else "AR"
+    extras = {"predictor": predictor} if hasattr(predictor, "observe") else {}
+    score_key = "average_hits" if cfg["task"] == "rally" else "AR"
 
     def evaluate_fn(policy: Any) -> dict[str, Any]:
         m = evaluate(policy, eval_env, cfg["eval_episodes"], seed=PERIODIC_EVAL_SEED)
@@ -241,10 +338,12 @@ def execute(
         seed=cfg["seed"],
         progress=progress,
     )
-    summary = train(env, agents, tc, run_dir, evaluate_fn, score_key, meta=cfg)
-    policy = load_policy(run_dir, device=device)
+    summary = train(env, agents, tc, run_dir, evaluate_fn, score_key, meta=cfg, extras=extras)
+    if extras:
+        summary["predictor_updates"] = predictor.updates
+    policy, best_predictor = load_run(run_dir, device=device)
     evaluations = {
-        name: final_evaluation(cfg, policy, dyn, progress)
+        name: final_evaluation(cfg, policy, dyn, best_predictor, progress)
         for name, dyn in cfg["evaluations"].items()
     }
     return {"train": summary, "evaluations": evaluations}

@@ -9,7 +9,17 @@ from __future__ import annotations
 
 from typing import Any
 
-__all__ = ["RL_PROFILES", "SPECS", "TABLE_4_1", "TABLE_4_2", "TABLE_5_1", "TABLE_6_1"]
+__all__ = [
+    "RL_PROFILES",
+    "SPECS",
+    "TABLE_4_1",
+    "TABLE_4_2",
+    "TABLE_5_1",
+    "TABLE_6_1",
+    "TABLE_7_1",
+    "TABLE_7_2",
+    "TABLE_7_3",
+]
 
 TABLE_6_1: dict[str, Any] = {
     "name": "table-6.1",
@@ -146,6 +156,121 @@ TABLE_5_1: dict[str, Any] = {
     },
 }  # fmt: skip
 
+
+# Chapter 7. Rows are the thesis's variants plus ours: the L2CDM fine-tuned online during RL
+# (its §7.4.2 future work) and SAC (its §7.4.1 proposal for the rally's overfitting). Every row
+# is evaluated in- and out-of-distribution; the thesis gives Nonstationary RL out-of-distribution
+# only.
+def _dynarl_rows(out_of_distribution: str) -> dict[str, dict[str, Any]]:
+    return {
+        "vanilla": {},
+        "dynarl-dm": {"augment": {"predictor": "dm"}},
+        "dynarl-l2cdm": {"augment": {"predictor": "l2cdm"}},
+        "dynarl-true": {"augment": {"predictor": "true"}},
+        "nonstationary": {"dynamics": out_of_distribution},
+        "dynarl-l2cdm-finetune": {"augment": {"predictor": "l2cdm", "finetune": True}},
+        "sac": {"algo": "sac"},
+        "dynarl-true-sac": {"algo": "sac", "augment": {"predictor": "true"}},
+    }
+
+
+DYNARL_LABELS = {
+    "vanilla": "Vanilla RL",
+    "dynarl-dm": "DynARL + DM",
+    "dynarl-l2cdm": "DynARL + L2CDM",
+    "dynarl-true": "DynARL + True Dynamics",
+    "nonstationary": "Nonstationary RL",
+    "dynarl-l2cdm-finetune": "DynARL + L2CDM fine-tuned online (beyond the thesis)",
+    "sac": "Vanilla SAC (beyond the thesis)",
+    "dynarl-true-sac": "DynARL + True Dynamics, SAC (beyond the thesis)",
+}
+
+
+def _t7(rows: dict[str, tuple]) -> dict[str, dict[str, dict]]:
+    """{row: {"in": metrics, "out": metrics}} from (in, out) tuples of HR/NPR/SR/AR pairs."""
+    return {
+        row: {e: _m(*v) for e, v in zip(("in", "out"), values, strict=True) if v}
+        for row, values in rows.items()
+    }
+
+
+TABLE_7_1: dict[str, Any] = {
+    "name": "table-7.1",
+    "kind": "rl",
+    "title": "Table 7.1: DynARL on Counter, in- and out-of-distribution dynamics",
+    "protocol": "single",
+    "fixed": {"algo": "ddpg", "task": "counter", "reward": "rbf"},
+    "groups": {"counter": {}},
+    "rows": _dynarl_rows("extrapolation"),
+    # Out of distribution: new parameters from the extrapolation set every episode (§7.2.1).
+    "evaluation_dynamics": {"in": None, "out": "extrapolation"},
+    "labels": {**DYNARL_LABELS, "counter": "Counter"},
+    "evaluations": ["in", "out"],
+    "metrics": ["HR", "NPR", "SR", "AR"],
+    "figures": {"learning_curves": True, "flights": ["counter"]},
+    "thesis": {"counter": _t7({
+        "vanilla": ((99.9, 0.1, 93.6, 4.6, 40.2, 15.3, 0.74, 0.04),
+                    (99.7, 0.4, 33.5, 12.1, 13.9, 4.6, 0.23, 0.08)),
+        "dynarl-dm": ((99.2, 0.2, 90.4, 5.9, 49.7, 10.0, 0.74, 0.04),
+                      (98.7, 2.6, 51.3, 24.1, 18.8, 9.0, 0.34, 0.16)),
+        "dynarl-l2cdm": ((100, 0, 95.7, 3.8, 48.3, 14.8, 0.77, 0.04),
+                         (92.5, 6.5, 48.4, 15.0, 19.2, 4.7, 0.33, 0.09)),
+        "dynarl-true": ((100, 0, 92.8, 5.6, 53.2, 3.5, 0.76, 0.04),
+                        (99.4, 0.7, 58.2, 10.8, 17.4, 4.6, 0.34, 0.07)),
+        "nonstationary": ((), (99.3, 0.3, 83.7, 3.1, 31.9, 2.0, 0.57, 0.02)),
+    })},
+}  # fmt: skip
+
+TABLE_7_2: dict[str, Any] = {
+    **TABLE_7_1,
+    "name": "table-7.2",
+    "title": "Table 7.2: DynARL on Smash, in- and out-of-distribution dynamics",
+    "fixed": {"algo": "ddpg", "task": "smash", "reward": "rbf"},
+    "groups": {"smash": {}},
+    "labels": {**DYNARL_LABELS, "smash": "Smash"},
+    "figures": {"learning_curves": True, "flights": ["smash"]},
+    "thesis": {"smash": _t7({
+        "vanilla": ((100, 0, 82.9, 1.5, 42.0, 6.4, 0.62, 0.04),
+                    (90.8, 3.9, 32.8, 2.9, 10.6, 1.0, 0.20, 0.02)),
+        "dynarl-dm": ((100, 0, 81.9, 1.3, 41.0, 5.9, 0.61, 0.03),
+                      (93.0, 3.0, 30.0, 2.5, 7.9, 1.9, 0.17, 0.03)),
+        "dynarl-l2cdm": ((100, 0, 84.4, 2.0, 45.9, 7.9, 0.64, 0.04),
+                         (92.4, 3.9, 32.6, 3.4, 8.5, 2.0, 0.18, 0.03)),
+        "dynarl-true": ((100, 0, 92.4, 4.1, 50.7, 9.6, 0.70, 0.06),
+                        (92.2, 4.2, 48.8, 12.6, 17.1, 5.6, 0.31, 0.09)),
+        "nonstationary": ((), (90.6, 3.8, 36.1, 10.6, 9.0, 3.5, 0.20, 0.06)),
+    })},
+}  # fmt: skip
+
+
+def _hits(avg: float, std: float, mx: int, mn: int) -> dict[str, tuple]:
+    return {"average_hits": (avg, std), "max_hits": (mx, None), "min_hits": (mn, None)}
+
+
+TABLE_7_3: dict[str, Any] = {
+    "name": "table-7.3",
+    "kind": "rl",
+    "title": "Table 7.3: DynARL in the rally, in- and out-of-distribution dynamics",
+    "protocol": "rally",
+    "fixed": {"algo": "ddpg", "task": "rally", "reward": "counter_hit"},
+    "groups": {"rally": {}},
+    # Out of distribution: the wind re-drawn every 100 control steps, the mass kept (§7.2.1).
+    "rows": _dynarl_rows("gusts:extrapolation"),
+    "evaluation_dynamics": {"in": None, "out": "gusts:extrapolation"},
+    "labels": {**DYNARL_LABELS, "rally": "Multi-agent"},
+    "evaluations": ["in", "out"],
+    "metrics": ["average_hits", "max_hits", "min_hits"],
+    "figures": {"learning_curves": True},
+    "thesis": {"rally": {
+        "vanilla": {"in": _hits(15.4, 10.2, 177, 0), "out": _hits(11.3, 6.2, 135, 0)},
+        "dynarl-dm": {"in": _hits(27.4, 9.8, 256, 0), "out": _hits(14.0, 5.5, 123, 0)},
+        "dynarl-l2cdm": {"in": _hits(76.3, 93.6, 1679, 0), "out": _hits(9.9, 3.4, 79, 0)},
+        "dynarl-true": {"in": _hits(70.9, 34.9, 798, 0), "out": _hits(23.7, 6.9, 247, 0)},
+        "nonstationary": {"out": _hits(12.5, 5.9, 168, 0)},
+    }},
+}  # fmt: skip
+
 SPECS: dict[str, dict[str, Any]] = {
-    spec["name"]: spec for spec in (TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1)
+    spec["name"]: spec
+    for spec in (TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3)
 }
