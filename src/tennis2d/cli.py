@@ -178,6 +178,57 @@ def cmd_play(args: argparse.Namespace) -> int:
         env.close()
 
 
+def cmd_watch(args: argparse.Namespace) -> int:
+    """A shipped pretrained agent playing: a window, or a GIF/MP4 with ``--out``."""
+    from tennis2d.experiments import rl
+    from tennis2d.video import record_episode
+
+    run_dir = rl.PRETRAINED / "agents" / args.task
+    if not (run_dir / "best.pt").exists():
+        shipped = sorted(p.name for p in (rl.PRETRAINED / "agents").glob("*") if p.is_dir())
+        raise ValueError(f"no pretrained {args.task} agent; shipped: {shipped}")
+    cfg = rl.read_run_config(run_dir)
+    dynamics = args.dynamics if args.dynamics is not None else "train"
+    policy, predictor = rl.load_run(run_dir)
+    note = (
+        (run_dir / "ABOUT.md").read_text().splitlines()[0]
+        if (run_dir / "ABOUT.md").exists()
+        else ""
+    )
+    print(f"{args.task}: {note or cfg['algo']}")
+    if args.out:
+        env = rl.make_env(cfg, dynamics, "rgb_array", predictor=predictor)
+        out = record_episode(env, policy, args.out, seed=args.seed, episodes=args.episodes)
+        print(json.dumps(out, indent=2))
+        return 0
+    import pygame
+
+    env = rl.make_env(cfg, dynamics, "human", predictor=predictor)
+    rally = args.task == "rally"
+    try:
+        for episode in range(args.episodes):
+            obs, _ = env.reset(seed=args.seed + episode)
+            done = False
+            while not done:
+                for event in pygame.event.get():
+                    if event.type == pygame.QUIT or (
+                        event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE
+                    ):
+                        return 0
+                if rally:
+                    obs, _, _, _, infos = env.step(policy(obs))
+                    info, done = next(iter(infos.values()), {}), not env.agents
+                else:
+                    obs, _, terminated, truncated, info = env.step(policy(obs))
+                    done = terminated or truncated
+            print(
+                f"episode {episode}: {info.get('outcome') or 'time limit'}, hits {info.get('hits')}"
+            )
+    finally:
+        env.close()
+    return 0
+
+
 def cmd_demo(args: argparse.Namespace) -> int:
     """Evaluate the heuristic and the random policy on every task; a GIF of each task."""
     from tennis2d.video import record_episode
@@ -375,6 +426,14 @@ def build_parser() -> argparse.ArgumentParser:
     pl = sub.add_parser("play", help="play a task with the keyboard")
     common(pl)
     pl.set_defaults(func=cmd_play)
+
+    w = sub.add_parser("watch", help="a shipped pretrained agent playing (window, or --out GIF)")
+    w.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
+    w.add_argument("--out", help="write FILE.gif or FILE.mp4 instead of opening a window")
+    w.add_argument("--episodes", type=int, default=3)
+    w.add_argument("--seed", type=int, default=0)
+    w.add_argument("--dynamics", help="play under other dynamics, e.g. extrapolation")
+    w.set_defaults(func=cmd_watch)
 
     d = sub.add_parser("demo", help="the heuristic and random policy on every task, with GIFs")
     d.add_argument("--out", default="results/demo")
