@@ -5,13 +5,14 @@
    same network, batch and one torch thread, timed alternately in this one process (SB3 through
    ``model.train(gradient_steps=1)``, as its ``learn`` loop calls it at every step). The figure
    is the median of the per-round ratios.
-2. The runner (``tennis2d.experiments.runner.run_all``) running the same short training runs
-   with 1 and then 2 worker processes (one torch thread each): runs per second.
+2. The runner (``tennis2d.experiments.runner.run_all``) running the same four Serve training
+   runs (120 episodes each: long enough that the workers' start-up, about 3 s of imports, is
+   not what is measured) with 1 and then 2 worker processes, one torch thread each.
 
 Ends with the two lines ``update time ratio (ours / SB3): X`` (goal <= 0.8) and
 ``2-worker speed-up: Y`` (goal >= 1.8).
 
-    .venv/bin/python benchmarks/train_speed.py [--rounds 7] [--runs 4] [--episodes 40]
+    .venv/bin/python benchmarks/train_speed.py [--rounds 7] [--runs 4] [--episodes 120]
 """
 
 from __future__ import annotations
@@ -128,7 +129,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=7)
     ap.add_argument("--updates", type=int, default=50, help="updates per timed round")
     ap.add_argument("--runs", type=int, default=4, help="training runs for the runner test")
-    ap.add_argument("--episodes", type=int, default=40, help="episodes per training run")
+    ap.add_argument("--episodes", type=int, default=120, help="episodes per training run")
     ap.add_argument("--device", default="cpu", help="cpu | cuda (the same code runs on a GPU)")
     args = ap.parse_args()
     torch.set_num_threads(1)
