@@ -1,5 +1,8 @@
 #!/usr/bin/env bash
-# The main job on a small default: the heuristic and random policies on every task, metrics and
-# a GIF per task into results/demo/ (≈ 4 minutes on 2 cores). Extra arguments go to `tennis2d demo`.
+# The main job on a small default: every thesis table built so far at the `quick` profile
+# (Tables 4.1, 4.2, 5.1, 6.1, 7.1-7.3), each report in results/quick/<table>/report.md and an
+# index in results/quick/README.md. Finished runs (runs/*/result.json) are skipped, so this
+# resumes where it stopped; delete results/quick (or pass --out elsewhere) to run it all again
+# (about 1.5 hours on 2 cores). Extra arguments go to `tennis2d reproduce`.
 source "$(dirname "$0")/_venv.sh"
-tennis2d demo --out results/demo --episodes 50 --rally-episodes 3 "$@"
+tennis2d reproduce all --profile quick --out results/quick "$@"

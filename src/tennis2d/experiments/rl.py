@@ -97,6 +97,9 @@ def resolve(config: dict[str, Any]) -> dict[str, Any]:
         cfg["reward"] = "counter_hit" if rally else "rbf"
     if rally and "tau" not in cfg["agent"]:
         cfg["agent"] = {**cfg["agent"], "tau": 0.001}  # the thesis's rally setting
+    if cfg["style"] in ("sfe", "she") and "random_steps" not in cfg["agent"]:
+        # One agent step per episode: warm up for 40 episodes, as 1,000 steps are in FE play.
+        cfg["agent"] = {**cfg["agent"], "random_steps": 40}
     for key in ("episodes", "frame_stack", "final_eval_episodes", "eval_episodes"):
         if int(cfg[key]) != cfg[key] or cfg[key] < 1:
             raise ValueError(f"run config {key!r} must be a positive integer, got {cfg[key]!r}")
@@ -231,7 +234,9 @@ def load_run(run_dir: str | Path, which: str = "best", device: str = "cpu") -> t
     if predictor is not None and "predictor" in blob.get("extras", {}):
         predictor.load_state_dict(blob["extras"]["predictor"])
     agents = {}
-    for name, s in blob["agents"].items():
+    # best.pt written before predictors were saved with it is the bare {player: policy} dict.
+    policies = blob["agents"] if "agents" in blob else blob
+    for name, s in policies.items():
         if which == "checkpoint":
             s = {k: s[k] for k in ("algo", "obs_dim", "act_dim", "config", "actor")}
         agent = make_agent(

@@ -138,8 +138,11 @@ TABLE_5_1: dict[str, Any] = {
     "protocol": "single",
     "fixed": {"algo": "ddpg", "reward": "rbf"},
     "groups": {"counter": {"task": "counter"}, "smash": {"task": "smash"}},
-    "rows": {"fe": {"style": "fe"}, "he": {"style": "he"}, "sfe": {"style": "sfe"},
-             "she": {"style": "she"}},
+    # A single-step episode is one agent step: 40 random warm-up steps are the same 40
+    # episodes that 1,000 steps are in full-episode play.
+    "rows": {"fe": {"style": "fe"}, "he": {"style": "he"},
+             "sfe": {"style": "sfe", "agent": {"random_steps": 40}},
+             "she": {"style": "she", "agent": {"random_steps": 40}}},
     "labels": {"fe": "Full-Episode", "he": "Half-Episode", "sfe": "Single-Step Full-Episode",
                "she": "Single-Step Half-Episode", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
@@ -257,6 +260,12 @@ TABLE_7_3: dict[str, Any] = {
     # Out of distribution: the wind re-drawn every 100 control steps, the mass kept (§7.2.1).
     "rows": _dynarl_rows("gusts:extrapolation"),
     "evaluation_dynamics": {"in": None, "out": "gusts:extrapolation"},
+    # Eight rows of two-agent runs: the quick profile trains 100 episodes, not 150, to stay
+    # near 15 minutes on 2 cores.
+    "profiles": {
+        "full": RL_PROFILES["full"],
+        "quick": {"rally": {**RL_PROFILES["quick"]["rally"], "episodes": 100}},
+    },
     "labels": {**DYNARL_LABELS, "rally": "Multi-agent"},
     "evaluations": ["in", "out"],
     "metrics": ["average_hits", "max_hits", "min_hits"],
