@@ -235,7 +235,7 @@ def load_run(run_dir: str | Path, which: str = "best", device: str = "cpu") -> t
         predictor.load_state_dict(blob["extras"]["predictor"])
     agents = {}
     # best.pt written before predictors were saved with it is the bare {player: policy} dict.
-    policies = blob["agents"] if "agents" in blob else blob
+    policies = blob.get("agents", blob)
     for name, s in policies.items():
         if which == "checkpoint":
             s = {k: s[k] for k in ("algo", "obs_dim", "act_dim", "config", "actor")}
