@@ -152,3 +152,16 @@ def test_ddpg_on_serve_beats_random_by_a_margin(tmp_path):
     assert result["AR"] >= rand["AR"] + 0.25, (result["AR"], rand["AR"])
     assert result["NPR"] >= rand["NPR"] + 30, (result["NPR"], rand["NPR"])
     assert np.isfinite(result["AR"])
+
+
+def test_watch_writes_a_gif_of_each_shipped_agent(tmp_path, capsys):
+    shipped = sorted(p.name for p in (rl.PRETRAINED / "agents").glob("*") if p.is_dir())
+    assert {"counter", "smash"} <= set(shipped)
+    for task in shipped:
+        gif = tmp_path / f"{task}.gif"
+        assert main(["watch", task, "--out", str(gif), "--episodes", "1"]) == 0
+        assert gif.stat().st_size > 1000
+        # Shipped files are small and load safely.
+        assert (rl.PRETRAINED / "agents" / task / "best.pt").stat().st_size < 4_000_000
+    with pytest.raises(SystemExit):
+        main(["watch", "tennis"])  # an unknown task: argparse's error, exit status 2

@@ -317,6 +317,10 @@ def cmd_train(args: argparse.Namespace) -> int:
                 "checkpoint_every"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
+    if args.augment:
+        config["augment"] = {"predictor": args.augment, "finetune": bool(args.finetune)}
+    elif args.finetune:
+        raise ValueError("--finetune needs --augment dm|l2cdm|FILE")
     if args.agent:
         try:
             config["agent"] = json.loads(args.agent)
@@ -410,6 +414,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument(
         "--agent", help="agent config overrides as JSON, e.g. '{\"hidden\": [256, 128]}'"
     )
+    t.add_argument("--augment", help="DynARL: true | dm | l2cdm | a dynamics model file")
+    t.add_argument("--finetune", action="store_true", help="fine-tune the --augment model online")
     t.add_argument("--device", default="auto", help="auto (GPU if present) | cpu | cuda")
     t.add_argument("--out", required=True, help="run directory (checkpoints, logs, best.pt)")
     t.set_defaults(func=cmd_train)

@@ -29,6 +29,8 @@ def profile_of(spec: dict[str, Any], profile_name: str) -> dict[str, Any]:
 def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
     """Seed-major, so a sweep stopped part-way has every cell at the same seeds."""
     runs = []
+    if any("-" in g for g in spec["groups"]):
+        raise ValueError(f"{spec['name']}: group names may not contain '-' (they start run ids)")
     settings = {k: v for k, v in profile.items() if k != "seeds"}
     for seed in range(profile["seeds"]):
         for group, g in spec["groups"].items():
@@ -41,9 +43,17 @@ def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
     return runs
 
 
+def run_tags(run_id: str) -> tuple[str, str]:
+    """``(group, row)`` of a run id ``{group}-{row}-seed{n}`` (rows may contain dashes,
+    groups may not)."""
+    stem = run_id.rsplit("-", 1)[0]
+    group, row = stem.split("-", 1)
+    return group, row
+
+
 def execute(run: Run, run_dir: Path) -> dict[str, Any]:
     """The runner's execute: one training run and its evaluations, tagged for the report."""
-    group, row, _ = run.id.rsplit("-", 2)
+    group, row = run_tags(run.id)
     return {"group": group, "row": row, "seed": run.config["seed"], **rl.execute(run, run_dir)}
 
 
