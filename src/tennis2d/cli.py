@@ -350,6 +350,10 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     command = f"tennis2d reproduce {args.table} --profile {args.profile} --out {args.out}"
     if args.report_only:
         command += " --report-only"
+    if args.only:
+        if args.table == "all" or SPECS[args.table]["kind"] != "rl":
+            raise ValueError("--only selects runs of one RL table")
+        command += f" --only '{args.only}'"
     if args.table == "all":
         paths = tables.reproduce_all(
             args.out, args.profile, workers=args.workers, progress=True, command=command,
@@ -365,7 +369,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if SPECS[args.table]["kind"] == "rl":
         path = tables.reproduce(
             args.table, args.out, args.profile, args.workers, True, command, args.report_only,
-            args.backend, args.address,
+            args.backend, args.address, args.only,
         )  # fmt: skip
     else:
         path = reproduce_table_6_1(
@@ -472,6 +476,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--workers", type=int, default=2)
     rp.add_argument("--seed", type=int, default=0, help="seed of the datasets")
     rp.add_argument("--report-only", action="store_true", help="report on finished runs; run none")
+    rp.add_argument("--only", help="run only the runs whose id matches this glob (RL tables)")
     rp.add_argument("--backend", choices=["local", "ray"], default="local")
     rp.add_argument("--address", help="Ray cluster address (default: start Ray locally)")
     rp.set_defaults(func=cmd_reproduce)

@@ -7,6 +7,7 @@ continued across days and machines (``backend="ray"``).
 
 from __future__ import annotations
 
+import fnmatch
 from pathlib import Path
 from typing import Any
 
@@ -67,8 +68,13 @@ def reproduce(
     report_only: bool = False,
     backend: str = "local",
     address: str | None = None,
+    only: str | None = None,
 ) -> Path:
-    """Run what is missing of table ``name`` and write its report (``report_only``: run nothing)."""
+    """Run what is missing of table ``name`` and write its report (``report_only``: run nothing).
+
+    ``only``: a glob over run ids (``counter-dynarl-true-seed*``) to run a part of the table —
+    a shard for one machine, or the runs that matter first; the report covers every finished run.
+    """
     if name not in SPECS or SPECS[name]["kind"] != "rl":
         rl_tables = sorted(k for k, s in SPECS.items() if s["kind"] == "rl")
         raise ValueError(f"unknown RL table {name!r}; known: {rl_tables}")
@@ -76,14 +82,28 @@ def reproduce(
     profile = profile_of(spec, profile_name)
     runs = plan_runs(spec, profile)
     out_dir = Path(out_dir)
-    if report_only:
+    todo = runs
+    if only is not None:
+        todo = [r for r in runs if fnmatch.fnmatchcase(r.id, only)]
+        if not todo:
+            raise ValueError(
+                f"--only {only!r} matches no run of {name}; ids look like {runs[0].id}"
+            )
+    if report_only or only is not None:
         results, failures = {}, {}
         for run in runs:
             done = load_result(out_dir, run)
             if done is not None and done.get("config") == run.config:
                 results[run.id] = done
-            else:
+            elif run not in todo or report_only:
                 failures[run.id] = "not finished yet"
+        if not report_only:
+            new, failed = run_all(
+                [r for r in todo if r.id not in results], execute, out_dir, workers, progress,
+                backend=backend, address=address,
+            )  # fmt: skip
+            results |= new
+            failures |= failed
         if not results:
             raise ValueError(f"no finished runs of {name} ({profile_name}) in {out_dir}")
     else:
