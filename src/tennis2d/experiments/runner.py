@@ -50,10 +50,7 @@ def _write_json(path: Path, obj: Any) -> None:
     tmp.replace(path)
 
 
-def _worker_init() -> None:
-    # Die with the runner (Linux): a killed runner must not leave workers training on.
-    with contextlib.suppress(OSError, AttributeError):  # not Linux: no such safeguard
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+def _one_thread() -> None:
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     try:
         import torch
@@ -61,6 +58,13 @@ def _worker_init() -> None:
         torch.set_num_threads(1)
     except ImportError:  # pragma: no cover
         pass
+
+
+def _worker_init() -> None:
+    # Die with the runner (Linux): a killed runner must not leave workers training on.
+    with contextlib.suppress(OSError, AttributeError):  # not Linux: no such safeguard
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGTERM)  # PR_SET_PDEATHSIG
+    _one_thread()
 
 
 def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
@@ -173,6 +177,7 @@ def run_all(
         if todo:
             _run_ray(todo, execute, out_dir, workers, address, retries, results, failures, bar)
     elif workers <= 1:
+        _one_thread()  # as in a worker: a second BLAS thread only fights other runs for cores
         for run in todo:
             while True:
                 try:

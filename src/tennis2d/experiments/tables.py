@@ -121,13 +121,15 @@ def reproduce_all(out_root: str | Path, profile_name: str = "quick", **kwargs: A
     paths = []
     for name, spec in SPECS.items():
         out = out_root / name
-        if spec["kind"] == "rl":
-            paths.append(reproduce(name, out, profile_name, **kwargs))
-        else:
-            keep = {
-                k: v
-                for k, v in kwargs.items()
-                if k in ("workers", "progress", "command", "report_only")
-            }
-            paths.append(reproduce_table_6_1(out, profile_name, **keep))
+        try:
+            if spec["kind"] == "rl":
+                paths.append(reproduce(name, out, profile_name, **kwargs))
+            else:
+                keep = ("workers", "progress", "command", "report_only")
+                options = {k: v for k, v in kwargs.items() if k in keep}
+                paths.append(reproduce_table_6_1(out, profile_name, **options))
+        except ValueError as e:
+            if not kwargs.get("report_only"):
+                raise
+            print(f"{name}: {e}; skipped")  # a report-only pass over tables not run yet
     return paths
