@@ -165,3 +165,13 @@ def test_watch_writes_a_gif_of_each_shipped_agent(tmp_path, capsys):
         assert (rl.PRETRAINED / "agents" / task / "best.pt").stat().st_size < 4_000_000
     with pytest.raises(SystemExit):
         main(["watch", "tennis"])  # an unknown task: argparse's error, exit status 2
+
+
+def test_a_changed_spec_sets_the_old_run_aside_and_starts_afresh(tmp_path):
+    old = Run("serve-rbf-seed0", _tiny(episodes=2))
+    run_all([old], tables.execute, tmp_path, workers=1, progress=False)
+    new = Run("serve-rbf-seed0", _tiny(episodes=3))
+    results, failures = run_all([new], tables.execute, tmp_path, workers=1, progress=False)
+    assert not failures and results[new.id]["train"]["episodes"] == 3
+    stale = tmp_path / "runs" / "serve-rbf-seed0.stale-1"
+    assert json.loads((stale / "result.json").read_text())["config"] == old.config  # kept

@@ -75,10 +75,33 @@ def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise RuntimeError(f"run {run.id} is being run by another process") from None
+        _set_aside_if_stale(run_dir, run)
         result = execute(run, run_dir)
         result = {"id": run.id, "config": run.config, **result}
         _write_json(_result_path(out_dir, run), result)
     return result
+
+
+def _set_aside_if_stale(run_dir: Path, run: Run) -> None:
+    """A run directory left by another config of the same run id (the spec changed) is moved
+    to ``<id>.stale-N`` — kept, not deleted — so the run starts afresh instead of meeting a
+    checkpoint of other settings."""
+    marker = run_dir / "runner-config.json"
+    previous = None
+    if marker.exists():
+        previous = json.loads(marker.read_text())
+    elif (run_dir / "result.json").exists():
+        with contextlib.suppress(json.JSONDecodeError):
+            previous = json.loads((run_dir / "result.json").read_text()).get("config")
+    if previous is not None and previous != run.config:
+        n = 1
+        while (stale := run_dir.with_name(f"{run.id}.stale-{n}")).exists():
+            n += 1
+        stale.mkdir()
+        for entry in list(run_dir.iterdir()):
+            if entry.name != ".lock":
+                entry.rename(stale / entry.name)
+    marker.write_text(json.dumps(run.config, sort_keys=True))
 
 
 def load_result(out_dir: str | Path, run: Run) -> dict | None:
