@@ -360,10 +360,16 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             report_only=args.report_only, backend=args.backend, address=args.address,
         )  # fmt: skip
         index = Path(args.out) / "README.md"
-        index.write_text(
-            f"# Reproduced tables (`{command}`)\n\n"
-            + "".join(f"- [{p.parent.name}]({p.parent.name}/report.md)\n" for p in paths)
-        )
+        lines = [
+            f"# The thesis's tables, profile `{args.profile}`",
+            "",
+            f"Written by `{command}`.",
+            "",
+        ]
+        for p in paths:
+            title = p.read_text().splitlines()[0].lstrip("# ")
+            lines.append(f"- [{title}]({p.parent.name}/report.md)")
+        index.write_text("\n".join(lines) + "\n")
         print(f"wrote {index}")
         return 0
     if SPECS[args.table]["kind"] == "rl":
