@@ -175,3 +175,17 @@ def test_a_changed_spec_sets_the_old_run_aside_and_starts_afresh(tmp_path):
     assert not failures and results[new.id]["train"]["episodes"] == 3
     stale = tmp_path / "runs" / "serve-rbf-seed0.stale-1"
     assert json.loads((stale / "result.json").read_text())["config"] == old.config  # kept
+
+
+def test_cli_errors_are_clear(tmp_path, capsys):
+    assert main(["evaluate", "counter", "--checkpoint", str(tmp_path / "none")]) == 2
+    assert "no run.json" in capsys.readouterr().err
+    assert main(["train", "serve", "--out", str(tmp_path / "x"), "--agent", "[1]"]) == 2
+    assert "JSON object" in capsys.readouterr().err
+    assert main(["train", "serve", "--out", str(tmp_path / "x"), "--finetune"]) == 2
+    bad = tmp_path / "bad"
+    bad.mkdir()
+    (bad / "run.json").write_text(json.dumps({"task": "serve"}))
+    (bad / "best.pt").write_bytes(b"\x00garbage")
+    assert main(["evaluate", "serve", "--checkpoint", str(bad)]) == 2
+    assert "not a readable tennis2d checkpoint" in capsys.readouterr().err

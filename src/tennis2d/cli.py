@@ -326,6 +326,8 @@ def cmd_train(args: argparse.Namespace) -> int:
             config["agent"] = json.loads(args.agent)
         except json.JSONDecodeError as e:
             raise ValueError(f"--agent must be a JSON object: {e}") from None
+        if not isinstance(config["agent"], dict):
+            raise ValueError(f"--agent must be a JSON object, got {args.agent!r}")
     cfg = rl.resolve(config)
     rl.make_agents(cfg, rl.make_env(cfg), "cpu")  # a bad agent key fails before any training
     out = Path(args.out)
@@ -497,7 +499,7 @@ def main(argv: list[str] | None = None) -> int:
             return 2
     try:
         return int(args.func(args) or 0)
-    except ValueError as e:
+    except (ValueError, FileNotFoundError) as e:
         print(f"tennis2d: error: {e}", file=sys.stderr)
         return 2
 
