@@ -98,8 +98,7 @@ def test_each_algorithm_fits_a_constant_reward(algo):
     a = torch.as_tensor(rng.uniform(-1, 1, (256, 2)), dtype=torch.float32)
     with torch.no_grad():
         q = critic(x, a)
-    if algo == "sac":  # SAC's soft Q adds nothing at a terminal step: still 1
-        pass
+    # Every step is terminal, so no bootstrap (nor SAC's entropy term) enters the target: Q = 1.
     assert float((q - 1.0).abs().mean()) < 0.1
     act = agent.act(rng.standard_normal(4), explore=False)
     assert act.shape == (2,) and act.dtype == np.float32 and np.all(np.abs(act) <= 1)
