@@ -11,7 +11,7 @@ import tennis2d  # noqa: F401  (registers the ids)
 from tennis2d.agents import ALGOS, DDPG, DDPGConfig, make_agent
 from tennis2d.agents.buffer import ReplayBuffer
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
-from tennis2d.agents.training import load_checkpoint
+from tennis2d.checkpoints import load_checkpoint
 
 SMALL = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 0}
 

@@ -306,6 +306,8 @@ def cmd_dynamics_train(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
+    from tennis2d.agents import ALGOS
+    from tennis2d.agents.base import config_from_dict
     from tennis2d.experiments import rl
     from tennis2d.experiments.runner import Run
 
@@ -329,7 +331,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         if not isinstance(config["agent"], dict):
             raise ValueError(f"--agent must be a JSON object, got {args.agent!r}")
     cfg = rl.resolve(config)
-    rl.make_agents(cfg, rl.make_env(cfg), "cpu")  # a bad agent key fails before any training
+    # A bad agent key fails now, before anything is built or trained.
+    config_from_dict(ALGOS[cfg["algo"]].config_class, cfg["agent"])
     out = Path(args.out)
     result = rl.execute(Run(out.name, cfg), out, progress=True, device=args.device)
     result = {"config": cfg, **result}

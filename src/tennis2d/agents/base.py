@@ -50,6 +50,13 @@ def soft_update(target: nn.Module, source: nn.Module, tau: float) -> None:
     torch._foreach_lerp_(list(target.parameters()), list(source.parameters()), tau)
 
 
+def descend(optimiser: torch.optim.Optimizer, loss: torch.Tensor) -> None:
+    """One gradient step of ``optimiser`` on ``loss``."""
+    optimiser.zero_grad(set_to_none=True)
+    loss.backward()
+    optimiser.step()
+
+
 def _adam(params: Any, lr: float, device: torch.device) -> torch.optim.Adam:
     # The fused kernel updates all parameters at once (CPU and CUDA); it is deterministic.
     return torch.optim.Adam(params, lr=lr, fused=True)

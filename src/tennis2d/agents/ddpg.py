@@ -17,7 +17,7 @@ from typing import Any
 import torch
 from torch.nn.functional import mse_loss
 
-from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
+from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.networks import DeterministicActor, QNetwork
 
@@ -78,15 +78,11 @@ class DDPG(OffPolicyAgent):
             next_q = self.critic_target(next_obs, self.actor_target(next_obs))
             target = rewards + c.gamma * (1.0 - dones) * next_q
         critic_loss = mse_loss(self.critic(obs, actions), target)
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self.critic_opt.step()
+        descend(self.critic_opt, critic_loss)
 
         freeze(self.critic, True)
         actor_loss = -self.critic(obs, self.actor(obs)).mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.backward()
-        self.actor_opt.step()
+        descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 
         soft_update(self.actor_target, self.actor, c.tau)

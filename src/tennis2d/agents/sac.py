@@ -14,34 +14,24 @@ import numpy as np
 import torch
 from torch.nn.functional import mse_loss
 
-from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
+from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
-from tennis2d.agents.ddpg import freeze
+from tennis2d.agents.ddpg import DDPGConfig, freeze
 from tennis2d.agents.networks import GaussianActor, QNetwork
 
 __all__ = ["SAC", "SACConfig"]
 
 
 @dataclass
-class SACConfig:
-    hidden: tuple[int, ...] = (512, 256, 128)
-    gamma: float = 1.0
-    tau: float = 0.01
-    buffer_size: int = 10_000
-    actor_lr: float = 1e-4
-    critic_lr: float = 1e-4
+class SACConfig(DDPGConfig):
+    """DDPG's fields and defaults (the thesis's), plus the entropy temperature's; no added noise."""
+
     alpha_lr: float = 1e-4
-    batch_size: int = 128
-    learning_starts: int = 128
-    random_steps: int = 1000
-    train_freq: int = 1
-    gradient_steps: int = 1
     init_alpha: float = 0.1  # entropy temperature at the start
     target_entropy: float | None = None  # None: −act_dim
     noise: str = "none"  # the policy explores by itself
     noise_sigma: float = 0.0
     noise_theta: float = 0.0
-    noise_start: float = 1.0
     noise_end: float = 1.0
 
 
@@ -94,25 +84,19 @@ class SAC(OffPolicyAgent):
         critic_loss = mse_loss(self.critic1(obs, actions), target) + mse_loss(
             self.critic2(obs, actions), target
         )
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self.critic_opt.step()
+        descend(self.critic_opt, critic_loss)
 
         freeze(self.critic1, True)
         freeze(self.critic2, True)
         new_a, logp = self.actor.sample(obs, self.generator)
         q = torch.minimum(self.critic1(obs, new_a), self.critic2(obs, new_a))
         actor_loss = (alpha * logp - q).mean()
-        self.actor_opt.zero_grad(set_to_none=True)
-        actor_loss.backward()
-        self.actor_opt.step()
+        descend(self.actor_opt, actor_loss)
         freeze(self.critic1, False)
         freeze(self.critic2, False)
 
         alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
-        self.alpha_opt.zero_grad(set_to_none=True)
-        alpha_loss.backward()
-        self.alpha_opt.step()
+        descend(self.alpha_opt, alpha_loss)
 
         soft_update(self.critic1_target, self.critic1, c.tau)
         soft_update(self.critic2_target, self.critic2, c.tau)

@@ -13,7 +13,7 @@ from typing import Any
 import torch
 from torch.nn.functional import mse_loss
 
-from tennis2d.agents.base import OffPolicyAgent, _adam, soft_update
+from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.ddpg import DDPGConfig, freeze
 from tennis2d.agents.networks import DeterministicActor, QNetwork
@@ -68,17 +68,13 @@ class TD3(OffPolicyAgent):
         critic_loss = mse_loss(self.critic1(obs, actions), target) + mse_loss(
             self.critic2(obs, actions), target
         )
-        self.critic_opt.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self.critic_opt.step()
+        descend(self.critic_opt, critic_loss)
         losses = {"critic_loss": critic_loss.item()}
 
         if (self.updates + 1) % c.policy_delay == 0:
             freeze(self.critic1, True)
             actor_loss = -self.critic1(obs, self.actor(obs)).mean()
-            self.actor_opt.zero_grad(set_to_none=True)
-            actor_loss.backward()
-            self.actor_opt.step()
+            descend(self.actor_opt, actor_loss)
             freeze(self.critic1, False)
             soft_update(self.actor_target, self.actor, c.tau)
             soft_update(self.critic1_target, self.critic1, c.tau)

@@ -24,7 +24,6 @@ import dataclasses
 import io
 import json
 import math
-import os
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -32,11 +31,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import torch
 
 from tennis2d.agents.base import OffPolicyAgent
+from tennis2d.checkpoints import load_checkpoint, save_atomic, write_text_atomic
 
-__all__ = ["TrainConfig", "joint_policy", "load_checkpoint", "save_atomic", "train"]
+__all__ = ["TrainConfig", "joint_policy", "train"]
 
 SINGLE = "agent"  # the one agent's name when the environment is a Gymnasium env
 
@@ -56,36 +55,6 @@ class TrainConfig:
                 raise ValueError(f"TrainConfig.{name} must be >= 1, got {getattr(self, name)}")
         if self.eval_every < 0:
             raise ValueError(f"TrainConfig.eval_every must be >= 0, got {self.eval_every}")
-
-
-def save_atomic(obj: Any, path: Path) -> None:
-    """``torch.save`` to a temporary file, flushed to disk, then renamed over ``path``."""
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as f:
-        torch.save(obj, f)
-        f.flush()
-        os.fsync(f.fileno())
-    tmp.replace(path)
-
-
-def load_checkpoint(path: str | Path) -> dict[str, Any]:
-    """Load a checkpoint or policy file safely (tensors and plain values only)."""
-    path = Path(path)
-    try:
-        return torch.load(path, map_location="cpu", weights_only=True)
-    except FileNotFoundError:
-        raise
-    except Exception as e:
-        raise ValueError(
-            f"{path} is not a readable tennis2d checkpoint ({type(e).__name__}: {e}); "
-            "delete it to start the run over"
-        ) from None
-
-
-def _write_text_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(text)
-    tmp.replace(path)
 
 
 def _csv(rows: list[dict[str, Any]]) -> str:
@@ -217,6 +186,7 @@ def train(
         save_atomic(state, out / "best.pt")
 
     def checkpoint(episode: int) -> None:
+        timing["elapsed"] = elapsed + (time.perf_counter() - t0)
         state = {
             "identity": identity,
             "episode": episode,
@@ -225,17 +195,18 @@ def train(
             "episodes": json.dumps(episode_rows),
             "evals": json.dumps(eval_rows),
             "best": json.dumps(best),
-            "elapsed": elapsed + (time.perf_counter() - t0),
+            "elapsed": timing["elapsed"],
         }
         save_atomic(state, ckpt_path)
-        _write_text_atomic(out / "episodes.csv", _csv(episode_rows))
-        _write_text_atomic(out / "evals.csv", _csv(eval_rows))
+        write_text_atomic(out / "episodes.csv", _csv(episode_rows))
+        write_text_atomic(out / "evals.csv", _csv(eval_rows))
         if writer is not None:
             writer.flush()
 
     from tqdm.auto import tqdm
 
     t0 = time.perf_counter()
+    timing = {"elapsed": elapsed}
     bar = tqdm(
         total=config.episodes, initial=start, desc="train", unit="ep", disable=not config.progress
     )
@@ -280,12 +251,11 @@ def train(
         writer.close()
     if not (out / "best.pt").exists():  # no evaluation at all: the last policy is the one kept
         save_best()
-    final = load_checkpoint(ckpt_path)
     return {
         "episodes": config.episodes,
         "best_score": best["score"],
         "best_episode": best["episode"],
         "steps": sum(a.steps for a in agents.values()),
         "updates": sum(a.updates for a in agents.values()),
-        "train_seconds": float(final["elapsed"]),
+        "train_seconds": float(timing["elapsed"]),
     }

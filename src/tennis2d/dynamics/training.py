@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 from typing import Any
@@ -20,6 +19,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from tennis2d.checkpoints import save_atomic
 from tennis2d.dynamics.datasets import TrajectoryDataset, transitions
 from tennis2d.dynamics.losses import info_nce
 from tennis2d.dynamics.models import VARIANTS, DynamicsModel, ModelConfig
@@ -61,19 +61,11 @@ class TrainConfig:
         return cls(**values)
 
 
-def _atomic_save(obj: Any, path: Path) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save(obj, tmp)
-    with open(tmp, "rb") as fh:
-        os.fsync(fh.fileno())
-    tmp.replace(path)
-
-
 def save_model(model: DynamicsModel, path: str | Path, extra: dict[str, Any] | None = None) -> Path:
     """Write a model (weights, normalisation, architecture) for :func:`load_model`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    _atomic_save(
+    save_atomic(
         {"state_dict": model.state_dict(), "config": model.config_dict(), "extra": extra or {}},
         path,
     )
@@ -188,7 +180,7 @@ def train(
         bar.set_postfix(mse=f"{history[-1]['mse']:.4f}")
         done = epoch + 1 == config.epochs
         if ckpt is not None and ((epoch + 1) % config.checkpoint_every == 0 or done):
-            _atomic_save(
+            save_atomic(
                 {
                     "model": model.state_dict(),
                     "optimiser": optimiser.state_dict(),

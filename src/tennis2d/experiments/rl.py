@@ -27,7 +27,8 @@ import gymnasium as gym
 import numpy as np
 
 from tennis2d.agents import ALGOS, make_agent
-from tennis2d.agents.training import TrainConfig, joint_policy, load_checkpoint, train
+from tennis2d.agents.training import TrainConfig, joint_policy, train
+from tennis2d.checkpoints import load_checkpoint
 from tennis2d.envs.rally import MAX_CYCLES, RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
 from tennis2d.experiments.runner import Run
@@ -236,9 +237,7 @@ def load_run(run_dir: str | Path, which: str = "best", device: str = "cpu") -> t
     agents = {}
     # best.pt written before predictors were saved with it is the bare {player: policy} dict.
     policies = blob.get("agents", blob)
-    for name, s in policies.items():
-        if which == "checkpoint":
-            s = {k: s[k] for k in ("algo", "obs_dim", "act_dim", "config", "actor")}
+    for name, s in policies.items():  # a checkpoint's agent state holds its policy state too
         agent = make_agent(
             s["algo"], s["obs_dim"], s["act_dim"], json.loads(s["config"]), device=device
         )
