@@ -227,8 +227,11 @@ def write_report(
         if per_variant[v]:
             seed = min(r["config"]["seed"] for r in per_variant[v])
             name = f"tsne-{v}.png"
-            _tsne_figure(out_dir, v, seed, out_dir / name)
-            figures.append(f"![t-SNE of z, {spec['labels'][v]}]({name})")
+            # Models are not committed: a fresh clone keeps the committed figure as it is.
+            if (out_dir / "runs" / f"{v}-seed{seed}" / "model.pt").exists():
+                _tsne_figure(out_dir, v, seed, out_dir / name)
+            if (out_dir / name).exists():
+                figures.append(f"![t-SNE of z, {spec['labels'][v]}]({name})")
     lines += ["", "## t-SNE of z (thesis Figs. 6.5, 6.6)", "", *figures]
     if failures:
         lines += ["", "## Runs not in this report", ""]
