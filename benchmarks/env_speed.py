@@ -99,7 +99,7 @@ def control_step_ratio(name: str, env, n_steps: int, repeats: int) -> None:
 
 
 def vec_throughput(n_envs: int, mode: str, n_steps: int) -> float:
-    envs = gym.make_vec("Tennis2D/Counter-v0", num_envs=n_envs, vectorization_mode=mode)
+    envs = gym.make_vec("Tennis2D/Counter-v1", num_envs=n_envs, vectorization_mode=mode)
     envs.reset(seed=0)
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, size=(n_steps, n_envs, 2)).astype(np.float32)
@@ -122,7 +122,7 @@ def main() -> None:
     for task in ("serve", "counter", "smash"):
         control_step_ratio(task, tennis2d.envs.Tennis2DEnv(task), args.steps, args.repeats)
     control_step_ratio("rally", parallel_env(), args.steps, args.repeats)
-    print("\nmake_vec throughput, Tennis2D/Counter-v0 (env steps/s, all envs together):")
+    print("\nmake_vec throughput, Tennis2D/Counter-v1 (env steps/s, all envs together):")
     for mode in ("sync", "async"):
         for n in (1, 2, 8):
             print(f"  {mode:5s} x{n}: {vec_throughput(n, mode, args.vec_steps):8.0f}")

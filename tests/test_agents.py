@@ -134,7 +134,7 @@ def test_sb3_td3_trains_on_counter_unchanged():
     from stable_baselines3 import TD3
     from stable_baselines3.common.env_checker import check_env
 
-    env = gym.make("Tennis2D/Counter-v0")
+    env = gym.make("Tennis2D/Counter-v1")
     check_env(env.unwrapped)
     model = TD3("MlpPolicy", env, learning_starts=100, batch_size=64, seed=0, device="cpu",
                 policy_kwargs={"net_arch": [64, 64]})  # fmt: skip

@@ -49,7 +49,7 @@ def test_registered_with_a_time_limit_and_spaces(env_id):
 
 @pytest.mark.parametrize("mode", ["sync", "async"])
 def test_make_vec(mode):
-    envs = gym.make_vec("Tennis2D/Counter-v0", num_envs=2, vectorization_mode=mode)
+    envs = gym.make_vec("Tennis2D/Counter-v1", num_envs=2, vectorization_mode=mode)
     obs, infos = envs.reset(seed=0)
     assert obs.shape == (2, 10) and obs.dtype == np.float32
     for _ in range(60):  # long enough for episodes to end and auto-reset
@@ -158,7 +158,7 @@ def test_dynamics_draw_per_episode_and_show_in_info():
 def test_rgb_array_renders_without_opening_a_display():
     import pygame
 
-    env = gym.make("Tennis2D/Serve-v0", render_mode="rgb_array")
+    env = gym.make("Tennis2D/Serve-v1", render_mode="rgb_array")
     env.reset(seed=0)
     frame = env.render()
     assert frame.shape == (600, 800, 3) and frame.dtype == np.uint8

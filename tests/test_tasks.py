@@ -10,7 +10,7 @@ from tennis2d import rewards
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.physics import Contact, CourtConfig, Physics
 from tennis2d.rally_v0 import parallel_env
-from tennis2d.tasks import LEFT, RIGHT, Counter, RallyTask, Serve, Smash
+from tennis2d.tasks import LEFT, RIGHT, Counter, RallyTask, Serve, Smash, Target, make_task
 
 COURT = CourtConfig()
 FLYING = (200.0, 300.0, 100.0, 100.0, 0.0)  # a ball state in mid-air, moving
@@ -73,11 +73,33 @@ def test_landing_right_without_a_hit_gives_nothing():
     assert ev.outcome == "no_hit" and ev.landing_x is None
 
 
-def test_success_needs_the_target_width():
-    world, task = fresh(Serve)
-    task.update(world, [racket()], FLYING)
-    ev = task.update(world, [floor(task.target_x + task.target_width / 2 + 1.0)], FLYING)
-    assert ev.outcome == "landed" and not ev.success
+@pytest.mark.parametrize("side", [-1.0, 1.0])
+def test_success_is_the_ball_touching_the_drawn_target(side):
+    # The ball's disk touches the 40-px rectangle up to half the width plus the ball's radius
+    # from its centre, and not a hair further.
+    reach = Serve.target_width / 2 + COURT.ball_radius
+    for offset, touches in ((reach - 0.01, True), (reach, True), (reach + 0.01, False)):
+        world, task = fresh(Serve)
+        task.update(world, [racket()], FLYING)
+        ev = task.update(world, [floor(task.target_x + side * offset)], FLYING)
+        assert ev.outcome == "landed" and ev.success is touches, offset
+
+
+def test_target_touches_is_disk_against_rectangle():
+    t = Target(500.0, width=40.0, height=12.0)
+    assert t.touches(525.0, 5.0, 5.0) and not t.touches(525.1, 5.0, 5.0)
+    # Beside the top corner the reach is the circle's: sqrt(3² + 4²) = 5.
+    assert t.touches(523.0, 16.0, 5.0) and not t.touches(523.0, 16.1, 5.0)
+    assert t.touches(500.0, 17.0, 5.0) and not t.touches(500.0, 17.01, 5.0)
+
+
+def test_distance_scale_is_validated_and_used():
+    task = make_task("serve", COURT, distance_scale=100.0)
+    task.target_x = 600.0
+    assert task.distance(650.0) == pytest.approx(0.5)
+    for bad in (0.0, -1.0, float("nan"), "400"):
+        with pytest.raises(ValueError, match="distance_scale"):
+            make_task("serve", COURT, distance_scale=bad)
 
 
 def test_events_within_one_step_are_taken_in_order():

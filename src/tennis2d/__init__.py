@@ -1,7 +1,10 @@
 """tennis2d: a physics-based tennis benchmark for reinforcement learning under changing dynamics.
 
-``import tennis2d`` registers the Gymnasium ids ``Tennis2D/Serve-v0``, ``Tennis2D/Counter-v0``
-and ``Tennis2D/Smash-v0``; the two-agent rally is ``tennis2d.rally_v0.parallel_env(...)``.
+``import tennis2d`` registers the Gymnasium ids ``Tennis2D/Serve-v1``, ``Tennis2D/Counter-v1``
+and ``Tennis2D/Smash-v1``; the two-agent rally is ``tennis2d.rally_v0.parallel_env(...)``.
+
+v1 (this version): success is the landing ball touching the drawn 40-px target. v0 counted only
+ball centres within 20 px; it is no longer registered, and Gymnasium's ``make`` says so.
 """
 
 from gymnasium.envs.registration import register, registry
@@ -13,9 +16,9 @@ __version__ = "0.1.0"
 __all__ = ["GYM_IDS", "CourtConfig", "PhysicalParams", "__version__"]
 
 GYM_IDS = {
-    "serve": "Tennis2D/Serve-v0",
-    "counter": "Tennis2D/Counter-v0",
-    "smash": "Tennis2D/Smash-v0",
+    "serve": "Tennis2D/Serve-v1",
+    "counter": "Tennis2D/Counter-v1",
+    "smash": "Tennis2D/Smash-v1",
 }
 
 for _task, _id in GYM_IDS.items():

@@ -17,7 +17,8 @@ from typing import Any
 import gymnasium as gym
 
 import tennis2d
-from tennis2d.metrics import evaluate
+from tennis2d.checkpoints import write_text_atomic
+from tennis2d.metrics import SR_TOLERANCES, evaluate
 from tennis2d.policies import HeuristicPolicy, KeyboardPolicy, RallyHeuristic, RandomPolicy
 from tennis2d.rally_v0 import parallel_env
 
@@ -59,17 +60,29 @@ def metrics_table(rows: list[tuple[str, str, dict[str, Any]]]) -> str:
     def outcomes(m: dict[str, Any]) -> str:
         return ", ".join(f"{k} {v}" for k, v in m["outcomes"].items())
 
+    def landing(m: dict[str, Any]) -> str:
+        e = m.get("landing_error") or {}
+        if e.get("median") is None:
+            return "–"
+        return f"{e['median']:.1f} [{e['q25']:.1f}, {e['q75']:.1f}]"
+
+    def within(m: dict[str, Any]) -> str:
+        if "SR_10" not in m:
+            return "–"
+        return " / ".join(f"{m[f'SR_{tol}']:.1f}" for tol in SR_TOLERANCES)
+
     single = [r for r in rows if "average_hits" not in r[2]]
     rally = [r for r in rows if "average_hits" in r[2]]
     parts = []
     if single:
         lines = [
-            "| task | policy | episodes | HR (%) | NPR (%) | SR (%) | AR | outcomes |",
-            "|---|---|---|---|---|---|---|---|",
+            "| task | policy | episodes | HR (%) | NPR (%) | SR (%) | AR | landing error (px): "
+            "median [q25, q75] | within 10 / 20 / 40 / 80 px (%) | outcomes |",
+            "|---|---|---|---|---|---|---|---|---|---|",
         ]
         lines += [
             f"| {t} | {p} | {m['episodes']} | {m['HR']:.1f} | {m['NPR']:.1f} | {m['SR']:.1f} | "
-            f"{m['AR']:.3f} | {outcomes(m)} |"
+            f"{m['AR']:.3f} | {landing(m)} | {within(m)} | {outcomes(m)} |"
             for t, p, m in single
         ]
         parts.append("\n".join(lines))
@@ -316,7 +329,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         "seed": args.seed,
     }  # fmt: skip
     for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes",
-                "checkpoint_every"):  # fmt: skip
+                "checkpoint_every", "distance_scale", "select_by"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
     if args.augment:
@@ -338,7 +351,7 @@ def cmd_train(args: argparse.Namespace) -> int:
     result = {"config": cfg, **result}
     for e in result["evaluations"].values():
         e.pop("flights", None)
-    (out / "result.json").write_text(json.dumps(result, indent=2, sort_keys=True) + "\n")
+    write_text_atomic(out / "result.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
     m = result["evaluations"]["in"]
     print(format_metrics(args.task, f"{args.algo} ({out.name})", {"task": args.task, **m}))
     print(f"best model: {out / 'best.pt'}; logs: {out}/episodes.csv, evals.csv, tb/")
@@ -426,6 +439,16 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 50)")
     t.add_argument("--final-eval-episodes", type=int, help="of the best model (default 1000)")
     t.add_argument("--checkpoint-every", type=int, help="episodes between checkpoints (25)")
+    t.add_argument(
+        "--distance-scale",
+        type=float,
+        help="px: the reward's d = |x_target - x_drop| / SCALE (default 400)",
+    )
+    t.add_argument(
+        "--select-by",
+        choices=["AR", "SR", "average_hits"],
+        help="the periodic evaluation's score that picks best.pt (default AR; rally average_hits)",
+    )
     t.add_argument(
         "--agent", help="agent config overrides as JSON, e.g. '{\"hidden\": [256, 128]}'"
     )

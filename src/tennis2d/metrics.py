@@ -4,8 +4,14 @@ Single agent (thesis §4.2.2), over evaluation episodes:
 
 * **HR**, hit rate: the fraction of episodes in which the racket touched the ball;
 * **NPR**, net-pass rate: the fraction in which the agent's ball crossed the net to the right;
-* **SR**, success rate: the fraction in which the ball landed on the target;
-* **AR**, average return.
+* **SR**, success rate: the fraction in which the landing ball touched the target (the drawn
+  40-px rectangle, ``tasks.Target``);
+* **AR**, average return;
+* **landing error** (ours: the thesis does not publish its target's size, so SR alone cannot be
+  compared across implementations): ``|landing_x - target_x|`` in px over the episodes whose
+  ball landed right of the net after a hit — its median and quartiles (``landing_error``) — and
+  ``SR_10`` … ``SR_80``, the percentage of all episodes whose ball centre landed within 10, 20,
+  40 or 80 px of the target's centre.
 
 Rally (thesis §4.3.2): **Average / Max / Min Hits**, the number of returns (hits by the racket
 whose turn it was) per rally, and each agent's average return.
@@ -22,9 +28,26 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["evaluate", "evaluate_rally", "evaluate_single"]
+__all__ = ["SR_TOLERANCES", "evaluate", "evaluate_rally", "evaluate_single", "landing_metrics"]
 
 Policy = Callable[[Any], Any]
+SR_TOLERANCES = (10, 20, 40, 80)  # px from the target's centre
+
+
+def landing_metrics(errors: list[float], episodes: int) -> dict[str, Any]:
+    """Landing-error statistics of ``errors`` (px, one per landed episode) out of ``episodes``:
+    ``SR_<tol>`` (% of all episodes within ``tol`` px) and ``landing_error`` quartiles (None
+    when nothing landed)."""
+    e = np.asarray(errors, dtype=np.float64)
+    out: dict[str, Any] = {
+        f"SR_{tol}": 100.0 * float(np.count_nonzero(e <= tol)) / episodes for tol in SR_TOLERANCES
+    }
+    if e.size:
+        q25, q50, q75 = (float(v) for v in np.percentile(e, [25, 50, 75]))
+        out["landing_error"] = {"median": q50, "q25": q25, "q75": q75, "landed": int(e.size)}
+    else:
+        out["landing_error"] = {"median": None, "q25": None, "q75": None, "landed": 0}
+    return out
 
 
 def _progress(total: int, desc: str, enabled: bool) -> Any:
@@ -36,11 +59,12 @@ def _progress(total: int, desc: str, enabled: bool) -> Any:
 def evaluate_single(
     policy: Policy, env: Any, episodes: int, seed: int = 0, progress: bool = False
 ) -> dict[str, Any]:
-    """HR, NPR, SR (in %), AR and episode statistics of ``policy`` on a Gymnasium env."""
+    """HR, NPR, SR (in %), AR, the landing error and episode statistics of ``policy`` on a
+    Gymnasium env."""
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     hits = passes = successes = 0
-    returns, lengths = [], []
+    returns, lengths, errors = [], [], []
     outcomes: Counter[str] = Counter()
     with _progress(episodes, "evaluate", progress) as bar:
         for i in range(episodes):
@@ -56,6 +80,8 @@ def evaluate_single(
             hits += info["hits"] > 0
             passes += bool(info["ever_net_pass"])
             successes += bool(info["success"])
+            if info["landing_x"] is not None:
+                errors.append(abs(float(info["landing_x"]) - float(info["target_x"])))
             outcomes[info["outcome"] or "time_limit"] += 1
             returns.append(total)
             lengths.append(steps)
@@ -67,6 +93,7 @@ def evaluate_single(
         "NPR": 100.0 * passes / n,
         "SR": 100.0 * successes / n,
         "AR": float(np.mean(returns)),
+        **landing_metrics(errors, episodes),
         "mean_length": float(np.mean(lengths)),
         "outcomes": dict(sorted(outcomes.items())),
     }

@@ -36,6 +36,7 @@ __all__ = [
     "SingleEvents",
     "SingleTask",
     "Smash",
+    "Target",
     "make_task",
 ]
 
@@ -62,6 +63,28 @@ def _flight_end(task: SingleTask | RallyTask, x: float, y: float, vx: float, vy:
     return ""
 
 
+@dataclass(frozen=True, slots=True)
+class Target:
+    """The red target: a rectangle standing on the floor right of the net.
+
+    It spans ``[x - width/2, x + width/2]`` horizontally and ``[0, height]`` up from the floor,
+    and the renderer draws exactly this rectangle. A landing is a success when the ball's disk
+    (radius ``ball_radius``, centred where the ball was when it touched the floor) touches the
+    rectangle, which is what a viewer sees: a ball landing with its centre up to
+    ``width/2 + ball_radius`` from the target's centre (25 px with the defaults) touches it.
+    """
+
+    x: float
+    width: float = 40.0  # px
+    height: float = 12.0  # px
+
+    def touches(self, ball_x: float, ball_y: float, ball_radius: float) -> bool:
+        """Whether the disk at ``(ball_x, ball_y)`` of ``ball_radius`` meets the rectangle."""
+        dx = max(abs(ball_x - self.x) - 0.5 * self.width, 0.0)
+        dy = max(ball_y - self.height, -ball_y, 0.0)
+        return dx * dx + dy * dy <= ball_radius * ball_radius
+
+
 @dataclass(slots=True)
 class SingleEvents:
     """What happened during one control step of a single-agent task."""
@@ -72,7 +95,7 @@ class SingleEvents:
     ceiling_contact: bool = False
     net_pass: bool = False  # the agent's ball crossed the net to the right this step
     landing_x: float | None = None  # x of the landing right of the net (ends the episode)
-    success: bool = False  # the landing is on the target
+    success: bool = False  # the landing ball touches the target (``Target.touches``)
     outcome: str = ""  # "" while playing; "landed" or the reason of failure
 
     @property
@@ -100,13 +123,27 @@ class SingleTask:
     name = ""
     racket_start = (150.0, math.pi / 2)  # pivot x, angle (upright)
     must_bounce_first = False  # Counter: a hit before the first bounce fails
-    target_width = 40.0  # px
+    target_width = 40.0  # px, as drawn
+    target_height = 12.0  # px, as drawn
     target_range = (440.0, 760.0)  # target centre, px
     distance_scale = 400.0  # d = |x_target - x_drop| / distance_scale (the half-court width)
 
-    def __init__(self, court: CourtConfig) -> None:
+    def __init__(self, court: CourtConfig, distance_scale: float | None = None) -> None:
         self.court = court
+        if distance_scale is not None:
+            if not (isinstance(distance_scale, int | float) and math.isfinite(distance_scale)) or (
+                distance_scale <= 0
+            ):
+                raise ValueError(
+                    f"distance_scale must be a positive number, got {distance_scale!r}"
+                )
+            self.distance_scale = float(distance_scale)
         self.target_x = 0.5 * (self.target_range[0] + self.target_range[1])
+
+    @property
+    def target(self) -> Target:
+        """The target of the current episode, as drawn and as success is judged."""
+        return Target(self.target_x, self.target_width, self.target_height)
 
     # -- episode start ------------------------------------------------------------------
     def launch(self, rng: np.random.Generator) -> tuple[float, float, float, float]:
@@ -149,7 +186,7 @@ class SingleTask:
                 if side == RIGHT:
                     if self.hits:
                         ev.landing_x = c.x
-                        ev.success = abs(c.x - self.target_x) <= 0.5 * self.target_width
+                        ev.success = self.target.touches(c.x, c.y, court.ball_radius)
                         ev.outcome = "landed"
                     else:
                         ev.outcome = "no_hit"
@@ -319,9 +356,11 @@ class RallyTask:
 TASKS: dict[str, type[SingleTask]] = {"serve": Serve, "counter": Counter, "smash": Smash}
 
 
-def make_task(name: str, court: CourtConfig) -> SingleTask:
-    """The single-agent task called ``name`` (serve, counter, smash)."""
+def make_task(name: str, court: CourtConfig, distance_scale: float | None = None) -> SingleTask:
+    """The single-agent task called ``name`` (serve, counter, smash); ``distance_scale``
+    overrides the reward's distance normalisation (default 400 px, the half-court width)."""
     try:
-        return TASKS[name.lower()](court)
+        cls = TASKS[name.lower()]
     except (KeyError, AttributeError):
         raise ValueError(f"unknown task {name!r}; known: {sorted(TASKS)} (and 'rally')") from None
+    return cls(court, distance_scale)

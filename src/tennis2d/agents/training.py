@@ -168,7 +168,11 @@ def train(
         metrics = evaluate_fn(joint_policy(agents))
         score = float(metrics[score_key])
         row = {"episode": episode, "score": score}
-        row |= {k: v for k, v in metrics.items() if isinstance(v, int | float)}
+        for k, v in metrics.items():
+            if isinstance(v, int | float):
+                row[k] = v
+            elif isinstance(v, dict):  # e.g. landing_error's quartiles: landing_error_median
+                row |= {f"{k}_{sk}": sv for sk, sv in v.items() if isinstance(sv, int | float)}
         eval_rows.append(row)
         if writer is not None:
             for k, v in row.items():

@@ -194,7 +194,7 @@ class RallyEnv(ParallelEnv):
             return None
         if self._renderer is None:
             self._renderer = Renderer(self.court, self.render_mode, self.metadata["render_fps"])
-        return self._renderer.render(self.physics, None, 0.0, self._steps / self.max_cycles)
+        return self._renderer.render(self.physics, None, self._steps / self.max_cycles)
 
     def close(self) -> None:
         if self._renderer is not None:

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from tennis2d.physics import CourtConfig, Physics
+from tennis2d.tasks import Target
 
 __all__ = ["Renderer", "check_render_mode"]
 
@@ -64,18 +65,18 @@ class Renderer:
     def _y(self, y: float) -> int:
         return round(self.height - y)  # the world is y-up, the screen y-down
 
-    def draw(
-        self, physics: Physics, target_x: float | None, target_width: float, time_fraction: float
-    ) -> None:
+    def draw(self, physics: Physics, target: Target | None, time_fraction: float) -> None:
         if self._pygame is None:
             self._init()
         pg, s, court = self._pygame, self._surface, physics.court
         s.fill(SKY)
         # The floor is y = 0, the picture's bottom edge; a band marks it.
         pg.draw.rect(s, FLOOR, (0, self.height - 6, self.width, 6))
-        if target_x is not None:
-            half = target_width / 2
-            pg.draw.rect(s, TARGET, (int(target_x - half), self.height - 12, int(target_width), 12))
+        if target is not None:
+            # Exactly the rectangle that success is judged against (tasks.Target), to the pixel.
+            left = round(target.x - 0.5 * target.width)
+            h = round(target.height)
+            pg.draw.rect(s, TARGET, (left, self.height - h, round(target.width), h))
         for r in physics.rackets:
             pg.draw.line(s, LINE, (int(r.lo), self._y(r.y)), (int(r.hi), self._y(r.y)), 1)
         nx, nh, nt = court.net_x, court.net_height, court.net_half_thickness
@@ -99,10 +100,8 @@ class Renderer:
         frac = min(max(time_fraction, 0.0), 1.0)
         pg.draw.rect(s, TIME_BAR, (0, 0, int(self.width * frac), 8))
 
-    def render(
-        self, physics: Physics, target_x: float | None, target_width: float, time_fraction: float
-    ) -> Any:
-        self.draw(physics, target_x, target_width, time_fraction)
+    def render(self, physics: Physics, target: Target | None, time_fraction: float) -> Any:
+        self.draw(physics, target, time_fraction)
         if self.render_mode == "human":
             pg = self._pygame
             pg.event.pump()

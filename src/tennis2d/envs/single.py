@@ -1,11 +1,12 @@
 """Tennis2D single-agent tasks as a Gymnasium environment.
 
-Registered ids: ``Tennis2D/Serve-v0``, ``Tennis2D/Counter-v0``, ``Tennis2D/Smash-v0``::
+Registered ids: ``Tennis2D/Serve-v1``, ``Tennis2D/Counter-v1``, ``Tennis2D/Smash-v1`` (v1: success
+is the ball touching the drawn target; v0 counted only centres within 20 px)::
 
     import gymnasium as gym
     import tennis2d  # registers the ids
 
-    env = gym.make("Tennis2D/Counter-v0", reward="rbf", dynamics="extrapolation")
+    env = gym.make("Tennis2D/Counter-v1", reward="rbf", dynamics="extrapolation")
     obs, info = env.reset(seed=0)
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
@@ -28,8 +29,13 @@ index quantity                     scaling
 9     target x                     ``x / 400 - 1``
 ===== ============================ ==========================================
 
-**Reward**: ``reward=`` one of ``linear``, ``polynomial``, ``rbf`` (``rewards.py``), given when
-the ball lands right of the net after the agent's hit; 0 otherwise.
+**Reward**: ``reward=`` one of ``linear``, ``polynomial``, ``rbf`` (``rewards.py``) of
+``d = |x_target - x_drop| / distance_scale``, given when the ball lands right of the net after
+the agent's hit; 0 otherwise. ``distance_scale`` (px, > 0; default 400, the half-court width, as
+in the thesis) sets how sharply the reward falls off around the target.
+
+**Success**: the landing ball touches the drawn target, a 40 × 12 px rectangle on the floor
+(:class:`tennis2d.tasks.Target`): its centre lands within 25 px of the target's centre.
 
 **Episode end**: see ``tasks.py``. ``info["outcome"]`` says why (``landed``,
 ``hit_before_bounce``, ``double_bounce``, ``own_side``, ``no_hit``, ``out``, ``rest``);
@@ -121,10 +127,11 @@ class Tennis2DEnv(gym.Env):
         dynamics: Any = None,
         render_mode: str | None = None,
         court: CourtConfig | None = None,
+        distance_scale: float = 400.0,
     ) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
         self.court = court = court or CourtConfig()
-        self.task = make_task(task, court)
+        self.task = make_task(task, court, distance_scale)
         self.reward_fn = single_reward(reward)
         self.schedule = make_schedule(dynamics)
         self.physics = Physics(court, n_rackets=1)
@@ -205,9 +212,7 @@ class Tennis2DEnv(gym.Env):
             return None
         if self._renderer is None:
             self._renderer = Renderer(self.court, self.render_mode, self.metadata["render_fps"])
-        return self._renderer.render(
-            self.physics, self.task.target_x, self.task.target_width, self._steps / self._max_steps
-        )
+        return self._renderer.render(self.physics, self.task.target, self._steps / self._max_steps)
 
     def close(self) -> None:
         if self._renderer is not None:

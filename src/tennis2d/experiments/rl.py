@@ -44,21 +44,30 @@ from tennis2d.wrappers import (
 
 __all__ = [
     "DEFAULTS",
+    "ENV_VERSION",
     "execute",
     "load_policy",
     "load_run",
     "make_env",
     "make_predictor",
     "resolve",
+    "selection_score",
 ]
 
 PERIODIC_EVAL_SEED = 10**6
+# The environments' rules version (the ``-v1`` of the Gymnasium ids). The table specs put it in
+# every run's config, so the runner sets aside runs made under other rules instead of mixing
+# them into a report.
+ENV_VERSION = 1
+SELECT_BY = ("AR", "SR", "average_hits")
 PRETRAINED = Path(__file__).resolve().parents[1] / "pretrained"
 
 DEFAULTS: dict[str, Any] = {
     "task": "counter",
     "algo": "ddpg",
+    "env_version": ENV_VERSION,
     "reward": None,  # None: rbf for single tasks, counter_hit for the rally
+    "distance_scale": 400.0,  # px: d = |x_target - x_drop| / distance_scale (single tasks)
     "style": "fe",
     "dynamics": None,  # training dynamics (a tennis2d.params.make_schedule spec)
     "episodes": 1000,
@@ -66,6 +75,9 @@ DEFAULTS: dict[str, Any] = {
     "frame_stack": 4,
     "eval_every": 50,
     "eval_episodes": 50,
+    # The periodic evaluation's score that picks the best model: AR, SR (ties broken by AR)
+    # or, in the rally, average_hits. None: AR for the single tasks, average_hits for the rally.
+    "select_by": None,
     "final_eval_episodes": 1000,
     "evaluations": {"in": None},  # name -> dynamics of a final evaluation of the best model
     "agent": {},  # overrides of the algorithm's config dataclass
@@ -92,6 +104,19 @@ def resolve(config: dict[str, Any]) -> dict[str, Any]:
     if cfg["style"] not in STYLES:
         raise ValueError(f"unknown style {cfg['style']!r}; known: {sorted(STYLES)}")
     rally = cfg["task"] == "rally"
+    if cfg["env_version"] != ENV_VERSION:
+        raise ValueError(
+            f"run config env_version {cfg['env_version']!r}: this tennis2d plays version "
+            f"{ENV_VERSION} of the rules (success = the ball touching the drawn target)"
+        )
+    if cfg["select_by"] is None:
+        cfg["select_by"] = "average_hits" if rally else "AR"
+    if cfg["select_by"] not in SELECT_BY or (rally != (cfg["select_by"] == "average_hits")):
+        known = ["average_hits"] if rally else ["AR", "SR"]
+        raise ValueError(f"unknown select_by {cfg['select_by']!r} for this task; known: {known}")
+    scale = cfg["distance_scale"]
+    if not isinstance(scale, int | float) or not math.isfinite(scale) or scale <= 0:
+        raise ValueError(f"run config 'distance_scale' must be a positive number, got {scale!r}")
     if rally and cfg["style"] != "fe":
         raise ValueError("planning styles are for the single-agent tasks; the rally is 'fe'")
     if cfg["reward"] is None:
@@ -119,6 +144,15 @@ def resolve(config: dict[str, Any]) -> dict[str, Any]:
         if aug["predictor"] != "true":
             _model_path(aug["predictor"])  # a missing model fails now, not mid-sweep
     return cfg
+
+
+def selection_score(metrics: dict[str, Any], select_by: str) -> float:
+    """The score of a periodic evaluation that the best-model rule maximises. ``SR`` breaks its
+    ties by AR: ``SR + AR / 1000`` (AR of the single tasks lies in [0, 1] and SR moves in steps
+    of 100 / eval_episodes, so AR never outweighs one more success)."""
+    if select_by == "SR":
+        return float(metrics["SR"]) + float(metrics["AR"]) / 1000.0
+    return float(metrics[select_by])
 
 
 def _model_path(name: str) -> Path:
@@ -189,7 +223,10 @@ def make_env(
             max_cycles=cfg["max_cycles"],
         )
         return _augment(RallyFrameStack(env, cfg["frame_stack"]), cfg, predictor, learn)
-    env = Tennis2DEnv(cfg["task"], reward=cfg["reward"], dynamics=dyn, render_mode=render_mode)
+    env = Tennis2DEnv(
+        cfg["task"], reward=cfg["reward"], dynamics=dyn, render_mode=render_mode,
+        distance_scale=cfg["distance_scale"],
+    )  # fmt: skip
     return _wrap_single(env, cfg, predictor, learn)
 
 
@@ -309,7 +346,10 @@ def final_evaluation(
         m = evaluate(policy, env, episodes, seed=0, progress=progress)
         m.pop("hits", None)
         return m
-    log = _FlightLog(Tennis2DEnv(cfg["task"], reward=cfg["reward"], dynamics=dynamics))
+    base = Tennis2DEnv(
+        cfg["task"], reward=cfg["reward"], dynamics=dynamics, distance_scale=cfg["distance_scale"]
+    )
+    log = _FlightLog(base)
     env = _wrap_single(log, cfg, predictor or make_predictor(cfg), learn=False)
     m = evaluate(policy, env, episodes, seed=0, progress=progress)
     m["flights"] = _flight_summary(log.episodes)
@@ -328,11 +368,12 @@ def execute(
     eval_env = make_env(cfg, predictor=predictor, learn=False)
     agents = make_agents(cfg, env, device)
     extras = {"predictor": predictor} if hasattr(predictor, "observe") else {}
-    score_key = "average_hits" if cfg["task"] == "rally" else "AR"
+    score_key = "selection_score"
 
     def evaluate_fn(policy: Any) -> dict[str, Any]:
         m = evaluate(policy, eval_env, cfg["eval_episodes"], seed=PERIODIC_EVAL_SEED)
         m.pop("hits", None)
+        m["selection_score"] = selection_score(m, cfg["select_by"])
         return m
 
     tc = TrainConfig(

@@ -36,7 +36,8 @@ def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
     for seed in range(profile["seeds"]):
         for group, g in spec["groups"].items():
             for row, r in spec["rows"].items():
-                config = {**spec["fixed"], **g, **r, **settings, "seed": seed}
+                config = {"env_version": rl.ENV_VERSION, **spec["fixed"], **g, **r, **settings,
+                          "seed": seed}  # fmt: skip
                 if "evaluation_dynamics" in spec:
                     config["evaluations"] = dict(spec["evaluation_dynamics"])
                 rl.resolve(config)  # a bad spec fails here, before anything runs
