@@ -180,8 +180,9 @@ class HeuristicPolicy:
     """The oracle planner for a single-agent task; call it with observations.
 
     ``env`` is the environment it plays in (any wrapper of :class:`Tennis2DEnv`). The search
-    budget (at most ``n_samples`` × ``iterations`` simulated swings per episode, stopping once a
-    plan lands within ``tolerance`` px of the target centre) trades time for skill.
+    budget (at most ``n_samples`` × ``iterations`` simulated swings per search, stopping once a
+    plan lands within ``tolerance`` px of the target centre; up to ``restarts`` more searches
+    while the best plan lands over ``restart_above`` px away) trades time for skill.
     """
 
     def __init__(
@@ -192,9 +193,12 @@ class HeuristicPolicy:
         iterations: int = 8,
         tolerance: float = 4.0,
         seed: int = 0,
+        restarts: int = 3,
+        restart_above: float = 15.0,
     ) -> None:
         self.env = env.unwrapped
         self.tolerance = tolerance
+        self.restarts, self.restart_above = restarts, restart_above
         self.planner = _Planner(n_samples, n_elite, iterations, np.random.default_rng(seed))
         self._plan: SwingPlan | None = None
         self._step = 0
@@ -223,9 +227,18 @@ class HeuristicPolicy:
         env = self.env
         if env._steps == 0 or self._plan is None:
             bounds = _swing_bounds(env.court, 30)
+            # CEM can settle on a poor basin: search afresh (up to ``restarts`` more times)
+            # while the best plan lands over ``restart_above`` px from the target centre (a
+            # likely miss: the ball touches the target up to 25 px away), keeping the best.
             self._plan, self.expected_cost = self.planner.plan(
                 env.physics, self._score, bounds, self.tolerance
             )
+            for _ in range(self.restarts):
+                if self.expected_cost <= self.restart_above:
+                    break
+                plan, cost = self.planner.plan(env.physics, self._score, bounds, self.tolerance)
+                if cost < self.expected_cost:
+                    self._plan, self.expected_cost = plan, cost
             self._step = 0
         action = self._plan.action(self._step, *env.physics._racket_values(0))
         self._step += 1

@@ -21,7 +21,7 @@ from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.networks import DeterministicActor, QNetwork
 
-__all__ = ["DDPG", "DDPGConfig"]
+__all__ = ["DDPG", "DDPGConfig", "actor_objective"]
 
 
 @dataclass
@@ -44,11 +44,28 @@ class DDPGConfig:
     noise_theta: float = 0.15
     noise_start: float = 1.0  # noise scale at the first episode ...
     noise_end: float = 0.1  # ... falling linearly to this at the last
+    # Weight of ``mean(u²)`` in the actor's loss, u the activation before its tanh (0: off).
+    # A saturated actor (|u| ≫ 1) has no gradient left (tanh'(u) ≈ 0) and its clipped noise
+    # explores nothing: without it a third of the thesis DDPG's actions sat at ±1 after 300
+    # Serve/Counter episodes (|u| up to 11), and seeds that saturated early never scored. The
+    # thesis is silent on it, as on the noise and the warm-up; see docs/design.md.
+    preactivation_penalty: float = 0.01
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:
     for p in module.parameters():
         p.requires_grad_(not frozen)
+
+
+def actor_objective(
+    actor: DeterministicActor, critic: QNetwork, obs: torch.Tensor, penalty: float
+) -> torch.Tensor:
+    """The deterministic actor's loss: ``-Q(s, μ(s))``, plus ``penalty · mean(u²)`` of the
+    pre-tanh activation ``u`` when ``penalty`` > 0."""
+    if penalty <= 0.0:
+        return -critic(obs, actor(obs)).mean()
+    action, u = actor.forward_with_preactivation(obs)
+    return -critic(obs, action).mean() + penalty * u.pow(2).mean()
 
 
 class DDPG(OffPolicyAgent):
@@ -81,7 +98,7 @@ class DDPG(OffPolicyAgent):
         descend(self.critic_opt, critic_loss)
 
         freeze(self.critic, True)
-        actor_loss = -self.critic(obs, self.actor(obs)).mean()
+        actor_loss = actor_objective(self.actor, self.critic, obs, c.preactivation_penalty)
         descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 

@@ -43,6 +43,11 @@ class DeterministicActor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         return torch.tanh(self.net(obs))
 
+    def forward_with_preactivation(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """``(tanh(u), u)``: the action and the activation before the squashing."""
+        u = self.net(obs)
+        return torch.tanh(u), u
+
 
 class QNetwork(nn.Module):
     """``Q(s, a)``; the action joins the state at the input (the thesis's critic)."""

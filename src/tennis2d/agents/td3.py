@@ -15,7 +15,7 @@ from torch.nn.functional import mse_loss
 
 from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
-from tennis2d.agents.ddpg import DDPGConfig, freeze
+from tennis2d.agents.ddpg import DDPGConfig, actor_objective, freeze
 from tennis2d.agents.networks import DeterministicActor, QNetwork
 
 __all__ = ["TD3", "TD3Config"]
@@ -73,7 +73,7 @@ class TD3(OffPolicyAgent):
 
         if (self.updates + 1) % c.policy_delay == 0:
             freeze(self.critic1, True)
-            actor_loss = -self.critic1(obs, self.actor(obs)).mean()
+            actor_loss = actor_objective(self.actor, self.critic1, obs, c.preactivation_penalty)
             descend(self.actor_opt, actor_loss)
             freeze(self.critic1, False)
             soft_update(self.actor_target, self.actor, c.tau)

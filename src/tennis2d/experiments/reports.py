@@ -32,6 +32,34 @@ def _digits(metric: str) -> int:
     return 2 if metric in ("AR", "average_hits") else 1
 
 
+STABILITY_WINDOW = 250  # training episodes at the end of a run whose evaluations' SR spread
+
+
+def stability(run: dict, window: int = STABILITY_WINDOW) -> float | None:
+    """The std of the periodic evaluations' SR over the last ``window`` training episodes of a
+    run (percentage points; low: the policy settled), or None without enough evaluations."""
+    rows = run.get("periodic") or []
+    if not rows:
+        return None
+    last = max(r["episode"] for r in rows)
+    sr = [r["SR"] for r in rows if r["episode"] >= last - window and "SR" in r]
+    return float(np.std(sr)) if len(sr) >= 2 else None
+
+
+def run_metric(metric: str, run: dict, evaluation: str) -> float | None:
+    """One number of one run: a final-evaluation metric, ``median_error`` (px) or
+    ``stability``; None where the run has none."""
+    if metric == "stability":
+        return stability(run)
+    e = run.get("evaluations", {}).get(evaluation)
+    if e is None:
+        return None
+    if metric == "median_error":
+        return (e.get("landing_error") or {}).get("median")
+    value = e.get(metric)
+    return None if value is None else float(value)
+
+
 def _cell(metric: str, runs: list[dict], evaluation: str) -> str:
     evals = [r["evaluations"][evaluation] for r in runs if evaluation in r.get("evaluations", {})]
     if not evals:
@@ -40,7 +68,8 @@ def _cell(metric: str, runs: list[dict], evaluation: str) -> str:
         return str(max(e["max_hits"] for e in evals))
     if metric == "min_hits":
         return str(min(e["min_hits"] for e in evals))
-    return _fmt([float(e[metric]) for e in evals], _digits(metric))
+    values = [run_metric(metric, r, evaluation) for r in runs]
+    return _fmt([v for v in values if v is not None], _digits(metric))
 
 
 def _thesis_cell(metric: str, value: Any) -> str:
@@ -55,7 +84,9 @@ def _thesis_cell(metric: str, value: Any) -> str:
 
 METRIC_NAMES = {
     "HR": "HR", "NPR": "NPR", "SR": "SR", "AR": "AR", "average_hits": "Average Hits",
-    "max_hits": "Max Hits", "min_hits": "Min Hits",
+    "max_hits": "Max Hits", "min_hits": "Min Hits", "median_error": "median error (px)",
+    "SR_10": "≤ 10 px", "SR_20": "≤ 20 px", "SR_40": "≤ 40 px", "SR_80": "≤ 80 px",
+    "stability": f"SR spread, last {STABILITY_WINDOW} ep.",
 }  # fmt: skip
 EVAL_NAMES = {"in": "in-distribution", "out": "out-of-distribution"}
 
@@ -77,7 +108,8 @@ def _learning_curves(
             if f.exists():
                 with open(f) as fh:
                     rows = list(csv.DictReader(fh))
-                curves.append({int(x["episode"]): float(x["score"]) for x in rows})
+                column = spec.get("curve", "score")
+                curves.append({int(x["episode"]): float(x[column]) for x in rows if x.get(column)})
         if not curves:
             continue
         episodes = sorted(set.intersection(*(set(c) for c in curves)))
@@ -92,6 +124,7 @@ def _learning_curves(
         plt.close(fig)
         return False
     score = "average hits" if spec["protocol"] == "rally" else "average return"
+    score = {"SR": "success rate (%)"}.get(spec.get("curve", ""), score)
     ax.set_xlabel("training episode")
     ax.set_ylabel(f"evaluation {score}")
     ax.set_title(f"{spec['labels'].get(group, group)}: learning curves (mean ± std over seeds)")
@@ -165,6 +198,27 @@ def _hits(label: str, runs: list[dict], evaluation: str, path: Path) -> bool:
     return True
 
 
+def _per_seed(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
+    """One line per run: each seed's numbers, so a collapsed seed is seen, not averaged away."""
+    labels, evaluation = spec["labels"], spec["evaluations"][0]
+    metrics = [m for m in spec["metrics"] if m not in ("max_hits", "min_hits")]
+    lines = ["", "## Each run", ""]
+    lines.append("| run | best at episode | " + " | ".join(METRIC_NAMES[m] for m in metrics) + " |")
+    lines.append("|---|---|" + "---|" * len(metrics))
+    for group in spec["groups"]:
+        for row in spec["rows"]:
+            runs = [r for r in results.values() if r["group"] == group and r["row"] == row]
+            for r in sorted(runs, key=lambda r: r["seed"]):
+                cells = []
+                for m in metrics:
+                    v = run_metric(m, r, evaluation)
+                    cells.append("–" if v is None else f"{v:.{_digits(m)}f}")
+                name = f"{labels.get(group, group)}, {labels.get(row, row)}, seed {r['seed']}"
+                best = r.get("train", {}).get("best_episode", "–")
+                lines.append(f"| {name} | {best} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def write_rl_report(
     spec: dict[str, Any],
     out_dir: Path,
@@ -210,7 +264,8 @@ def write_rl_report(
                 if thesis:
                     cells = [_thesis_cell(m, thesis.get(m)) for m in spec["metrics"]]
                     lines.append(f"| {name} (thesis) | " + " | ".join(cells) + " |")
-    # Beyond the thesis's columns: what ended the episodes of the first evaluation.
+    if spec.get("per_seed"):
+        lines += _per_seed(spec, results)
     figures = spec.get("figures", {})
     fig_lines = []
     for group in spec["groups"]:
@@ -252,7 +307,8 @@ def write_rl_report(
             k: {m: v for m, v in e.items() if m != "flights"} for k, e in r["evaluations"].items()
         }
         slim.append({"id": r["id"], "group": r["group"], "row": r["row"], "seed": r["seed"],
-                     "train": r["train"], "evaluations": evals})  # fmt: skip
+                     "train": r["train"], "evaluations": evals,
+                     "periodic": r.get("periodic", [])})  # fmt: skip
     (out_dir / "results.json").write_text(
         json.dumps(
             {"table": spec["name"], "profile": profile_name, **profile, "runs": slim},

@@ -391,4 +391,21 @@ def execute(
         name: final_evaluation(cfg, policy, dyn, best_predictor, progress)
         for name, dyn in cfg["evaluations"].items()
     }
-    return {"train": summary, "evaluations": evaluations}
+    return {"train": summary, "evaluations": evaluations, "periodic": periodic(run_dir)}
+
+
+PERIODIC_KEYS = ("episode", "selection_score", "HR", "NPR", "SR", "AR", "SR_40",
+                 "landing_error_median", "average_hits")  # fmt: skip
+
+
+def periodic(run_dir: Path) -> list[dict[str, float]]:
+    """The periodic evaluations of a run (its ``evals.csv``), the columns that the reports'
+    learning curves and stability need; kept in ``result.json``, which outlives the run dir."""
+    import csv
+
+    path = Path(run_dir) / "evals.csv"
+    if not path.exists():
+        return []
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return [{k: float(r[k]) for k in PERIODIC_KEYS if r.get(k) not in (None, "")} for r in rows]

@@ -10,6 +10,8 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "CALIBRATION",
+    "OURS",
     "RL_PROFILES",
     "SPECS",
     "TABLE_4_1",
@@ -279,7 +281,68 @@ TABLE_7_3: dict[str, Any] = {
     }},
 }  # fmt: skip
 
+# The learning study (beyond the thesis): what makes our agents land on the target and stay
+# there. The thesis's DDPG settings are the baseline row; each other DDPG row changes one factor;
+# the last three rows combine the changes, for DDPG, TD3 and SAC. The combination was fixed
+# before the one-factor rows had finished (each factor's expected direction); the report says
+# whether each factor helped on its own. Its defaults become our own agents' ("ours").
+OURS: dict[str, Any] = {
+    "distance_scale": 100.0,
+    "select_by": "SR",
+    "eval_episodes": 100,
+    "agent": {"buffer_size": 100_000, "critic_lr": 1e-3, "tau": 0.005},
+}
+
+CALIBRATION: dict[str, Any] = {
+    "name": "calibration",
+    "kind": "rl",
+    "title": "Learning study: what makes the agents land on the target (RBF reward, 1,000 episodes)",
+    "protocol": "single",
+    "in_all": False,  # not part of `reproduce all`: a study, not a thesis table
+    "fixed": {"algo": "ddpg", "reward": "rbf", "style": "fe"},
+    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"}},
+    "rows": {
+        "thesis": {},
+        "scale-100": {"distance_scale": 100.0},
+        "scale-40": {"distance_scale": 40.0},
+        "buffer-100k": {"agent": {"buffer_size": 100_000}},
+        "select-sr": {"select_by": "SR", "eval_episodes": 100},
+        "critic-lr": {"agent": {"critic_lr": 1e-3, "tau": 0.005}},
+        "gaussian-noise": {"agent": {"noise": "gaussian", "noise_sigma": 0.3}},
+        "ddpg-ours": OURS,
+        "td3-ours": {**OURS, "algo": "td3"},
+        "sac-ours": {**OURS, "algo": "sac"},
+    },
+    "labels": {
+        "thesis": "DDPG, thesis settings",
+        "scale-100": "DDPG, d = error / 100",
+        "scale-40": "DDPG, d = error / 40",
+        "buffer-100k": "DDPG, buffer 100k",
+        "select-sr": "DDPG, best by SR over 100 episodes",
+        "critic-lr": "DDPG, critic lr 1e-3, τ 0.005",
+        "gaussian-noise": "DDPG, Gaussian noise σ 0.3",
+        "ddpg-ours": "DDPG, all four changes",
+        "td3-ours": "TD3, all four changes",
+        "sac-ours": "SAC, all four changes",
+        "serve": "Serve", "counter": "Counter",
+    },
+    "profiles": {
+        "full": {"single": {"seeds": 2, "episodes": 1000, "eval_every": 50, "eval_episodes": 50,
+                            "final_eval_episodes": 1000}},
+        "quick": {"single": {"seeds": 1, "episodes": 150, "eval_every": 25, "eval_episodes": 30,
+                             "final_eval_episodes": 200}},
+    },
+    "evaluations": ["in"],
+    "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
+    "per_seed": True,
+    "curve": "SR",  # the learning curves show the periodic evaluations' SR
+    "figures": {"learning_curves": True},
+    "thesis": {},
+}  # fmt: skip
+
 SPECS: dict[str, dict[str, Any]] = {
     spec["name"]: spec
-    for spec in (TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3)
-}
+    for spec in (
+        TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
+    )
+}  # fmt: skip

@@ -36,7 +36,8 @@ def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
     for seed in range(profile["seeds"]):
         for group, g in spec["groups"].items():
             for row, r in spec["rows"].items():
-                config = {"env_version": rl.ENV_VERSION, **spec["fixed"], **g, **r, **settings,
+                # A row may set a profile key (e.g. a larger evaluation): the row wins.
+                config = {"env_version": rl.ENV_VERSION, **spec["fixed"], **g, **settings, **r,
                           "seed": seed}  # fmt: skip
                 if "evaluation_dynamics" in spec:
                     config["evaluations"] = dict(spec["evaluation_dynamics"])
@@ -122,6 +123,8 @@ def reproduce_all(out_root: str | Path, profile_name: str = "quick", **kwargs: A
     out_root = Path(out_root)
     paths = []
     for name, spec in SPECS.items():
+        if not spec.get("in_all", True):
+            continue
         out = out_root / name
         try:
             if spec["kind"] == "rl":
