@@ -296,7 +296,7 @@ OURS: dict[str, Any] = {
 CALIBRATION: dict[str, Any] = {
     "name": "calibration",
     "kind": "rl",
-    "title": "Learning study: what makes the agents land on the target (RBF reward, 1,000 episodes)",
+    "title": "Learning study: what makes the agents land on the target (RBF reward)",
     "protocol": "single",
     "in_all": False,  # not part of `reproduce all`: a study, not a thesis table
     "fixed": {"algo": "ddpg", "reward": "rbf", "style": "fe"},
