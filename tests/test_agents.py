@@ -10,6 +10,7 @@ import torch
 import tennis2d  # noqa: F401  (registers the ids)
 from tennis2d.agents import ALGOS, DDPG, DDPGConfig, make_agent
 from tennis2d.agents.buffer import ReplayBuffer
+from tennis2d.agents.ddpg import actor_objective
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
 from tennis2d.checkpoints import load_checkpoint
 
@@ -67,6 +68,29 @@ def test_thesis_defaults():
     assert sizes == [512, 256, 128, 2]
     sizes = [m.in_features for m in agent.critic.modules() if isinstance(m, torch.nn.Linear)]
     assert sizes[0] == 42  # state and action join at the critic's input
+
+
+@pytest.mark.parametrize("algo", ["ddpg", "td3"])
+def test_preactivation_penalty_pulls_a_saturated_actor_back(algo):
+    small = {"hidden": [16], "batch_size": 8, "learning_starts": 8, "random_steps": 0,
+             "actor_lr": 1e-2}  # fmt: skip
+    agent = make_agent(algo, 6, 2, small, seed=0, device="cpu")
+    assert agent.config.preactivation_penalty == 0.01  # on by default
+    critic = agent.critic1 if algo == "td3" else agent.critic
+    with torch.no_grad():
+        for p in critic.parameters():
+            p.zero_()  # a critic that sees no value anywhere: only the penalty is left
+        agent.actor.net[-1].bias.fill_(6.0)  # tanh(6) = 0.99999: saturated
+    obs = torch.zeros(8, 6)
+    assert actor_objective(agent.actor, critic, obs, 0.0).item() == 0.0  # off: nothing to pull
+    before = agent.actor.net(obs).abs().mean().item()
+    for _ in range(50):
+        loss = actor_objective(agent.actor, critic, obs, agent.config.preactivation_penalty)
+        agent.actor_opt.zero_grad()
+        loss.backward()
+        agent.actor_opt.step()
+    after = agent.actor.net(obs).abs().mean().item()
+    assert after < 0.5 * before, (before, after)
 
 
 def test_bad_config_is_refused():

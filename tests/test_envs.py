@@ -169,6 +169,23 @@ def test_rgb_array_renders_without_opening_a_display():
     env.close()
 
 
+def test_the_drawn_target_is_the_rectangle_success_is_judged_against():
+    env = Tennis2DEnv("serve", render_mode="rgb_array")
+    env.reset(seed=3)
+    target = env.unwrapped.task.target
+    red = np.all(env.render() == (220, 30, 30), axis=-1)
+    rows, cols = np.nonzero(red)
+    assert cols.max() - cols.min() + 1 == target.width == 40
+    assert rows.max() - rows.min() + 1 == target.height == 12 and rows.max() == 599
+    assert abs(0.5 * (cols.min() + cols.max() + 1) - target.x) <= 0.5  # to the pixel
+    env.close()
+
+
+def test_old_ids_say_which_version_to_use():
+    with pytest.raises(gym.error.DeprecatedEnv, match="Serve-v1"):
+        gym.make("Tennis2D/Serve-v0")
+
+
 def test_human_render_opens_a_window_only_then():
     import pygame
 

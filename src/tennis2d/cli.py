@@ -504,8 +504,11 @@ def build_parser() -> argparse.ArgumentParser:
     dt.set_defaults(func=cmd_dynamics_train)
 
     rp = sub.add_parser("reproduce", help="reproduce a thesis table into a report")
-    rp.add_argument("table", help="table-4.1 | table-4.2 | table-5.1 | table-6.1 | "
-                    "table-7.1 | table-7.2 | table-7.3 | calibration | all (the thesis's tables)")
+    rp.add_argument(
+        "table",
+        help="table-4.1 | table-4.2 | table-5.1 | table-6.1 | "
+        "table-7.1 | table-7.2 | table-7.3 | calibration | all (the thesis's tables)",
+    )
     rp.add_argument("--profile", choices=["quick", "full"], default="quick")
     rp.add_argument("--out", required=True)
     rp.add_argument("--workers", type=int, default=2)

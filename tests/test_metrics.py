@@ -1,0 +1,74 @@
+"""The evaluation's numbers: landing error, SR at tolerances, the best-model score."""
+
+import numpy as np
+import pytest
+
+from tennis2d.envs import Tennis2DEnv
+from tennis2d.experiments import rl
+from tennis2d.experiments.reports import run_metric, stability
+from tennis2d.metrics import evaluate, landing_metrics
+
+
+def test_landing_metrics_count_every_episode_and_quartile_the_landed_ones():
+    m = landing_metrics([5.0, 15.0, 30.0, 50.0, 100.0], episodes=10)
+    assert m["SR_10"] == 10.0 and m["SR_20"] == 20.0 and m["SR_40"] == 30.0
+    assert m["SR_80"] == 40.0
+    e = m["landing_error"]
+    assert e == {"median": 30.0, "q25": 15.0, "q75": 50.0, "landed": 5}
+    empty = landing_metrics([], episodes=4)
+    assert empty["SR_80"] == 0.0 and empty["landing_error"]["median"] is None
+
+
+def test_evaluation_landing_error_matches_the_episodes_it_played():
+    env = Tennis2DEnv("serve")
+    errors, successes = [], 0
+
+    class Recorder:  # a fixed swing: lands somewhere, differently for each target
+        def __call__(self, obs):
+            return np.array([1.0, 0.6], dtype=np.float32)
+
+    m = evaluate(Recorder(), env, 20, seed=0)
+    for i in range(20):
+        env.reset(seed=i)
+        done = False
+        while not done:
+            _, _, term, trunc, info = env.step(np.array([1.0, 0.6], dtype=np.float32))
+            done = term or trunc
+        if info["landing_x"] is not None:
+            errors.append(abs(info["landing_x"] - info["target_x"]))
+        successes += info["success"]
+    assert errors, "the fixed swing should land right of the net"
+    assert m["landing_error"]["median"] == pytest.approx(float(np.median(errors)))
+    assert m["SR"] == 100.0 * successes / 20
+    # Success is touching the target: every success lies within 25 px, SR_20 ≤ SR ≤ SR_40.
+    assert m["SR_20"] <= m["SR"] <= m["SR_40"]
+
+
+def test_selection_by_sr_breaks_ties_by_ar_and_never_trades_a_success_for_it():
+    a = {"SR": 10.0, "AR": 0.2}
+    b = {"SR": 10.0, "AR": 0.9}
+    c = {"SR": 12.0, "AR": 0.0}
+    assert rl.selection_score(b, "SR") > rl.selection_score(a, "SR")
+    assert rl.selection_score(c, "SR") > rl.selection_score(b, "SR")
+    assert rl.selection_score(a, "AR") == 0.2
+
+
+def test_run_config_refuses_bad_selection_scale_and_version():
+    with pytest.raises(ValueError, match="select_by"):
+        rl.resolve({"task": "serve", "select_by": "average_hits"})
+    with pytest.raises(ValueError, match="select_by"):
+        rl.resolve({"task": "rally", "select_by": "SR"})
+    with pytest.raises(ValueError, match="distance_scale"):
+        rl.resolve({"task": "serve", "distance_scale": 0})
+    with pytest.raises(ValueError, match="env_version"):
+        rl.resolve({"task": "serve", "env_version": 0})
+    assert rl.resolve({"task": "rally"})["select_by"] == "average_hits"
+
+
+def test_stability_is_the_sr_spread_over_the_last_250_episodes():
+    periodic = [{"episode": float(e), "SR": sr} for e, sr in
+                [(0, 99.0), (700, 99.0), (750, 10.0), (800, 20.0), (1000, 30.0)]]  # fmt: skip
+    run = {"periodic": periodic, "evaluations": {"in": {"landing_error": {"median": 7.5}}}}
+    assert stability(run) == pytest.approx(float(np.std([10.0, 20.0, 30.0])))
+    assert run_metric("median_error", run, "in") == 7.5
+    assert stability({"periodic": []}) is None
