@@ -507,7 +507,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument(
         "table",
         help="table-4.1 | table-4.2 | table-5.1 | table-6.1 | "
-        "table-7.1 | table-7.2 | table-7.3 | calibration | all (the thesis's tables)",
+        "table-7.1 | table-7.2 | table-7.3 | calibration | agents | all (the thesis's tables)",
     )
     rp.add_argument("--profile", choices=["quick", "full"], default="quick")
     rp.add_argument("--out", required=True)

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any
 
 __all__ = [
+    "AGENTS",
     "CALIBRATION",
     "OURS",
     "RL_PROFILES",
@@ -340,9 +341,38 @@ CALIBRATION: dict[str, Any] = {
     "thesis": {},
 }  # fmt: skip
 
+# Our agents against the thesis's DDPG on the three tasks (beyond the thesis): five seeds, so
+# that a seed that never scores shows in "Each run". Rows: the thesis's DDPG settings, and the
+# settings the learning study picked (OURS) for DDPG, TD3 and SAC.
+AGENTS: dict[str, Any] = {
+    "name": "agents",
+    "kind": "rl",
+    "title": "Our agents and the thesis's DDPG on Serve, Counter and Smash (RBF reward)",
+    "protocol": "single",
+    "in_all": False,
+    "fixed": {"algo": "ddpg", "reward": "rbf", "style": "fe"},
+    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
+               "smash": {"task": "smash"}},
+    "rows": {"thesis": {}, "ddpg-ours": OURS, "td3-ours": {**OURS, "algo": "td3"},
+             "sac-ours": {**OURS, "algo": "sac"}},
+    "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings",
+               "td3-ours": "TD3, our settings", "sac-ours": "SAC, our settings",
+               "serve": "Serve", "counter": "Counter", "smash": "Smash"},
+    "evaluations": ["in"],
+    "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
+    "per_seed": True,
+    "curve": "SR",
+    "figures": {"learning_curves": True},
+    # Table 4.1's RBF row (the thesis's target size is not published: compare landing errors).
+    "thesis": {"serve": {"thesis": _m(100.0, 0, 100.0, 0, 95.5, 1.4)},
+               "counter": {"thesis": _m(99.8, 0.3, 94.7, 2.4, 37.0, 7.1)},
+               "smash": {"thesis": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)}},
+}  # fmt: skip
+
 SPECS: dict[str, dict[str, Any]] = {
     spec["name"]: spec
     for spec in (
         TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
+        AGENTS,
     )
 }  # fmt: skip
