@@ -329,7 +329,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         "seed": args.seed,
     }  # fmt: skip
     for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes",
-                "checkpoint_every", "distance_scale", "select_by"):  # fmt: skip
+                "checkpoint_every", "distance_scale", "select_by", "relabel"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
     if args.augment:
@@ -444,6 +444,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=float,
         help="px: the reward's d = |x_target - x_drop| / SCALE (default 400)",
     )
+    t.add_argument("--relabel", help="target relabeling (hindsight): final | future:K")
     t.add_argument(
         "--select-by",
         choices=["AR", "SR", "average_hits"],

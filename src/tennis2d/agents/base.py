@@ -166,6 +166,18 @@ class OffPolicyAgent:
                 for k, v in losses.items():
                     self._losses.setdefault(k, []).append(v)
 
+    def store(
+        self,
+        obs: np.ndarray,
+        action: np.ndarray,
+        reward: float,
+        next_obs: np.ndarray,
+        terminated: bool,
+    ) -> None:
+        """Store a transition that was not experienced (e.g. a relabeled copy): no step is
+        counted and no update is run for it."""
+        self.buffer.add(obs, action, reward, next_obs, terminated)
+
     def pop_losses(self) -> dict[str, float]:
         """Mean of each loss since the last call (for the per-episode log)."""
         out = {k: float(np.mean(v)) for k, v in self._losses.items() if v}

@@ -33,6 +33,7 @@ from typing import Any
 import numpy as np
 
 from tennis2d.agents.base import OffPolicyAgent
+from tennis2d.agents.relabel import GoalRelabeler
 from tennis2d.checkpoints import load_checkpoint, save_atomic, write_text_atomic
 
 __all__ = ["TrainConfig", "joint_policy", "train"]
@@ -83,11 +84,14 @@ class _OneAgent:
         self.agents = [SINGLE]
         return {SINGLE: obs}, {SINGLE: info}
 
-    def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict]:
-        obs, reward, terminated, truncated, _ = self.env.step(actions[SINGLE])
+    def step(self, actions: dict[str, np.ndarray]) -> tuple[dict, dict, dict, dict, dict]:
+        obs, reward, terminated, truncated, info = self.env.step(actions[SINGLE])
         if terminated or truncated:
             self.agents = []
-        return {SINGLE: obs}, {SINGLE: reward}, {SINGLE: terminated}, {SINGLE: truncated}
+        return (
+            {SINGLE: obs}, {SINGLE: reward}, {SINGLE: terminated}, {SINGLE: truncated},
+            {SINGLE: info},
+        )  # fmt: skip
 
 
 def joint_policy(agents: dict[str, OffPolicyAgent]) -> Callable[[Any], Any]:
@@ -113,6 +117,7 @@ def train(
     score_key: str = "AR",
     meta: dict[str, Any] | None = None,
     extras: dict[str, Any] | None = None,
+    relabelers: dict[str, GoalRelabeler] | None = None,
 ) -> dict[str, Any]:
     """Train (or continue training) ``agents`` on ``env``; return a summary of the run.
 
@@ -120,8 +125,11 @@ def train(
     ``meta`` or ``config`` is refused rather than silently continued. ``extras`` are other
     objects whose state is part of the run (``state_dict`` / ``load_state_dict``: e.g. a
     dynamics model fine-tuned online); they are checkpointed, and saved with the best policy.
+    ``relabelers``: a :class:`~tennis2d.agents.relabel.GoalRelabeler` per agent name, whose
+    extra transitions are stored after each episode (checkpointed with the run).
     """
-    extras = extras or {}
+    relabelers = relabelers or {}
+    extras = {**(extras or {}), **{f"relabel/{n}": r for n, r in relabelers.items()}}
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     if isinstance(agents, OffPolicyAgent):
@@ -222,16 +230,28 @@ def train(
         observations = penv.reset(seed=_episode_seed(config.seed, episode))[0]
         returns = dict.fromkeys(agents, 0.0)
         length = 0
+        played: dict[str, list] = {name: [] for name in relabelers}
+        infos: dict[str, Any] = {}
         while penv.agents:
             actions = {name: agents[name].act(o) for name, o in observations.items()}
-            next_obs, rewards, terms, truncs = penv.step(actions)[:4]
+            next_obs, rewards, terms, truncs, infos = penv.step(actions)
             for name, agent in agents.items():
-                agent.observe(
-                    observations[name], actions[name], rewards[name], next_obs[name], terms[name]
+                transition = (
+                    observations[name],
+                    actions[name],
+                    rewards[name],
+                    next_obs[name],
+                    terms[name],
                 )
+                agent.observe(*transition)
+                if name in played:
+                    played[name].append(transition)
                 returns[name] += float(rewards[name])
             observations = next_obs
             length += 1
+        for name, relabeler in relabelers.items():
+            for transition in relabeler.relabel(played[name], infos.get(name, {})):
+                agents[name].store(*transition)
         row: dict[str, Any] = {"episode": episode + 1, "length": length}
         for name, agent in agents.items():
             prefix = "" if not multi else f"{name}/"

@@ -69,10 +69,11 @@ from tennis2d.physics import CourtConfig, PhysicalParams, Physics
 from tennis2d.rewards import single_reward
 from tennis2d.tasks import SingleEvents, make_task
 
-__all__ = ["OBS_BOUND", "Tennis2DEnv", "check_action"]
+__all__ = ["OBS_BOUND", "TARGET_INDEX", "Tennis2DEnv", "check_action"]
 
 OBS_BOUND = 5.0  # observations are clipped to ±5 (a ball at 5000 px/s)
 MAX_EPISODE_STEPS = 150
+TARGET_INDEX = 9  # the observation entry that holds the target's x (the task's goal)
 
 
 def check_action(action: Any, shape: tuple[int, ...] = (2,)) -> tuple[float, float]:
@@ -147,6 +148,23 @@ class Tennis2DEnv(gym.Env):
             1.0 / c.max_speed, 1.0 / c.angle_limit, 1.0 / c.max_angular_speed,
         )  # fmt: skip
 
+    # -- the goal, for relabeling (the target is the task's goal) ---------------------------
+    def x_to_obs(self, x: float) -> float:
+        """A court x (px) in observation units, as the target's entry shows it."""
+        return x * self._scales[0] - 1.0
+
+    def x_from_obs(self, value: float) -> float:
+        """The court x (px) of an observation-unit x."""
+        return (value + 1.0) / self._scales[0]
+
+    def landing_reward(self, landing_x: float, target_x: float) -> float:
+        """The reward this environment pays for a landing at ``landing_x`` on ``target_x``."""
+        return float(self.reward_fn(abs(landing_x - target_x) / self.task.distance_scale))
+
+    def sample_target_x(self, rng: np.random.Generator) -> float:
+        """A target x drawn like the task draws it at reset."""
+        return float(rng.uniform(*self.task.target_range))
+
     # -- observation --------------------------------------------------------------------
     def _observe(self, ball: tuple[float, ...]) -> np.ndarray:
         x, y, vx, vy, w = ball
@@ -196,7 +214,7 @@ class Tennis2DEnv(gym.Env):
         ev = self.task.update(physics, contacts, ball)
         reward = 0.0
         if ev.landing_x is not None:
-            reward = float(self.reward_fn(self.task.distance(ev.landing_x)))
+            reward = self.landing_reward(ev.landing_x, self.task.target_x)
         if self.schedule.within_episodes:
             new = self.schedule.after_step(self._steps, physics.params, self.np_random)
             if new is not None:

@@ -27,10 +27,11 @@ import gymnasium as gym
 import numpy as np
 
 from tennis2d.agents import ALGOS, make_agent
+from tennis2d.agents.relabel import GoalRelabeler, GoalSpec, parse_strategy
 from tennis2d.agents.training import TrainConfig, joint_policy, train
 from tennis2d.checkpoints import load_checkpoint
 from tennis2d.envs.rally import MAX_CYCLES, RallyEnv
-from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
+from tennis2d.envs.single import MAX_EPISODE_STEPS, TARGET_INDEX, Tennis2DEnv
 from tennis2d.experiments.runner import Run
 from tennis2d.metrics import evaluate
 from tennis2d.wrappers import (
@@ -50,6 +51,7 @@ __all__ = [
     "load_run",
     "make_env",
     "make_predictor",
+    "make_relabelers",
     "resolve",
     "selection_score",
 ]
@@ -86,6 +88,9 @@ DEFAULTS: dict[str, Any] = {
     # DynARL: None, or {"predictor": "true" | "dm" | "l2cdm" | a model file, "k": 4,
     # "finetune": false | true | {FinetunedPredictor options}}
     "augment": None,
+    # Target relabeling (hindsight, beyond the thesis): None, "final" or "future:K" (single
+    # tasks; see tennis2d.agents.relabel).
+    "relabel": None,
 }
 AUGMENT_KEYS = {"predictor", "k", "finetune"}
 TASKS = ("serve", "counter", "smash", "rally")
@@ -114,6 +119,10 @@ def resolve(config: dict[str, Any]) -> dict[str, Any]:
     if cfg["select_by"] not in SELECT_BY or (rally != (cfg["select_by"] == "average_hits")):
         known = ["average_hits"] if rally else ["AR", "SR"]
         raise ValueError(f"unknown select_by {cfg['select_by']!r} for this task; known: {known}")
+    if cfg["relabel"] is not None:
+        if rally:
+            raise ValueError("relabel is for the single-agent tasks (the rally has no target)")
+        parse_strategy(cfg["relabel"])
     scale = cfg["distance_scale"]
     if not isinstance(scale, int | float) or not math.isfinite(scale) or scale <= 0:
         raise ValueError(f"run config 'distance_scale' must be a positive number, got {scale!r}")
@@ -247,6 +256,26 @@ def make_agents(cfg: dict[str, Any], env: Any, device: str = "auto") -> dict[str
         )
         for i, (name, (o, a)) in enumerate(_spaces(env).items())
     }
+
+
+def make_relabelers(cfg: dict[str, Any], env: Any) -> dict[str, GoalRelabeler]:
+    """The run's target relabeler (empty without ``relabel``): the goal is the target's x in
+    every stacked frame, the achieved goal the landing's x, the reward the env's own."""
+    if cfg["relabel"] is None:
+        return {}
+    base: Tennis2DEnv = env.unwrapped
+    frame = base.observation_space.shape[0]
+    spec = GoalSpec(
+        indices=tuple(k * frame + TARGET_INDEX for k in range(cfg["frame_stack"])),
+        achieved=lambda info: (
+            None if info.get("landing_x") is None else base.x_to_obs(info["landing_x"])
+        ),
+        reward=lambda achieved, desired: base.landing_reward(
+            base.x_from_obs(achieved), base.x_from_obs(desired)
+        ),
+        sample=lambda rng: base.x_to_obs(base.sample_target_x(rng)),
+    )
+    return {"agent": GoalRelabeler(spec, cfg["relabel"], seed=cfg["seed"] * 100 + 50)}
 
 
 def read_run_config(run_dir: str | Path) -> dict[str, Any]:
@@ -383,7 +412,10 @@ def execute(
         seed=cfg["seed"],
         progress=progress,
     )
-    summary = train(env, agents, tc, run_dir, evaluate_fn, score_key, meta=cfg, extras=extras)
+    summary = train(
+        env, agents, tc, run_dir, evaluate_fn, score_key, meta=cfg, extras=extras,
+        relabelers=make_relabelers(cfg, env),
+    )  # fmt: skip
     if extras:
         summary["predictor_updates"] = predictor.updates
     policy, best_predictor = load_run(run_dir, device=device)

@@ -313,6 +313,9 @@ CALIBRATION: dict[str, Any] = {
         "ddpg-ours": OURS,
         "td3-ours": {**OURS, "algo": "td3"},
         "sac-ours": {**OURS, "algo": "sac"},
+        # Beyond the thesis: target relabeling (hindsight) on top of the combination.
+        "ddpg-ours-relabel": {**OURS, "relabel": "future:4"},
+        "sac-ours-relabel": {**OURS, "algo": "sac", "relabel": "future:4"},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -325,6 +328,8 @@ CALIBRATION: dict[str, Any] = {
         "ddpg-ours": "DDPG, all four changes",
         "td3-ours": "TD3, all four changes",
         "sac-ours": "SAC, all four changes",
+        "ddpg-ours-relabel": "DDPG, all four changes + target relabeling (future:4)",
+        "sac-ours-relabel": "SAC, all four changes + target relabeling (future:4)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
