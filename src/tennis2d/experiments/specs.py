@@ -316,6 +316,10 @@ CALIBRATION: dict[str, Any] = {
         # Beyond the thesis: target relabeling (hindsight) on top of the combination.
         "ddpg-ours-relabel": {**OURS, "relabel": "future:4"},
         "sac-ours-relabel": {**OURS, "algo": "sac", "relabel": "future:4"},
+        # A sharper reward (d = error / 40) is cheap to explore once relabeling pays every
+        # landing: with d / 100 a 25-px miss still earns 0.94, no more than the critic's error.
+        "td3-sharp-relabel": {**OURS, "algo": "td3", "distance_scale": 40.0, "relabel": "future:4"},
+        "ddpg-sharp-relabel": {**OURS, "distance_scale": 40.0, "relabel": "future:4"},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -330,6 +334,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours": "SAC, all four changes",
         "ddpg-ours-relabel": "DDPG, all four changes + target relabeling (future:4)",
         "sac-ours-relabel": "SAC, all four changes + target relabeling (future:4)",
+        "td3-sharp-relabel": "TD3, all four changes, d = error / 40, relabeling",
+        "ddpg-sharp-relabel": "DDPG, all four changes, d = error / 40, relabeling",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
