@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d.checkpoints import write_text_atomic
 from tennis2d.dynamics import datasets
 from tennis2d.experiments.runner import Run, run_all
 from tennis2d.experiments.specs import TABLE_6_1
@@ -239,8 +240,9 @@ def write_report(
             f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
         ]
     path = out_dir / "report.md"
-    path.write_text("\n".join(lines) + "\n")
-    (out_dir / "results.json").write_text(
+    write_text_atomic(path, "\n".join(lines) + "\n")
+    write_text_atomic(
+        out_dir / "results.json",
         json.dumps(
             {
                 "profile": profile_name,
@@ -250,7 +252,7 @@ def write_report(
             indent=2,
             sort_keys=True,
         )
-        + "\n"
+        + "\n",
     )
     return path
 

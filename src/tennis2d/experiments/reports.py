@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d.checkpoints import write_text_atomic
+
 __all__ = ["write_rl_report"]
 
 
@@ -300,7 +302,7 @@ def write_rl_report(
         ]
     path = out_dir / "report.md"
     out_dir.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(lines) + "\n")
+    write_text_atomic(path, "\n".join(lines) + "\n")
     slim = []
     for r in sorted(results.values(), key=lambda r: r["id"]):
         evals = {
@@ -309,12 +311,13 @@ def write_rl_report(
         slim.append({"id": r["id"], "group": r["group"], "row": r["row"], "seed": r["seed"],
                      "train": r["train"], "evaluations": evals,
                      "periodic": r.get("periodic", [])})  # fmt: skip
-    (out_dir / "results.json").write_text(
+    write_text_atomic(
+        out_dir / "results.json",
         json.dumps(
             {"table": spec["name"], "profile": profile_name, **profile, "runs": slim},
             indent=2,
             sort_keys=True,
         )
-        + "\n"
+        + "\n",
     )
     return path

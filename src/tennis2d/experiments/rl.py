@@ -29,7 +29,7 @@ import numpy as np
 from tennis2d.agents import ALGOS, make_agent
 from tennis2d.agents.relabel import GoalRelabeler, GoalSpec, parse_strategy
 from tennis2d.agents.training import TrainConfig, joint_policy, train
-from tennis2d.checkpoints import load_checkpoint
+from tennis2d.checkpoints import load_checkpoint, write_text_atomic
 from tennis2d.envs.rally import MAX_CYCLES, RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, TARGET_INDEX, Tennis2DEnv
 from tennis2d.experiments.runner import Run
@@ -391,7 +391,7 @@ def execute(
     """Train the run (or continue it) and evaluate its best model; the runner's ``execute``."""
     cfg = resolve(run.config)
     run_dir.mkdir(parents=True, exist_ok=True)
-    (run_dir / "run.json").write_text(json.dumps(cfg, indent=2, sort_keys=True) + "\n")
+    write_text_atomic(run_dir / "run.json", json.dumps(cfg, indent=2, sort_keys=True) + "\n")
     predictor = make_predictor(cfg)
     env = make_env(cfg, predictor=predictor, learn=True)
     eval_env = make_env(cfg, predictor=predictor, learn=False)

@@ -101,7 +101,7 @@ def _set_aside_if_stale(run_dir: Path, run: Run) -> None:
         for entry in list(run_dir.iterdir()):
             if entry.name != ".lock":
                 entry.rename(stale / entry.name)
-    marker.write_text(json.dumps(run.config, sort_keys=True))
+    _write_json(marker, run.config)
 
 
 def load_result(out_dir: str | Path, run: Run) -> dict | None:
