@@ -13,6 +13,7 @@ __all__ = [
     "AGENTS",
     "CALIBRATION",
     "OURS",
+    "OURS_RELABEL",
     "RL_PROFILES",
     "SPECS",
     "TABLE_4_1",
@@ -294,6 +295,9 @@ OURS: dict[str, Any] = {
     "agent": {"buffer_size": 100_000, "critic_lr": 1e-3, "tau": 0.005},
 }
 
+# Our agents: the combination plus target relabeling (the study's largest single gain on Serve).
+OURS_RELABEL: dict[str, Any] = {**OURS, "relabel": "future:4"}
+
 CALIBRATION: dict[str, Any] = {
     "name": "calibration",
     "kind": "rl",
@@ -364,10 +368,11 @@ AGENTS: dict[str, Any] = {
     "fixed": {"algo": "ddpg", "reward": "rbf", "style": "fe"},
     "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
                "smash": {"task": "smash"}},
-    "rows": {"thesis": {}, "ddpg-ours": OURS, "td3-ours": {**OURS, "algo": "td3"},
-             "sac-ours": {**OURS, "algo": "sac"}},
-    "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings",
-               "td3-ours": "TD3, our settings", "sac-ours": "SAC, our settings",
+    "rows": {"thesis": {}, "ddpg-ours": OURS_RELABEL, "td3-ours": {**OURS_RELABEL, "algo": "td3"},
+             "sac-ours": {**OURS_RELABEL, "algo": "sac"}},
+    "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
+               "td3-ours": "TD3, our settings + relabeling",
+               "sac-ours": "SAC, our settings + relabeling",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
