@@ -181,8 +181,9 @@ class HeuristicPolicy:
 
     ``env`` is the environment it plays in (any wrapper of :class:`Tennis2DEnv`). The search
     budget (at most ``n_samples`` × ``iterations`` simulated swings per search, stopping once a
-    plan lands within ``tolerance`` px of the target centre; up to ``restarts`` more searches
-    while the best plan lands over ``restart_above`` px away) trades time for skill.
+    plan lands within ``tolerance`` px of the target centre; up to ``restarts`` more searches of
+    ``restart_samples`` candidates per iteration while the best plan lands over
+    ``restart_above`` px away) trades time for skill.
     """
 
     def __init__(
@@ -195,11 +196,16 @@ class HeuristicPolicy:
         seed: int = 0,
         restarts: int = 3,
         restart_above: float = 15.0,
+        restart_samples: int = 256,
     ) -> None:
         self.env = env.unwrapped
         self.tolerance = tolerance
         self.restarts, self.restart_above = restarts, restart_above
-        self.planner = _Planner(n_samples, n_elite, iterations, np.random.default_rng(seed))
+        rng = np.random.default_rng(seed)
+        self.planner = _Planner(n_samples, n_elite, iterations, rng)
+        # A restart samples wider: the far targets' good swings lie in a small region that 64
+        # first samples often miss (Serve: 6 of 6 such misses found with 256).
+        self.restart_planner = _Planner(restart_samples, n_elite, iterations, rng)
         self._plan: SwingPlan | None = None
         self._step = 0
         self.expected_cost = math.nan
@@ -236,7 +242,9 @@ class HeuristicPolicy:
             for _ in range(self.restarts):
                 if self.expected_cost <= self.restart_above:
                     break
-                plan, cost = self.planner.plan(env.physics, self._score, bounds, self.tolerance)
+                plan, cost = self.restart_planner.plan(
+                    env.physics, self._score, bounds, self.tolerance
+                )
                 if cost < self.expected_cost:
                     self._plan, self.expected_cost = plan, cost
             self._step = 0
