@@ -40,7 +40,7 @@ def test_evaluation_landing_error_matches_the_episodes_it_played():
     assert errors, "the fixed swing should land right of the net"
     assert m["landing_error"]["median"] == pytest.approx(float(np.median(errors)))
     assert m["SR"] == 100.0 * successes / 20
-    # Success is touching the target: every success lies within 25 px, SR_20 ≤ SR ≤ SR_40.
+    # Success is touching the target: every success lies within 30 px, SR_20 ≤ SR ≤ SR_40.
     assert m["SR_20"] <= m["SR"] <= m["SR_40"]
 
 

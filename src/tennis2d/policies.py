@@ -235,7 +235,7 @@ class HeuristicPolicy:
             bounds = _swing_bounds(env.court, 30)
             # CEM can settle on a poor basin: search afresh (up to ``restarts`` more times)
             # while the best plan lands over ``restart_above`` px from the target centre (a
-            # likely miss: the ball touches the target up to 25 px away), keeping the best.
+            # likely miss: the ball touches the target up to 30 px away), keeping the best.
             self._plan, self.expected_cost = self.planner.plan(
                 env.physics, self._score, bounds, self.tolerance
             )

@@ -71,7 +71,8 @@ class Target:
     and the renderer draws exactly this rectangle. A landing is a success when the ball's disk
     (radius ``ball_radius``, centred where the ball was when it touched the floor) touches the
     rectangle, which is what a viewer sees: a ball landing with its centre up to
-    ``width/2 + ball_radius`` from the target's centre (25 px with the defaults) touches it.
+    ``width/2 + ball_radius`` from the target's centre touches it (30 px with the defaults: a
+    40-px target, a ball of radius 10 px).
     """
 
     x: float

@@ -35,7 +35,7 @@ the agent's hit; 0 otherwise. ``distance_scale`` (px, > 0; default 400, the half
 in the thesis) sets how sharply the reward falls off around the target.
 
 **Success**: the landing ball touches the drawn target, a 40 × 12 px rectangle on the floor
-(:class:`tennis2d.tasks.Target`): its centre lands within 25 px of the target's centre.
+(:class:`tennis2d.tasks.Target`): its centre lands within 30 px of the target's centre.
 
 **Episode end**: see ``tasks.py``. ``info["outcome"]`` says why (``landed``,
 ``hit_before_bounce``, ``double_bounce``, ``own_side``, ``no_hit``, ``out``, ``rest``);
