@@ -33,7 +33,7 @@ def test_relabeled_episode_is_the_episode_for_its_landing_and_the_envs_reward_el
     for copy in range(4):
         chunk = extra[copy * len(episode) : (copy + 1) * len(episode)]
         goal = chunk[0][0][frames[0]]
-        for (o, a, r, n, d), (o0, a0, _, n0, d0) in zip(chunk, episode, strict=True):
+        for (o, a, _r, n, d), (o0, a0, _, n0, d0) in zip(chunk, episode, strict=True):
             assert np.all(o[frames] == goal) and np.all(n[frames] == goal)
             others = np.setdiff1d(np.arange(o.size), frames)
             assert np.array_equal(o[others], o0[others]) and np.array_equal(n[others], n0[others])
