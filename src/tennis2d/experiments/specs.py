@@ -295,7 +295,8 @@ OURS: dict[str, Any] = {
     "agent": {"buffer_size": 100_000, "critic_lr": 1e-3, "tau": 0.005},
 }
 
-# Our agents: the combination plus target relabeling (the study's largest single gain on Serve).
+# Our agents: the combination plus target relabeling (on Serve, seed 0: +17 SR points for DDPG,
+# +7 for SAC; the algorithm, SAC, is the larger lever).
 OURS_RELABEL: dict[str, Any] = {**OURS, "relabel": "future:4"}
 
 CALIBRATION: dict[str, Any] = {
