@@ -101,7 +101,9 @@ def _learning_curves(
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6, 3.6))
+    many = len(spec["rows"]) > 6  # a study: more rows than a colour cycle, legend beside
+    fig, ax = plt.subplots(figsize=(10, 4.2) if many else (6, 3.6))
+    colours = plt.cm.tab20(np.linspace(0, 1, 20)) if many else [None] * len(spec["rows"])
     drawn = False
     for row, runs in by_row.items():
         curves = []
@@ -119,8 +121,10 @@ def _learning_curves(
             continue
         values = np.array([[c[e] for e in episodes] for c in curves])
         mean, std = values.mean(0), values.std(0)
-        ax.plot(episodes, mean, label=f"{spec['labels'].get(row, row)} (n={len(curves)})")
-        ax.fill_between(episodes, mean - std, mean + std, alpha=0.2)
+        colour = colours[list(spec["rows"]).index(row) % len(colours)]
+        label = f"{spec['labels'].get(row, row)} (n={len(curves)})"
+        ax.plot(episodes, mean, label=label, color=colour)
+        ax.fill_between(episodes, mean - std, mean + std, alpha=0.2, color=colour)
         drawn = True
     if not drawn:
         plt.close(fig)
@@ -130,7 +134,10 @@ def _learning_curves(
     ax.set_xlabel("training episode")
     ax.set_ylabel(f"evaluation {score}")
     ax.set_title(f"{spec['labels'].get(group, group)}: learning curves (mean ± std over seeds)")
-    ax.legend(fontsize=8)
+    if many:
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    else:
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
