@@ -162,9 +162,11 @@ class SingleTask:
         self.slow_steps = 0
         self.prev_x = physics.ball.position.x
 
-    def distance(self, landing_x: float) -> float:
-        """Normalised distance of a landing from the target centre (0 on the centre)."""
-        return abs(landing_x - self.target_x) / self.distance_scale
+    def distance(self, landing_x: float, target_x: float | None = None) -> float:
+        """Normalised distance of a landing from the target centre (0 on the centre);
+        ``target_x``: another target's centre than this episode's (for relabeling)."""
+        target = self.target_x if target_x is None else target_x
+        return abs(landing_x - target) / self.distance_scale
 
     # -- rules --------------------------------------------------------------------------
     def update(

@@ -159,7 +159,7 @@ class Tennis2DEnv(gym.Env):
 
     def landing_reward(self, landing_x: float, target_x: float) -> float:
         """The reward this environment pays for a landing at ``landing_x`` on ``target_x``."""
-        return float(self.reward_fn(abs(landing_x - target_x) / self.task.distance_scale))
+        return float(self.reward_fn(self.task.distance(landing_x, target_x)))
 
     def sample_target_x(self, rng: np.random.Generator) -> float:
         """A target x drawn like the task draws it at reset."""
