@@ -153,7 +153,7 @@ class OffPolicyAgent:
         terminated: bool,
     ) -> None:
         """Store one transition and run the updates that are due."""
-        self.buffer.add(obs, action, reward, next_obs, terminated)
+        self.store(obs, action, reward, next_obs, terminated)
         self.steps += 1
         c = self.config
         if (
