@@ -1,7 +1,9 @@
 """tennis2d: a physics-based tennis benchmark for reinforcement learning under changing dynamics.
 
 ``import tennis2d`` registers the Gymnasium ids ``Tennis2D/Serve-v1``, ``Tennis2D/Counter-v1``
-and ``Tennis2D/Smash-v1``; the two-agent rally is ``tennis2d.rally_v0.parallel_env(...)``.
+and ``Tennis2D/Smash-v1``, and their goal-conditioned forms for hindsight replay
+(``Tennis2D/ServeGoal-v1`` ..., :mod:`tennis2d.envs.goal`); the two-agent rally is
+``tennis2d.rally_v0.parallel_env(...)``.
 
 v1 (this version): success is the landing ball touching the drawn 40-px target. v0 counted only
 ball centres within 20 px; it is no longer registered, and Gymnasium's ``make`` says so.
@@ -26,6 +28,14 @@ for _task, _id in GYM_IDS.items():
         register(
             id=_id,
             entry_point="tennis2d.envs.single:Tennis2DEnv",
+            max_episode_steps=MAX_EPISODE_STEPS,
+            kwargs={"task": _task},
+        )
+    _goal_id = _id.replace("-v", "Goal-v")
+    if _goal_id not in registry:
+        register(
+            id=_goal_id,
+            entry_point="tennis2d.envs.goal:TargetGoalEnv",
             max_episode_steps=MAX_EPISODE_STEPS,
             kwargs={"task": _task},
         )
