@@ -1,0 +1,128 @@
+"""A digest of what a seed produces: episodes of every environment stack and short training runs.
+
+Run it before and after a change that must not change behaviour; the two JSON files must be
+equal (on one machine: training differs in the last float bits between CPUs)::
+
+    .venv/bin/python scripts/fingerprint.py > before.json   # ... change ...
+    .venv/bin/python scripts/fingerprint.py > after.json && cmp before.json after.json
+
+Timing fields (seconds) are left out; everything else a run writes is in the digest.
+"""
+
+from __future__ import annotations
+
+import csv
+import hashlib
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from tennis2d.experiments import rl
+from tennis2d.experiments.runner import Run
+
+torch.set_num_threads(1)
+
+ENV_STACKS = {
+    "serve-fe": {"task": "serve", "relabel": "final"},
+    "counter-sfe": {"task": "counter", "style": "sfe", "frame_stack": 2},
+    "smash-she-true": {"task": "smash", "style": "she", "augment": {"predictor": "true"}},
+    "counter-dyn": {"task": "counter", "dynamics": "extrapolation", "distance_scale": 100.0},
+    "rally-true": {"task": "rally", "augment": {"predictor": "true", "k": 2}},
+}
+RUNS = {
+    "serve-ddpg-relabel": {"task": "serve", "relabel": "future:2", "select_by": "SR"},
+    "counter-sac": {"task": "counter", "algo": "sac", "dynamics": "extrapolation"},
+    "smash-td3-true": {"task": "smash", "algo": "td3", "augment": {"predictor": "true"}},
+    "counter-dm-finetune": {"task": "counter", "augment": {"predictor": "dm", "finetune": True}},
+    "rally-ddpg": {"task": "rally", "max_cycles": 200},
+}
+SHORT = {"episodes": 8, "eval_every": 4, "eval_episodes": 3, "final_eval_episodes": 4,
+         "checkpoint_every": 4, "agent": {"random_steps": 60, "batch_size": 16}}  # fmt: skip
+TIMING = {"train_seconds", "seconds", "wall_seconds"}
+
+
+def _digest(h: hashlib._Hash, value: object) -> None:
+    if isinstance(value, dict):
+        for k in sorted(value):
+            h.update(str(k).encode())
+            _digest(h, value[k])
+    elif isinstance(value, list | tuple):
+        for v in value:
+            _digest(h, v)
+    elif isinstance(value, np.ndarray):
+        h.update(np.ascontiguousarray(value).tobytes())
+    else:
+        h.update(repr(value).encode())
+
+
+def episodes(cfg: dict, n: int = 3) -> str:
+    env = rl.make_env(rl.resolve(cfg))
+    rng = np.random.default_rng(7)
+    h = hashlib.sha256()
+    rally = hasattr(env, "possible_agents")
+    for ep in range(n):
+        obs, _ = env.reset(seed=ep)
+        _digest(h, obs)
+        for _ in range(400):
+            if rally:
+                act = {a: rng.uniform(-1, 1, 2) for a in env.agents}
+                obs, rew, term, trunc, info = env.step(act)
+                _digest(h, [obs, rew, term, trunc])
+                if not env.agents:
+                    break
+            else:
+                obs, rew, term, trunc, info = env.step(rng.uniform(-1, 1, 2))
+                keep = {k: v for k, v in info.items() if k != "params"}
+                _digest(h, [obs, rew, term, trunc, keep, info["params"].as_dict()])
+                if term or trunc:
+                    break
+    return h.hexdigest()
+
+
+def training(cfg: dict) -> dict[str, str]:
+    out: dict[str, str] = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        run_dir = Path(tmp) / "run"
+        result = rl.execute(Run("fp", {**SHORT, **cfg}), run_dir)
+        result["train"] = {k: v for k, v in result["train"].items() if k not in TIMING}
+        h = hashlib.sha256()
+        _digest(h, result)
+        out["result"] = h.hexdigest()
+        for name in ("episodes.csv", "evals.csv"):
+            with open(run_dir / name) as f:
+                rows = [{k: v for k, v in r.items() if k not in TIMING} for r in csv.DictReader(f)]
+            h = hashlib.sha256()
+            _digest(h, rows)
+            out[name] = h.hexdigest()
+        blob = torch.load(run_dir / "best.pt", weights_only=True)
+        h = hashlib.sha256()
+        _digest(h, _tensors(blob))
+        out["best.pt"] = h.hexdigest()
+    return out
+
+
+def _tensors(value: object) -> object:
+    if isinstance(value, torch.Tensor):
+        return value.detach().cpu().numpy()
+    if isinstance(value, dict):
+        return {k: _tensors(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_tensors(v) for v in value]
+    return value
+
+
+def main() -> None:
+    report = {
+        "episodes": {name: episodes(cfg) for name, cfg in ENV_STACKS.items()},
+        "training": {name: training(cfg) for name, cfg in RUNS.items()},
+    }
+    json.dump(report, sys.stdout, indent=2, sort_keys=True)
+    print()
+
+
+if __name__ == "__main__":
+    main()
