@@ -12,7 +12,7 @@ import argparse
 import time
 
 from tennis2d.dynamics import datasets
-from tennis2d.dynamics.training import TrainConfig, train
+from tennis2d.dynamics.model_training import ModelTrainingConfig, train_model
 
 
 def main() -> None:
@@ -30,10 +30,12 @@ def main() -> None:
     print(f"dataset generation 2-worker speed-up: {rates[2] / rates[1]:.2f}")
     x, _, _ = datasets.transitions(data)
     print(f"\ntraining set: {n} flights, {len(x)} transitions, {len(x) // 125} batches per epoch")
-    train(TrainConfig(variant="dm", epochs=1), data)  # warm-up: torch's first calls are slow
+    train_model(
+        ModelTrainingConfig(variant="dm", epochs=1), data
+    )  # warm-up: torch's first calls are slow
     for variant in ("dm", "bilinear-cdm", "l2cdm"):
         t0 = time.perf_counter()
-        train(TrainConfig(variant=variant, epochs=args.epochs), data)
+        train_model(ModelTrainingConfig(variant=variant, epochs=args.epochs), data)
         per_epoch = (time.perf_counter() - t0) / args.epochs
         per_batch = 1e3 * per_epoch / (len(x) // 125)
         print(f"{variant:13s} {per_epoch:6.2f} s per epoch ({per_batch:.2f} ms per batch)")

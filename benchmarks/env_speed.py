@@ -9,6 +9,9 @@ For each task, the same episodes (seeds 0, 1, ...) run twice in this process:
    and only the ``substeps`` calls of ``space.step`` per control step timed.
 
 The ratio of (1) to (2) is what the Python around PyMunk costs relative to the physics itself.
+3. (1) again with ``Physics.direct_step = False``: each substep through ``pymunk.Space.step``
+   rather than Chipmunk's ``cpSpaceStep`` called directly; the ratio is what the direct call
+   saves.
 Timings alternate the two measurements ``--repeats`` times and keep the fastest of each, so a
 noisy machine affects both alike. Then ``gymnasium.make_vec`` throughput with 1, 2 and 8
 environments, sync and async.
@@ -25,6 +28,7 @@ import gymnasium as gym
 import numpy as np
 
 import tennis2d
+from tennis2d.physics import Physics
 from tennis2d.rally_v0 import parallel_env
 
 
@@ -83,19 +87,29 @@ def time_bare(env, plan) -> float:
     return elapsed
 
 
+def time_env_wrapped_step(env, plan) -> float:
+    Physics.direct_step = False  # worlds built at the resets below step through Space.step
+    try:
+        return time_env(env, plan)
+    finally:
+        Physics.direct_step = True
+
+
 def control_step_ratio(name: str, env, n_steps: int, repeats: int) -> None:
     plan = _episodes(env, n_steps, np.random.default_rng(0))
     steps = sum(len(a) for _, a in plan)
-    best_env, best_bare = float("inf"), float("inf")
+    best_env, best_bare, best_wrapped = float("inf"), float("inf"), float("inf")
     for _ in range(repeats):
         best_env = min(best_env, time_env(env, plan))
         best_bare = min(best_bare, time_bare(env, plan))
+        best_wrapped = min(best_wrapped, time_env_wrapped_step(env, plan))
     print(
         f"{name:8s} {steps / best_env:9.0f} control steps/s  "
         f"({1e6 * best_env / steps:6.1f} us/step, "
         f"bare space.step {1e6 * best_bare / steps:5.1f} us)"
     )
     print(f"{name} ratio (control step / bare space.step): {best_env / best_bare:.2f}")
+    print(f"{name} ratio (control step via Space.step / direct): {best_wrapped / best_env:.2f}")
 
 
 def vec_throughput(n_envs: int, mode: str, n_steps: int) -> float:

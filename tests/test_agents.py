@@ -11,8 +11,9 @@ import tennis2d  # noqa: F401  (registers the ids)
 from tennis2d.agents import ALGOS, DDPG, DDPGConfig, make_agent
 from tennis2d.agents.buffer import ReplayBuffer
 from tennis2d.agents.ddpg import actor_objective
+from tennis2d.agents.networks import TwinQ
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
-from tennis2d.checkpoints import load_checkpoint
+from tennis2d.files import load_checkpoint
 
 SMALL = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 0}
 
@@ -76,7 +77,7 @@ def test_preactivation_penalty_pulls_a_saturated_actor_back(algo):
              "actor_lr": 1e-2}  # fmt: skip
     agent = make_agent(algo, 6, 2, small, seed=0, device="cpu")
     assert agent.config.preactivation_penalty == 0.01  # on by default
-    critic = agent.critic1 if algo == "td3" else agent.critic
+    critic = agent.critic.q1 if algo == "td3" else agent.critic
     with torch.no_grad():
         for p in critic.parameters():
             p.zero_()  # a critic that sees no value anywhere: only the penalty is left
@@ -117,7 +118,7 @@ def test_each_algorithm_fits_a_constant_reward(algo):
     for _ in range(600):
         obs = rng.standard_normal(4)
         agent.observe(obs, agent.act(obs), 1.0, rng.standard_normal(4), True)
-    critic = getattr(agent, "critic", None) or agent.critic1
+    critic = agent.critic.q1 if isinstance(agent.critic, TwinQ) else agent.critic
     x = torch.as_tensor(rng.standard_normal((256, 4)), dtype=torch.float32)
     a = torch.as_tensor(rng.uniform(-1, 1, (256, 2)), dtype=torch.float32)
     with torch.no_grad():
@@ -185,3 +186,22 @@ def test_ddpg_learns_pendulum_on_a_reduced_budget():
     mod.ZOO["ddpg"] = {**mod.ZOO["ddpg"], "learning_starts": 2000, "random_steps": 2000}
     r = mod.run("ddpg", 12_000, seed=0, eval_episodes=10)
     assert r["mean_return"] > -400, r
+
+
+@pytest.mark.parametrize("algo", ["td3", "sac"])
+def test_twin_critics_are_one_module_with_the_checkpoint_names_of_two(algo):
+    agent = make_agent(algo, 6, 2, SMALL, seed=0, device="cpu")
+    twin = agent.critic
+    assert isinstance(twin, TwinQ) and twin.q1 is not twin.q2
+    x, a = torch.randn(5, 6), torch.rand(5, 2) * 2 - 1
+    with torch.no_grad():
+        q1, q2 = twin(x, a)
+        assert not torch.equal(q1, q2)  # drawn apart
+        assert torch.equal(twin.min(x, a), torch.minimum(q1, q2))
+        target = torch.zeros(5)
+        expected = ((q1 - target) ** 2).mean() + ((q2 - target) ** 2).mean()
+        assert torch.allclose(twin.loss(x, a, target), expected)
+    # One optimiser over both halves; checkpoints keep the names they had before TwinQ.
+    assert len(agent.critic_opt.param_groups[0]["params"]) == len(list(twin.parameters()))
+    state = agent.state_dict()
+    assert {"critic1", "critic2", "critic1_target", "critic2_target"} <= set(state["modules"])

@@ -8,8 +8,14 @@ import torch
 
 from tennis2d.dynamics import datasets
 from tennis2d.dynamics.losses import info_nce
+from tennis2d.dynamics.model_training import (
+    ModelTrainingConfig,
+    _Sampler,
+    evaluate_model,
+    load_model,
+    train_model,
+)
 from tennis2d.dynamics.predictors import LearntPredictor, TruePredictor
-from tennis2d.dynamics.training import TrainConfig, _Sampler, evaluate_model, load_model, train
 from tennis2d.experiments.runner import Run, run_all
 from tennis2d.physics import CourtConfig, PhysicalParams, Physics
 
@@ -117,7 +123,7 @@ def test_short_training_lowers_the_one_step_error(small_training_set):
     untrained = DynamicsModel(ModelConfig())
     untrained.set_normalisation(torch.from_numpy(x), torch.from_numpy(d))
     before = evaluate_model(untrained, small_training_set, max_rollout=1)
-    model, history = train(TrainConfig(variant="l2cdm", epochs=8), small_training_set)
+    model, history = train_model(ModelTrainingConfig(variant="l2cdm", epochs=8), small_training_set)
     after = evaluate_model(model, small_training_set, max_rollout=2)
     assert history[-1]["mse"] < history[0]["mse"]
     assert after["position_rmse"] < 3.0 < before["position_rmse"]  # px; 8 short epochs
@@ -131,11 +137,13 @@ def test_short_training_lowers_the_one_step_error(small_training_set):
 def test_training_resumes_bit_identically_and_rejects_a_corrupt_checkpoint(
     tmp_path, small_training_set
 ):
-    config = TrainConfig(variant="bilinear-cdm", epochs=4, checkpoint_every=2)
-    straight, _ = train(config, small_training_set, tmp_path / "a")
-    partial = TrainConfig(variant="bilinear-cdm", epochs=2, checkpoint_every=2)
-    train(partial, small_training_set, tmp_path / "b")
-    resumed, history = train(config, small_training_set, tmp_path / "b")  # picks up at epoch 2
+    config = ModelTrainingConfig(variant="bilinear-cdm", epochs=4, checkpoint_every=2)
+    straight, _ = train_model(config, small_training_set, tmp_path / "a")
+    partial = ModelTrainingConfig(variant="bilinear-cdm", epochs=2, checkpoint_every=2)
+    train_model(partial, small_training_set, tmp_path / "b")
+    resumed, history = train_model(
+        config, small_training_set, tmp_path / "b"
+    )  # picks up at epoch 2
     assert [h["epoch"] for h in history] == [1, 2, 3, 4]
     for p, q in zip(straight.state_dict().values(), resumed.state_dict().values(), strict=True):
         assert torch.equal(p, q)
@@ -146,14 +154,14 @@ def test_training_resumes_bit_identically_and_rejects_a_corrupt_checkpoint(
     )
     (tmp_path / "b" / "checkpoint.pt").write_bytes(b"garbage")
     with pytest.raises(ValueError, match="corrupt checkpoint"):
-        train(config, small_training_set, tmp_path / "b")
+        train_model(config, small_training_set, tmp_path / "b")
     (tmp_path / "m.pt").write_bytes(b"garbage")
     with pytest.raises(ValueError, match="not a readable tennis2d dynamics model"):
         load_model(tmp_path / "m.pt")
     with pytest.raises(ValueError, match="unknown training option"):
-        TrainConfig.from_dict({"variant": "dm", "batch": 3})
+        ModelTrainingConfig.from_dict({"variant": "dm", "batch": 3})
     with pytest.raises(ValueError, match="unknown model"):
-        TrainConfig(variant="cdm")
+        ModelTrainingConfig(variant="cdm")
 
 
 def _flaky(run, run_dir):

@@ -8,9 +8,9 @@ import torch
 from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test
 
-from tennis2d.agents.training import TrainConfig, train
+from tennis2d.agents.agent_training import AgentTrainingConfig, train_agents
+from tennis2d.dynamics.model_training import load_model
 from tennis2d.dynamics.online import FinetunedPredictor
-from tennis2d.dynamics.training import load_model
 from tennis2d.experiments import rl, tables
 from tennis2d.experiments.runner import Run
 from tennis2d.experiments.specs import SPECS
@@ -37,7 +37,7 @@ def test_true_predictions_are_the_simulators_free_flight():
     for seed in range(3):
         obs, _ = env.reset(seed=seed)
         assert obs.shape == (56,) and env.observation_space.contains(obs)
-        state = base.physics._ball_values()[:4]
+        state = base.physics.ball_values()[:4]
         expected = np.array(free_flight(state, base.physics.params, base.court, 4))
         c = base.court
         norm = (expected * [2 / c.width, 2 / c.height, 1e-3, 1e-3] + [-1, -1, 0, 0]).ravel()
@@ -46,7 +46,7 @@ def test_true_predictions_are_the_simulators_free_flight():
         actual = []
         for _ in range(4):
             _, _, term, _, info = env.step(REST)
-            actual.append(base.physics._ball_values()[:4])
+            actual.append(base.physics.ball_values()[:4])
             assert not (info["hit"] or info["bounces"] or info["net_contact"] or term)
         assert np.allclose(np.array(actual), expected, rtol=0, atol=1e-3)
 
@@ -58,7 +58,7 @@ def test_learnt_predictions_are_close_to_the_flight():
     obs, _ = env.reset(seed=0)
     obs, *_ = env.step(REST)  # one step: the model's two-state history is real
     predicted = _denormalise(obs[40:], base.court)
-    state = base.physics._ball_values()[:4]
+    state = base.physics.ball_values()[:4]
     truth = np.array(free_flight(state, base.physics.params, base.court, 4))
     assert np.abs(predicted[:, :2] - truth[:, :2]).max() < 5.0  # px, over 4 steps
 
@@ -68,7 +68,7 @@ def test_every_single_agent_variant_has_a_correct_space(row):
     spec = SPECS["table-7.1"]
     cfg = _cfg(**{**spec["fixed"], **spec["rows"][row]})
     env = rl.make_env(cfg)
-    expected = 40 + (16 if cfg["augment"] else 0)
+    expected = 40 + (16 if cfg.augment else 0)
     assert env.observation_space.shape == (expected,)
     check_env(env, skip_render_check=True)
 
@@ -132,10 +132,10 @@ def test_finetuning_lowers_the_error_on_what_it_is_shown():
     windows, nexts = [], []
     for seed in range(60):
         env.reset(seed=seed)
-        window = np.array([base.physics._ball_values()[:4]] * 2)
+        window = np.array([base.physics.ball_values()[:4]] * 2)
         for _ in range(8):
             _, _, term, _, info = env.step(REST)
-            state = np.array(base.physics._ball_values()[:4])
+            state = np.array(base.physics.ball_values()[:4])
             if term or info["bounces"] or info["hit"] or info["net_contact"]:
                 break
             windows.append(window.copy())
@@ -172,9 +172,11 @@ def test_a_finetuning_run_resumes_bit_for_bit(tmp_path):
                 raise KeyboardInterrupt  # a crash between two checkpoints
             return {"AR": 0.0}
 
-        tc = TrainConfig(episodes=6, eval_every=2, checkpoint_every=2, progress=False,
+        tc = AgentTrainingConfig(episodes=6, eval_every=2, checkpoint_every=2, progress=False,
                          tensorboard=False)  # fmt: skip
-        train(env, agents, tc, out, evaluate_fn, meta=cfg, extras={"predictor": predictor})
+        train_agents(
+            env, agents, tc, out, evaluate_fn, meta=cfg.to_dict(), extras={"predictor": predictor}
+        )
         return predictor
 
     ref = run(tmp_path / "ref")

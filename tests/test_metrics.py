@@ -62,7 +62,7 @@ def test_run_config_refuses_bad_selection_scale_and_version():
         rl.resolve({"task": "serve", "distance_scale": 0})
     with pytest.raises(ValueError, match="env_version"):
         rl.resolve({"task": "serve", "env_version": 0})
-    assert rl.resolve({"task": "rally"})["select_by"] == "average_hits"
+    assert rl.resolve({"task": "rally"}).evaluation.select_by == "average_hits"
 
 
 def test_stability_is_the_sr_spread_over_the_last_250_episodes():

@@ -29,7 +29,7 @@ def test_relabeled_episode_is_the_episode_for_its_landing_and_the_envs_reward_el
     assert info["landing_x"] is not None
     extra = relabeler.relabel(episode, info)
     assert len(extra) == 4 * len(episode)
-    frames = [TARGET_INDEX + 10 * k for k in range(cfg["frame_stack"])]
+    frames = [TARGET_INDEX + 10 * k for k in range(cfg.frame_stack)]
     for copy in range(4):
         chunk = extra[copy * len(episode) : (copy + 1) * len(episode)]
         goal = chunk[0][0][frames[0]]

@@ -95,7 +95,7 @@ def test_unknown_run_config_keys_are_refused():
         rl.resolve({"task": "serve", "epsiodes": 3})
     with pytest.raises(ValueError, match="planning styles"):
         rl.resolve({"task": "rally", "style": "he"})
-    assert rl.resolve({"task": "rally"})["agent"]["tau"] == 0.001  # the thesis's rally τ
+    assert rl.resolve({"task": "rally"}).agent["tau"] == 0.001  # the thesis's rally τ
     assert main(["train", "serve", "--out", "/tmp/never", "--agent", '{"nope": 1}']) == 2
 
 
@@ -138,6 +138,23 @@ def test_ray_backend_runs_and_skips_finished_runs(tmp_path):
         assert (tmp_path / "runs" / r.id / "best.pt").exists()
     local, _ = run_all(runs, tables.execute, tmp_path, workers=1, progress=False)
     assert local == results  # nothing re-ran: the finished files were read back
+
+
+def test_a_local_ray_instance_listens_on_the_loopback_address_only():
+    pytest.importorskip("ray")
+    # A fresh interpreter: the switch Ray reads at import must not be pre-empted by this one.
+    probe = (
+        "from tennis2d.experiments.runner import start_local_ray\n"
+        "start_local_ray(1)\n"
+        "import ray\n"
+        "print(ray.util.get_node_ip_address())\n"
+        "print(ray.nodes()[0]['NodeManagerAddress'])\n"
+        "ray.shutdown()\n"
+    )
+    out = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=240, check=True
+    ).stdout.split()
+    assert out[-2:] == ["127.0.0.1", "127.0.0.1"]
 
 
 @pytest.mark.slow

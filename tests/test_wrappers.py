@@ -10,7 +10,7 @@ from pettingzoo.test import parallel_api_test
 
 from tennis2d.envs.rally import RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
-from tennis2d.wrappers import STYLES, FrameStack, PlanningStyle, RallyFrameStack
+from tennis2d.envs.wrappers import STYLES, FrameStack, PlanningStyle, RallyFrameStack
 
 
 def _stack(task="counter", style="fe", n=4):
@@ -42,7 +42,7 @@ def test_half_episode_starts_once_the_ball_is_over_the_net():
     for seed in range(10):
         obs, _ = env.reset(seed=seed)
         if env._pending is None:
-            assert base.physics._ball_values()[0] < base.court.net_x
+            assert base.physics.ball_values()[0] < base.court.net_x
             assert obs[0] < 0  # the observation's ball x: left of the net
     serve = PlanningStyle(Tennis2DEnv("serve"), "he")
     obs, _ = serve.reset(seed=0)
@@ -56,7 +56,7 @@ def _repeat(task, seed, action, skip_until_left):
     base = env.unwrapped
     while not done:
         a = action
-        if skip_until_left and base.physics._ball_values()[0] >= base.court.net_x:
+        if skip_until_left and base.physics.ball_values()[0] >= base.court.net_x:
             a = np.zeros(2, np.float32)
         else:
             skip_until_left = False

@@ -13,15 +13,12 @@ from gymnasium.envs.registration import register, registry
 
 from tennis2d.envs.single import MAX_EPISODE_STEPS
 from tennis2d.physics import CourtConfig, PhysicalParams
+from tennis2d.tasks import TASKS
 
 __version__ = "0.1.0"
 __all__ = ["GYM_IDS", "CourtConfig", "PhysicalParams", "__version__"]
 
-GYM_IDS = {
-    "serve": "Tennis2D/Serve-v1",
-    "counter": "Tennis2D/Counter-v1",
-    "smash": "Tennis2D/Smash-v1",
-}
+GYM_IDS = {task: f"Tennis2D/{task.capitalize()}-v1" for task in TASKS}
 
 for _task, _id in GYM_IDS.items():
     if _id not in registry:

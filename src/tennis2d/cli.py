@@ -9,38 +9,44 @@ tennis2d demo --out results/demo
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import sys
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
-
-import tennis2d
-from tennis2d.checkpoints import write_text_atomic
+from tennis2d import __version__
+from tennis2d.episodes import is_multi_agent, parallel_policy, parallel_view, play
+from tennis2d.files import write_text_atomic
 from tennis2d.metrics import SR_TOLERANCES, evaluate
 from tennis2d.policies import HeuristicPolicy, KeyboardPolicy, RallyHeuristic, RandomPolicy
-from tennis2d.rally_v0 import parallel_env
+from tennis2d.tasks import TASK_NAMES
 
-TASK_NAMES = ("serve", "counter", "smash", "rally")
 POLICIES = ("heuristic", "random")
 
 
-def make_env(task: str, reward: str | None, dynamics: str | None, render_mode: str | None) -> Any:
-    """The environment for ``task``: Gymnasium (with its time limit) or the PettingZoo rally."""
-    kwargs: dict[str, Any] = {"render_mode": render_mode}
-    if reward is not None:
-        kwargs["reward"] = reward
-    if dynamics is not None:
-        kwargs["dynamics"] = dynamics
-    if task == "rally":
-        return parallel_env(**kwargs)
-    return gym.make(tennis2d.GYM_IDS[task], **kwargs)
+def make_env(
+    task: str,
+    reward: str | None,
+    dynamics: str | None,
+    render_mode: str | None,
+    max_cycles: int | None = None,
+) -> Any:
+    """The environment a reference policy plays ``task`` in: the run stack of
+    :mod:`tennis2d.experiments.stack` with one frame and no planning style (the task env and
+    its time limit)."""
+    from tennis2d.experiments.config import RunConfig
+    from tennis2d.experiments.stack import make_env as make_stack
+
+    cfg = RunConfig(task=task, reward=reward, dynamics=dynamics, frame_stack=1)
+    if max_cycles is not None:  # the rally's length cap
+        cfg = dataclasses.replace(cfg, max_cycles=max_cycles)
+    return make_stack(cfg, render_mode=render_mode)
 
 
 def make_policy(name: str, env: Any, seed: int) -> Any:
     """A policy by name for ``env``: single-agent ones take an observation, rally ones a dict."""
-    rally = hasattr(env, "possible_agents")
+    rally = is_multi_agent(env)
     if name == "heuristic":
         return RallyHeuristic(env, seed=seed) if rally else HeuristicPolicy(env, seed=seed)
     if name == "random":
@@ -100,11 +106,6 @@ def metrics_table(rows: list[tuple[str, str, dict[str, Any]]]) -> str:
     return "\n\n".join(parts)
 
 
-def format_metrics(task: str, policy: str, m: dict[str, Any]) -> str:
-    """A Markdown table of one evaluation."""
-    return metrics_table([(task, policy, m)])
-
-
 def _task(name: str) -> str:
     name = name.lower()
     if name not in TASK_NAMES:
@@ -121,13 +122,13 @@ def _checkpoint_env_policy(
     from tennis2d.experiments import rl
 
     cfg = rl.read_run_config(args.checkpoint)
-    if cfg["task"] != args.task:
-        raise ValueError(f"{args.checkpoint} holds a {cfg['task']} agent, not a {args.task} one")
-    if args.reward is not None and args.reward != cfg["reward"]:
-        cfg["reward"] = args.reward
+    if cfg.task != args.task:
+        raise ValueError(f"{args.checkpoint} holds a {cfg.task} agent, not a {args.task} one")
+    if args.reward is not None and args.reward != cfg.reward:
+        cfg = dataclasses.replace(cfg, reward=args.reward)
     dynamics = args.dynamics if args.dynamics is not None else "train"
-    name = f"{cfg['algo']} ({Path(args.checkpoint).name})"
-    policy, predictor = rl.load_run(args.checkpoint)
+    name = f"{cfg.algo} ({Path(args.checkpoint).name})"
+    policy, predictor = rl.load_run(args.checkpoint, cfg=cfg)
     env = rl.make_env(cfg, dynamics, render_mode, predictor=predictor)
     return env, policy, name
 
@@ -144,7 +145,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     m = {"task": args.task, "policy": args.policy, "seed": args.seed, **m}
     if not args.json:
         m.pop("hits", None)
-    print(json.dumps(m, indent=2) if args.json else format_metrics(args.task, args.policy, m))
+    print(json.dumps(m, indent=2) if args.json else metrics_table([(args.task, args.policy, m)]))
     return 0
 
 
@@ -202,13 +203,13 @@ def cmd_watch(args: argparse.Namespace) -> int:
         raise ValueError(f"no pretrained {args.task} agent; shipped: {shipped}")
     cfg = rl.read_run_config(run_dir)
     dynamics = args.dynamics if args.dynamics is not None else "train"
-    policy, predictor = rl.load_run(run_dir)
+    policy, predictor = rl.load_run(run_dir, cfg=cfg)
     note = (
         (run_dir / "ABOUT.md").read_text().splitlines()[0]
         if (run_dir / "ABOUT.md").exists()
         else ""
     )
-    print(f"{args.task}: {note or cfg['algo']}")
+    print(f"{args.task}: {note or cfg.algo}")
     if args.out:
         env = rl.make_env(cfg, dynamics, "rgb_array", predictor=predictor)
         out = record_episode(env, policy, args.out, seed=args.seed, episodes=args.episodes)
@@ -217,23 +218,21 @@ def cmd_watch(args: argparse.Namespace) -> int:
     import pygame
 
     env = rl.make_env(cfg, dynamics, "human", predictor=predictor)
-    rally = args.task == "rally"
+
+    def quit_requested(_step: Any) -> bool:
+        return any(
+            event.type == pygame.QUIT
+            or (event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE)
+            for event in pygame.event.get()
+        )
+
+    view, act = parallel_view(env), parallel_policy(policy, env)
     try:
         for episode in range(args.episodes):
-            obs, _ = env.reset(seed=args.seed + episode)
-            done = False
-            while not done:
-                for event in pygame.event.get():
-                    if event.type == pygame.QUIT or (
-                        event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE
-                    ):
-                        return 0
-                if rally:
-                    obs, _, _, _, infos = env.step(policy(obs))
-                    info, done = next(iter(infos.values()), {}), not env.agents
-                else:
-                    obs, _, terminated, truncated, info = env.step(policy(obs))
-                    done = terminated or truncated
+            played = play(view, act, args.seed + episode, on_step=quit_requested)
+            if played.stopped:
+                return 0
+            info = played.info
             print(
                 f"episode {episode}: {info.get('outcome') or 'time limit'}, hits {info.get('hits')}"
             )
@@ -253,20 +252,16 @@ def cmd_demo(args: argparse.Namespace) -> int:
         episodes = args.rally_episodes if task == "rally" else args.episodes
         for name in POLICIES:
             # Rallies are capped at 60 s (900 control steps) to keep the demo short.
-            env = (
-                parallel_env(max_cycles=900)
-                if task == "rally"
-                else make_env(task, None, None, None)
-            )
+            env = make_env(task, None, None, None, max_cycles=900 if task == "rally" else None)
             m = evaluate(
                 make_policy(name, env, args.seed), env, episodes, seed=args.seed, progress=True
             )
             m.pop("hits", None)
             results.append({"task": task, "policy": name, "seed": args.seed, **m})
             rows.append((task, name, m))
-            print(format_metrics(task, name, m), "\n", flush=True)
+            print(metrics_table([(task, name, m)]), "\n", flush=True)
         if task == "rally":  # one rally, at most 30 s of it, keeps the GIF small
-            env = parallel_env(render_mode="rgb_array", max_cycles=450)
+            env = make_env(task, None, None, "rgb_array", max_cycles=450)
             gif_episodes = 1
         else:
             env = make_env(task, None, None, "rgb_array")
@@ -279,15 +274,16 @@ def cmd_demo(args: argparse.Namespace) -> int:
             episodes=gif_episodes,
             scale=2,
         )
-    (out / "metrics.json").write_text(json.dumps(results, indent=2) + "\n")
-    (out / "metrics.md").write_text(
+    write_text_atomic(out / "metrics.json", json.dumps(results, indent=2) + "\n")
+    write_text_atomic(
+        out / "metrics.md",
         "# Heuristic and random policies on every task\n\n"
         "Rallies capped at 900 control steps (60 s); "
         "`tennis2d evaluate rally` runs them in full.\n\n"
         f"Command: `tennis2d demo --out {args.out} --episodes {args.episodes} "
         f"--rally-episodes {args.rally_episodes} --seed {args.seed}`\n\n"
         + metrics_table(rows)
-        + "\n"
+        + "\n",
     )
     print(f"wrote {out / 'metrics.md'}, {out / 'metrics.json'} and a GIF per task")
     return 0
@@ -303,11 +299,11 @@ def cmd_dynamics_dataset(args: argparse.Namespace) -> int:
 
 def cmd_dynamics_train(args: argparse.Namespace) -> int:
     from tennis2d.dynamics import datasets
-    from tennis2d.dynamics.training import TrainConfig, evaluate_model, train
+    from tennis2d.dynamics.model_training import ModelTrainingConfig, evaluate_model, train_model
 
-    config = TrainConfig(variant=args.model, seed=args.seed, epochs=args.epochs)
+    config = ModelTrainingConfig(variant=args.model, seed=args.seed, epochs=args.epochs)
     data = Path(args.data)
-    model, _ = train(config, datasets.load(data / "train.npz"), args.out, progress=True)
+    model, _ = train_model(config, datasets.load(data / "train.npz"), args.out, progress=True)
     report = {}
     for name in ("training", "interpolation", "extrapolation"):
         path = data / f"eval-{name}.npz"
@@ -319,8 +315,6 @@ def cmd_dynamics_train(args: argparse.Namespace) -> int:
 
 
 def cmd_train(args: argparse.Namespace) -> int:
-    from tennis2d.agents import ALGOS
-    from tennis2d.agents.base import config_from_dict
     from tennis2d.experiments import rl
     from tennis2d.experiments.runner import Run
 
@@ -332,6 +326,8 @@ def cmd_train(args: argparse.Namespace) -> int:
                 "checkpoint_every", "distance_scale", "select_by", "relabel"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
+    if args.self_play:
+        config["self_play"] = True
     if args.augment:
         config["augment"] = {"predictor": args.augment, "finetune": bool(args.finetune)}
     elif args.finetune:
@@ -343,9 +339,7 @@ def cmd_train(args: argparse.Namespace) -> int:
             raise ValueError(f"--agent must be a JSON object: {e}") from None
         if not isinstance(config["agent"], dict):
             raise ValueError(f"--agent must be a JSON object, got {args.agent!r}")
-    cfg = rl.resolve(config)
-    # A bad agent key fails now, before anything is built or trained.
-    config_from_dict(ALGOS[cfg["algo"]].config_class, cfg["agent"])
+    cfg = rl.resolve(config).to_dict()  # a bad key or value fails now, before anything is built
     out = Path(args.out)
     result = rl.execute(Run(out.name, cfg), out, progress=True, device=args.device)
     result = {"config": cfg, **result}
@@ -353,7 +347,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         e.pop("flights", None)
     write_text_atomic(out / "result.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
     m = result["evaluations"]["in"]
-    print(format_metrics(args.task, f"{args.algo} ({out.name})", {"task": args.task, **m}))
+    print(metrics_table([(args.task, f"{args.algo} ({out.name})", {"task": args.task, **m})]))
     print(f"best model: {out / 'best.pt'}; logs: {out}/episodes.csv, evals.csv, tb/")
     return 0
 
@@ -387,7 +381,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         for p in paths:
             title = p.read_text().splitlines()[0].lstrip("# ")
             lines.append(f"- [{title}]({p.parent.name}/report.md)")
-        index.write_text("\n".join(lines) + "\n")
+        write_text_atomic(index, "\n".join(lines) + "\n")
         print(f"wrote {index}")
         return 0
     if SPECS[args.table]["kind"] == "rl":
@@ -407,7 +401,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics"
     )
-    p.add_argument("--version", action="version", version=f"tennis2d {tennis2d.__version__}")
+    p.add_argument("--version", action="version", version=f"tennis2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
 
     def common(sp: argparse.ArgumentParser) -> None:
@@ -455,6 +449,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     t.add_argument("--augment", help="DynARL: true | dm | l2cdm | a dynamics model file")
     t.add_argument("--finetune", action="store_true", help="fine-tune the --augment model online")
+    t.add_argument(
+        "--self-play",
+        action="store_true",
+        help="rally: one learner plays both sides, player_1 seeing the court mirrored",
+    )
     t.add_argument("--device", default="auto", help="auto (GPU if present) | cpu | cuda")
     t.add_argument("--out", required=True, help="run directory (checkpoints, logs, best.pt)")
     t.set_defaults(func=cmd_train)

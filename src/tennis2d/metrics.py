@@ -28,6 +28,8 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d.episodes import SINGLE, is_multi_agent, parallel_policy, parallel_view, play
+
 __all__ = ["SR_TOLERANCES", "evaluate", "evaluate_rally", "evaluate_single", "landing_metrics"]
 
 Policy = Callable[[Any], Any]
@@ -66,25 +68,19 @@ def evaluate_single(
     hits = passes = successes = 0
     returns, lengths, errors = [], [], []
     outcomes: Counter[str] = Counter()
+    view, act = parallel_view(env), parallel_policy(policy, env)
     with _progress(episodes, "evaluate", progress) as bar:
         for i in range(episodes):
-            obs, info = env.reset(seed=seed + i)
-            if hasattr(policy, "reset"):
-                policy.reset()
-            total, steps, done = 0.0, 0, False
-            while not done:
-                obs, reward, terminated, truncated, info = env.step(policy(obs))
-                total += float(reward)
-                steps += 1
-                done = terminated or truncated
+            episode = play(view, act, seed + i, reset_policy=policy)
+            info = episode.info
             hits += info["hits"] > 0
             passes += bool(info["ever_net_pass"])
             successes += bool(info["success"])
             if info["landing_x"] is not None:
                 errors.append(abs(float(info["landing_x"]) - float(info["target_x"])))
             outcomes[info["outcome"] or "time_limit"] += 1
-            returns.append(total)
-            lengths.append(steps)
+            returns.append(episode.returns[SINGLE])
+            lengths.append(episode.length)
             bar.update()
     n = float(episodes)
     return {
@@ -113,22 +109,12 @@ def evaluate_rally(
     outcomes: Counter[str] = Counter()
     with _progress(episodes, "evaluate", progress) as bar:
         for i in range(episodes):
-            observations, infos = env.reset(seed=seed + i)
-            if hasattr(policy, "reset"):
-                policy.reset()
-            totals = dict.fromkeys(env.possible_agents, 0.0)
-            steps, info = 0, {}
-            while env.agents:
-                observations, rewards, terms, truncs, infos = env.step(policy(observations))
-                for agent, r in rewards.items():
-                    totals[agent] += float(r)
-                steps += 1
-                info = next(iter(infos.values()))
-            hits.append(int(info["hits"]))
-            outcomes[info["outcome"] or "time_limit"] += 1
-            lengths.append(steps)
+            episode = play(env, policy, seed + i)
+            hits.append(int(episode.info["hits"]))
+            outcomes[episode.info["outcome"] or "time_limit"] += 1
+            lengths.append(episode.length)
             for agent in env.possible_agents:
-                returns[agent].append(totals[agent])
+                returns[agent].append(episode.returns[agent])
             bar.update()
     return {
         "episodes": episodes,
@@ -146,6 +132,6 @@ def evaluate(
     policy: Policy, env: Any, episodes: int, seed: int = 0, progress: bool = False
 ) -> dict[str, Any]:
     """Evaluate ``policy`` on a single-agent env or on the rally, whichever ``env`` is."""
-    if hasattr(env, "possible_agents"):
+    if is_multi_agent(env):
         return evaluate_rally(policy, env, episodes, seed, progress)
     return evaluate_single(policy, env, episodes, seed, progress)

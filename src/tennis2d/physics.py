@@ -38,11 +38,14 @@ instantaneous value under gravity alone).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import pymunk
+
+from tennis2d.validation import field_names, refuse_unknown
 
 try:  # Chipmunk's C functions, as PyMunk's own properties call them (see _fast_api below)
     from pymunk._chipmunk_cffi import lib as _cp
@@ -178,10 +181,7 @@ class PhysicalParams:
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> PhysicalParams:
         """Build from a mapping, rejecting unknown keys with the list of known ones."""
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown physical parameter(s) {unknown}; known: {sorted(known)}")
+        refuse_unknown(values, field_names(cls), "physical parameter(s)")
         return cls(**values)
 
     def replace(self, **changes: Any) -> PhysicalParams:
@@ -371,6 +371,10 @@ class Physics:
     :meth:`place_racket` to set a start state, :meth:`step` to advance one control step.
     """
 
+    # Step Chipmunk directly rather than through ``pymunk.Space.step`` (same numbers; False:
+    # the wrapper, for benchmarks/env_speed.py's comparison). Read when a world is built.
+    direct_step: ClassVar[bool] = True
+
     def __init__(
         self,
         court: CourtConfig | None = None,
@@ -385,6 +389,14 @@ class Physics:
         space.iterations = court.solver_iterations
         space.gravity = (0.0, -court.gravity)
         self.space = space
+        # Space.step is cpSpaceStep inside checks of bodies added since the last step and of
+        # adds / removes queued by callbacks. This world adds nothing once built (its masses
+        # are validated by PhysicalParams) and its callbacks only record contacts, so the C
+        # function is called directly: the same numbers, a fifth less time per control step.
+        direct = _cp is not None and Physics.direct_step
+        self._space_step = (
+            functools.partial(_cp.cpSpaceStep, space._space) if direct else space.step
+        )
         self._dt = court.dt
         self._gy = -court.gravity
 
@@ -498,18 +510,28 @@ class Physics:
             min(max(x, racket.lo), racket.hi), min(max(angle, -lim), lim), vx, angular_velocity
         )
 
+    # -- the read API: what the envs, wrappers and planners may know of the world --------
+    @property
+    def ball_in_contact(self) -> bool:
+        """Whether the ball touches any shape now (a planner waits for free flight)."""
+        return self._touching > 0
+
     def ball_state(self) -> BallState:
-        return BallState(*self._ball_values())
+        """The ball, named: position (px), velocity (px/s), spin (rad/s)."""
+        return BallState(*self.ball_values())
 
     def racket_state(self, index: int) -> RacketState:
-        return RacketState(*self._racket_values(index))
+        """Racket ``index``, named: pivot x (px), vx (px/s), angle (rad), angular velocity."""
+        return RacketState(*self.racket_values(index))
 
-    def _ball_values(self) -> tuple[float, float, float, float, float]:
+    def ball_values(self) -> tuple[float, float, float, float, float]:
+        """:meth:`ball_state` as a plain tuple (the hot path: no NamedTuple built)."""
         h = self._h_ball
         p, v = _get_position(h), _get_velocity(h)
         return p.x, p.y, v.x, v.y, _get_angular_velocity(h)
 
-    def _racket_values(self, index: int) -> tuple[float, float, float, float]:
+    def racket_values(self, index: int) -> tuple[float, float, float, float]:
+        """:meth:`racket_state` as a plain tuple (the hot path)."""
         h = self.rackets[index].h_body
         return _get_position(h).x, _get_velocity(h).x, _get_angle(h), _get_angular_velocity(h)
 
@@ -524,7 +546,7 @@ class Physics:
             "params": self.params,
             "time": self.time,
             "ball": (*b.position, *b.velocity, b.angle, b.angular_velocity),
-            "rackets": [(*self._racket_values(i), r.action) for i, r in enumerate(self.rackets)],
+            "rackets": [(*self.racket_values(i), r.action) for i, r in enumerate(self.rackets)],
         }
 
     def restore(self, state: dict[str, Any]) -> None:
@@ -588,7 +610,7 @@ class Physics:
     def step(self) -> list[Contact]:
         """Advance one control step; return the contacts that began during it, in order."""
         self.contacts = contacts = []
-        space_step = self.space.step
+        space_step = self._space_step
         h = self._h_ball
         set_force = _set_force
         dt, minv, gy = self._dt, self._minv, self._gy

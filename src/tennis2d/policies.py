@@ -103,7 +103,7 @@ def _swing_bounds(court: Any, last_swing_step: int) -> dict[str, tuple[float, fl
 
 def _to_own(physics: Physics, index: int) -> tuple[float, float, float, float]:
     """Racket ``index``'s state in its own frame (the right racket mirrored to the left)."""
-    x, vx, angle, w = physics._racket_values(index)
+    x, vx, angle, w = physics.racket_values(index)
     if index == RIGHT:
         # The right racket's angle is already measured from the net; mirroring x flips the
         # sense of rotation.
@@ -216,9 +216,9 @@ class HeuristicPolicy:
     def _score(self, world: Physics, plan: SwingPlan) -> float:
         task = copy.copy(self.env.task)
         for step in range(PLAN_HORIZON):
-            world.set_action(0, *plan.action(step, *world._racket_values(0)))
+            world.set_action(0, *plan.action(step, *world.racket_values(0)))
             contacts = world.step()
-            ev = task.update(world, contacts, world._ball_values())
+            ev = task.update(world, contacts, world.ball_values())
             if ev.terminated:
                 if ev.landing_x is not None:
                     return abs(ev.landing_x - task.target_x)
@@ -231,7 +231,7 @@ class HeuristicPolicy:
 
     def __call__(self, observation: Any) -> np.ndarray:
         env = self.env
-        if env._steps == 0 or self._plan is None:
+        if env.elapsed_steps == 0 or self._plan is None:
             bounds = _swing_bounds(env.court, 30)
             # CEM can settle on a poor basin: search afresh (up to ``restarts`` more times)
             # while the best plan lands over ``restart_above`` px from the target centre (a
@@ -248,7 +248,7 @@ class HeuristicPolicy:
                 if cost < self.expected_cost:
                     self._plan, self.expected_cost = plan, cost
             self._step = 0
-        action = self._plan.action(self._step, *env.physics._racket_values(0))
+        action = self._plan.action(self._step, *env.physics.racket_values(0))
         self._step += 1
         return np.array(action, dtype=np.float32)
 
@@ -283,12 +283,19 @@ class RallyHeuristic:
         self._plan_keys: list[Any] = [None, None]
         self._steps = [0, 0]
 
-    def _play(self, index: int, plan: SwingPlan) -> np.ndarray:
-        """The plan's next action for racket ``index``, in world terms."""
-        own = _to_own(self.env.physics, index)
-        action = _to_world(index, *plan.action(self._steps[index], *own))
-        self._steps[index] += 1
+    def _act(self, index: int, own_action: tuple[float, float]) -> np.ndarray:
+        """An action of racket ``index`` in its own frame, as the env reads it: the world's,
+        or, for the right racket of a mirrored rally, its own (the env reflects it)."""
+        mirrored = index == RIGHT and getattr(self.env, "mirror", False)
+        action = own_action if mirrored else _to_world(index, *own_action)
         return np.array(action, dtype=np.float32)
+
+    def _play(self, index: int, plan: SwingPlan) -> np.ndarray:
+        """The plan's next action for racket ``index``."""
+        own = _to_own(self.env.physics, index)
+        action = self._act(index, plan.action(self._steps[index], *own))
+        self._steps[index] += 1
+        return action
 
     def _aim(self, index: int) -> float:
         lo, hi = self.env.court.right_range if index == LEFT else self.env.court.left_range
@@ -320,7 +327,7 @@ class RallyHeuristic:
                             return 1000.0
                         # Cooperative play: land near the aim from a high, soft arc.
                         return abs(c.x - aim) + 2.0 * max(0.0, self.min_apex - apex)
-                ball = world._ball_values()
+                ball = world.ball_values()
                 if hit:
                     apex = max(apex, ball[1])
                 ev = task.update(world, contacts, ball)
@@ -330,10 +337,10 @@ class RallyHeuristic:
 
         return score
 
-    def _ready(self, index: int) -> tuple[float, float]:
+    def _ready(self, index: int) -> np.ndarray:
         lo, hi = self.env.court.left_range
         ready = SwingPlan(0.5 * (lo + hi) - 40.0, math.pi / 2, 10**9, 1, 0.0, 0.0)
-        return _to_world(index, *ready.action(0, *_to_own(self.env.physics, index)))
+        return self._act(index, ready.action(0, *_to_own(self.env.physics, index)))
 
     def __call__(self, observations: dict[str, Any]) -> dict[str, np.ndarray]:
         env = self.env
@@ -347,7 +354,7 @@ class RallyHeuristic:
             if serving or (task.last_hitter == index and ball_side != index):
                 # Nothing to play: back to the ready pose.
                 self._plans[index] = None
-                actions[agent] = np.array(self._ready(index), dtype=np.float32)
+                actions[agent] = self._ready(index)
                 continue
             if task.last_hitter == index and self._plans[index] is not None:
                 # Just hit: the plan (which may touch the ball again) runs on as simulated.
@@ -355,7 +362,7 @@ class RallyHeuristic:
                 continue
             # The world itself (not its id, which a new world may reuse) marks the rally.
             key = (physics, task.hits, physics.params)
-            if self._plan_keys[index] != key and physics._touching == 0:
+            if self._plan_keys[index] != key and not physics.ball_in_contact:
                 self._plans[index], cost = self.planners[index].plan(
                     physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance
                 )
@@ -364,7 +371,7 @@ class RallyHeuristic:
                 self._steps[index] = 0
             plan = self._plans[index]
             if plan is None:
-                actions[agent] = np.array(self._ready(index), dtype=np.float32)
+                actions[agent] = self._ready(index)
             else:
                 actions[agent] = self._play(index, plan)
         return actions

@@ -29,6 +29,7 @@ from tennis2d.physics import Contact, CourtConfig, Physics
 
 __all__ = [
     "TASKS",
+    "TASK_NAMES",
     "Counter",
     "RallyEvents",
     "RallyTask",
@@ -357,6 +358,7 @@ class RallyTask:
 
 
 TASKS: dict[str, type[SingleTask]] = {"serve": Serve, "counter": Counter, "smash": Smash}
+TASK_NAMES = (*TASKS, "rally")  # every task: the three single-agent ones and the rally
 
 
 def make_task(name: str, court: CourtConfig, distance_scale: float | None = None) -> SingleTask:

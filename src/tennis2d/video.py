@@ -7,6 +7,9 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d.episodes import parallel_policy, parallel_view, play
+from tennis2d.files import atomic_path
+
 __all__ = ["record_episode", "write_video"]
 
 
@@ -20,15 +23,13 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: int = 15) -> Pa
         raise ValueError(f"video path must end in .gif or .mp4, got {str(path)!r}")
     if not frames:
         raise ValueError("no frames to write")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp{suffix}")  # written whole, then renamed
-    if suffix == ".gif":
-        imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
-    else:
-        with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=1) as writer:
-            for frame in frames:
-                writer.append_data(frame)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        if suffix == ".gif":
+            imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
+        else:
+            with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=1) as writer:
+                for frame in frames:
+                    writer.append_data(frame)
     return path
 
 
@@ -46,26 +47,18 @@ def record_episode(
     """
     if getattr(env, "render_mode", None) != "rgb_array":
         raise ValueError("record_episode needs an env made with render_mode='rgb_array'")
-    multi = hasattr(env, "possible_agents")
+    view, act = parallel_view(env), parallel_policy(policy, env)
     frames, summary = [], []
-    for i in range(episodes):
-        obs, info = env.reset(seed=seed + i)
-        if hasattr(policy, "reset"):
-            policy.reset()
+
+    def draw(*_: Any) -> None:
         frames.append(env.render()[::scale, ::scale])
-        total, done = 0.0, False
-        while not done:
-            if multi:
-                obs, rewards, terms, truncs, infos = env.step(policy(obs))
-                total += sum(rewards.values())
-                info = next(iter(infos.values()))
-                done = not env.agents
-            else:
-                obs, reward, terminated, truncated, info = env.step(policy(obs))
-                total += float(reward)
-                done = terminated or truncated
-            frames.append(env.render()[::scale, ::scale])
+
+    for i in range(episodes):
+        episode = play(view, act, seed + i, on_step=draw, reset_policy=policy, on_reset=draw)
         frames.extend([frames[-1]] * hold_frames)  # pause on the outcome
-        summary.append({"seed": seed + i, "return": total, "outcome": info.get("outcome", "")})
+        outcome = episode.info.get("outcome", "")
+        summary.append(
+            {"seed": seed + i, "return": sum(episode.returns.values()), "outcome": outcome}
+        )
     write_video(frames, path, fps=env.metadata.get("render_fps", 15))
     return {"path": str(path), "frames": len(frames), "episodes": summary}

@@ -20,8 +20,9 @@ from torch import nn
 
 from tennis2d.agents.buffer import Batch, ReplayBuffer
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
+from tennis2d.validation import field_names, refuse_unknown
 
-__all__ = ["OffPolicyAgent", "config_from_dict", "resolve_device", "soft_update"]
+__all__ = ["OffPolicyAgent", "adam", "config_from_dict", "descend", "resolve_device", "soft_update"]
 
 
 def resolve_device(device: str = "auto") -> torch.device:
@@ -34,10 +35,7 @@ def resolve_device(device: str = "auto") -> torch.device:
 def config_from_dict(cls: type, values: dict[str, Any] | None) -> Any:
     """Build a config dataclass, refusing keys it does not have (a typo must not pass silently)."""
     values = dict(values or {})
-    names = {f.name for f in dataclasses.fields(cls)}
-    unknown = sorted(set(values) - names)
-    if unknown:
-        raise ValueError(f"unknown {cls.__name__} key(s) {unknown}; known: {sorted(names)}")
+    refuse_unknown(values, field_names(cls), f"{cls.__name__} key(s)")
     for key in ("hidden",):
         if key in values:
             values[key] = tuple(int(h) for h in values[key])
@@ -57,8 +55,8 @@ def descend(optimiser: torch.optim.Optimizer, loss: torch.Tensor) -> None:
     optimiser.step()
 
 
-def _adam(params: Any, lr: float, device: torch.device) -> torch.optim.Adam:
-    # The fused kernel updates all parameters at once (CPU and CUDA); it is deterministic.
+def adam(params: Any, lr: float) -> torch.optim.Adam:
+    """Adam with the fused kernel: all parameters at once (CPU and CUDA); deterministic."""
     return torch.optim.Adam(params, lr=lr, fused=True)
 
 

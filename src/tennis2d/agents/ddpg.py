@@ -17,7 +17,7 @@ from typing import Any
 import torch
 from torch.nn.functional import mse_loss
 
-from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
+from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.networks import DeterministicActor, QNetwork
 
@@ -78,8 +78,8 @@ class DDPG(OffPolicyAgent):
         self.critic = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self.actor_opt = _adam(self.actor.parameters(), c.actor_lr, dev)
-        self.critic_opt = _adam(self.critic.parameters(), c.critic_lr, dev)
+        self.actor_opt = adam(self.actor.parameters(), c.actor_lr)
+        self.critic_opt = adam(self.critic.parameters(), c.critic_lr)
 
     def _modules(self) -> dict[str, Any]:
         return {

@@ -1,4 +1,5 @@
-"""The networks: multilayer perceptrons for deterministic and Gaussian actors and Q critics."""
+"""The networks: multilayer perceptrons for deterministic and Gaussian actors, Q critics and
+the twin critic pair of TD3 and SAC."""
 
 from __future__ import annotations
 
@@ -7,7 +8,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-__all__ = ["DeterministicActor", "GaussianActor", "QNetwork", "mlp"]
+__all__ = ["DeterministicActor", "GaussianActor", "QNetwork", "TwinQ", "mlp"]
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
@@ -58,6 +59,31 @@ class QNetwork(nn.Module):
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self.net(torch.cat((obs, action), dim=-1)).squeeze(-1)
+
+
+class TwinQ(nn.Module):
+    """Two independent critics ``Q1, Q2`` (clipped double Q-learning: TD3, SAC).
+
+    Their parameters are ``q1``'s then ``q2``'s (one optimiser updates both); a copy of the
+    pair is the target pair.
+    """
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
+        super().__init__()
+        self.q1 = QNetwork(obs_dim, act_dim, hidden)
+        self.q2 = QNetwork(obs_dim, act_dim, hidden)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        return self.q1(obs, action), self.q2(obs, action)
+
+    def min(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        """``min(Q1, Q2)``: the pessimistic value both algorithms bootstrap from."""
+        return torch.minimum(self.q1(obs, action), self.q2(obs, action))
+
+    def loss(self, obs: torch.Tensor, action: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """The sum of both critics' squared errors against one target."""
+        q1, q2 = self(obs, action)
+        return nn.functional.mse_loss(q1, target) + nn.functional.mse_loss(q2, target)
 
 
 class GaussianActor(nn.Module):

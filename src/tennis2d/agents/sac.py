@@ -12,12 +12,11 @@ from typing import Any
 
 import numpy as np
 import torch
-from torch.nn.functional import mse_loss
 
-from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
+from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.ddpg import DDPGConfig, freeze
-from tennis2d.agents.networks import GaussianActor, QNetwork
+from tennis2d.agents.networks import GaussianActor, TwinQ
 
 __all__ = ["SAC", "SACConfig"]
 
@@ -42,23 +41,21 @@ class SAC(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = GaussianActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic1 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic2 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic1_target = copy.deepcopy(self.critic1).requires_grad_(False)
-        self.critic2_target = copy.deepcopy(self.critic2).requires_grad_(False)
+        self.critic = TwinQ(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(c.init_alpha)), device=dev))
         self.target_entropy = (
             -float(self.act_dim) if c.target_entropy is None else float(c.target_entropy)
         )
-        self.actor_opt = _adam(self.actor.parameters(), c.actor_lr, dev)
-        critic_params = [*self.critic1.parameters(), *self.critic2.parameters()]
-        self.critic_opt = _adam(critic_params, c.critic_lr, dev)
-        self.alpha_opt = _adam([self.log_alpha], c.alpha_lr, dev)
+        self.actor_opt = adam(self.actor.parameters(), c.actor_lr)
+        self.critic_opt = adam(self.critic.parameters(), c.critic_lr)
+        self.alpha_opt = adam([self.log_alpha], c.alpha_lr)
 
     def _modules(self) -> dict[str, Any]:
         return {
-            "actor": self.actor, "critic1": self.critic1, "critic2": self.critic2,
-            "critic1_target": self.critic1_target, "critic2_target": self.critic2_target,
+            # The twin's halves under their own names: checkpoints from before TwinQ still load.
+            "actor": self.actor, "critic1": self.critic.q1, "critic2": self.critic.q2,
+            "critic1_target": self.critic_target.q1, "critic2_target": self.critic_target.q2,
             "log_alpha": _ParamHolder(self.log_alpha),
             "actor_opt": self.actor_opt, "critic_opt": self.critic_opt,
             "alpha_opt": self.alpha_opt,
@@ -77,29 +74,21 @@ class SAC(OffPolicyAgent):
         alpha = self.log_alpha.detach().exp()
         with torch.no_grad():
             next_a, next_logp = self.actor.sample(next_obs, self.generator)
-            next_q = torch.minimum(
-                self.critic1_target(next_obs, next_a), self.critic2_target(next_obs, next_a)
-            )
+            next_q = self.critic_target.min(next_obs, next_a)
             target = rewards + c.gamma * (1.0 - dones) * (next_q - alpha * next_logp)
-        critic_loss = mse_loss(self.critic1(obs, actions), target) + mse_loss(
-            self.critic2(obs, actions), target
-        )
+        critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
 
-        freeze(self.critic1, True)
-        freeze(self.critic2, True)
+        freeze(self.critic, True)
         new_a, logp = self.actor.sample(obs, self.generator)
-        q = torch.minimum(self.critic1(obs, new_a), self.critic2(obs, new_a))
-        actor_loss = (alpha * logp - q).mean()
+        actor_loss = (alpha * logp - self.critic.min(obs, new_a)).mean()
         descend(self.actor_opt, actor_loss)
-        freeze(self.critic1, False)
-        freeze(self.critic2, False)
+        freeze(self.critic, False)
 
         alpha_loss = -(self.log_alpha * (logp.detach() + self.target_entropy)).mean()
         descend(self.alpha_opt, alpha_loss)
 
-        soft_update(self.critic1_target, self.critic1, c.tau)
-        soft_update(self.critic2_target, self.critic2, c.tau)
+        soft_update(self.critic_target, self.critic, c.tau)
         return {
             "critic_loss": critic_loss.item(),
             "actor_loss": actor_loss.item(),

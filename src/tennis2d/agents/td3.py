@@ -11,12 +11,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import torch
-from torch.nn.functional import mse_loss
 
-from tennis2d.agents.base import OffPolicyAgent, _adam, descend, soft_update
+from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.ddpg import DDPGConfig, actor_objective, freeze
-from tennis2d.agents.networks import DeterministicActor, QNetwork
+from tennis2d.agents.networks import DeterministicActor, TwinQ
 
 __all__ = ["TD3", "TD3Config"]
 
@@ -37,20 +36,18 @@ class TD3(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic1 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic2 = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic = TwinQ(self.obs_dim, self.act_dim, c.hidden).to(dev)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
-        self.critic1_target = copy.deepcopy(self.critic1).requires_grad_(False)
-        self.critic2_target = copy.deepcopy(self.critic2).requires_grad_(False)
-        self.actor_opt = _adam(self.actor.parameters(), c.actor_lr, dev)
-        critic_params = [*self.critic1.parameters(), *self.critic2.parameters()]
-        self.critic_opt = _adam(critic_params, c.critic_lr, dev)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self.actor_opt = adam(self.actor.parameters(), c.actor_lr)
+        self.critic_opt = adam(self.critic.parameters(), c.critic_lr)
 
     def _modules(self) -> dict[str, Any]:
+        # The twin's halves under their own names: checkpoints written before TwinQ still load.
         return {
-            "actor": self.actor, "critic1": self.critic1, "critic2": self.critic2,
-            "actor_target": self.actor_target, "critic1_target": self.critic1_target,
-            "critic2_target": self.critic2_target,
+            "actor": self.actor, "critic1": self.critic.q1, "critic2": self.critic.q2,
+            "actor_target": self.actor_target, "critic1_target": self.critic_target.q1,
+            "critic2_target": self.critic_target.q2,
             "actor_opt": self.actor_opt, "critic_opt": self.critic_opt,
         }  # fmt: skip
 
@@ -61,23 +58,19 @@ class TD3(OffPolicyAgent):
             noise = torch.randn(actions.shape, generator=self.generator, device=actions.device)
             noise = (noise * c.target_noise).clamp(-c.target_noise_clip, c.target_noise_clip)
             next_a = (self.actor_target(next_obs) + noise).clamp(-1.0, 1.0)
-            next_q = torch.minimum(
-                self.critic1_target(next_obs, next_a), self.critic2_target(next_obs, next_a)
-            )
+            next_q = self.critic_target.min(next_obs, next_a)
             target = rewards + c.gamma * (1.0 - dones) * next_q
-        critic_loss = mse_loss(self.critic1(obs, actions), target) + mse_loss(
-            self.critic2(obs, actions), target
-        )
+        critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
         losses = {"critic_loss": critic_loss.item()}
 
         if (self.updates + 1) % c.policy_delay == 0:
-            freeze(self.critic1, True)
-            actor_loss = actor_objective(self.actor, self.critic1, obs, c.preactivation_penalty)
+            q1 = self.critic.q1  # the actor follows the first critic (as in the TD3 paper)
+            freeze(q1, True)
+            actor_loss = actor_objective(self.actor, q1, obs, c.preactivation_penalty)
             descend(self.actor_opt, actor_loss)
-            freeze(self.critic1, False)
+            freeze(q1, False)
             soft_update(self.actor_target, self.actor, c.tau)
-            soft_update(self.critic1_target, self.critic1, c.tau)
-            soft_update(self.critic2_target, self.critic2, c.tau)
+            soft_update(self.critic_target, self.critic, c.tau)
             losses["actor_loss"] = actor_loss.item()
         return losses

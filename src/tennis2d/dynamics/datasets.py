@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d.files import atomic
 from tennis2d.params import param_set
 from tennis2d.physics import CourtConfig, PhysicalParams, Physics
 from tennis2d.tasks import Counter, RallyTask, Serve, Smash
@@ -55,9 +56,7 @@ class TrajectoryDataset:
     def save(self, path: str | Path) -> Path:
         """Write the ``.npz`` atomically (a temporary file renamed into place)."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_name(f".{path.name}.tmp")
-        with open(tmp, "wb") as fh:
+        with atomic(path, "wb") as fh:
             np.savez_compressed(
                 fh,
                 states=self.states,
@@ -66,7 +65,6 @@ class TrajectoryDataset:
                 param_fields=np.array(_PARAM_FIELDS),
                 meta=np.array(json.dumps(self.meta, sort_keys=True)),
             )
-        tmp.replace(path)
         return path
 
 

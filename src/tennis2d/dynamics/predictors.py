@@ -71,7 +71,7 @@ class LearntPredictor:
 
     @classmethod
     def load(cls, path: str | Path) -> LearntPredictor:
-        from tennis2d.dynamics.training import load_model
+        from tennis2d.dynamics.model_training import load_model
 
         return cls(load_model(path))
 

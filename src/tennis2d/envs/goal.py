@@ -47,7 +47,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from tennis2d.envs.single import OBS_BOUND, TARGET_INDEX, Tennis2DEnv
+from tennis2d.envs.common import OBS_BOUND
+from tennis2d.envs.single import TARGET_INDEX, Tennis2DEnv
 
 __all__ = ["TargetGoalEnv"]
 

@@ -29,6 +29,13 @@ the ball, in order), ``returns``, ``bounces`` (side 0 = left, 1 = right, and x),
 ``server``. ``reset(options={"params": {...}})`` starts the rally with the given physical
 parameters. The rally's out-of-distribution setting of the thesis is
 ``dynamics="gusts"``: the wind re-drawn every 100 control steps, the mass kept.
+
+**Mirror** (``mirror=True``, beyond the thesis): the court is symmetric about the net, so
+``player_1`` may see and act in ``player_0``'s frame — its observation reflected through the net
+(x, horizontal velocities, angles and spins negated, :data:`~tennis2d.envs.common.BALL_MIRROR`)
+and its action ``(torque, force)`` read in the reflected frame (both negated before they reach
+the physics). Then a right player's situation looks exactly like the left player's reflected
+one, and one policy can play both sides (self-play; ``RallyEnv.mirror`` says which frame).
 """
 
 from __future__ import annotations
@@ -42,8 +49,15 @@ from gymnasium import spaces
 from pettingzoo import ParallelEnv
 from pettingzoo.utils import parallel_to_aec, wrappers
 
+from tennis2d.envs.common import (
+    BALL_MIRROR,
+    OBS_BOUND,
+    RACKET_MIRROR,
+    ObservationUnits,
+    check_action,
+    params_from_options,
+)
 from tennis2d.envs.rendering import Renderer, check_render_mode
-from tennis2d.envs.single import OBS_BOUND, _reset_params, check_action
 from tennis2d.params import make_schedule
 from tennis2d.physics import CourtConfig, Physics
 from tennis2d.rewards import rally_reward
@@ -71,6 +85,7 @@ class RallyEnv(ParallelEnv):
         render_mode: str | None = None,
         max_cycles: int = MAX_CYCLES,
         court: CourtConfig | None = None,
+        mirror: bool = False,
     ) -> None:
         check_render_mode(render_mode, self.metadata["render_modes"])
         if int(max_cycles) != max_cycles or max_cycles < 1:
@@ -82,13 +97,21 @@ class RallyEnv(ParallelEnv):
         self.physics = Physics(court, n_rackets=2)
         self.render_mode = render_mode
         self.max_cycles = int(max_cycles)
+        self.mirror = bool(mirror)
+        self._mirror = np.array(BALL_MIRROR + RACKET_MIRROR + RACKET_MIRROR, dtype=np.float32)
         self.possible_agents = ["player_0", "player_1"]
         self.agents: list[str] = []
         self._obs_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (13,), np.float32)
         self._act_space = spaces.Box(-1.0, 1.0, (2,), np.float32)
         self._renderer: Renderer | None = None
         self._steps = 0
+        self.units = ObservationUnits(court, divide_racket=True)
         self.np_random, _ = gymnasium.utils.seeding.np_random(None)
+
+    @property
+    def elapsed_steps(self) -> int:
+        """Control steps played in this rally."""
+        return self._steps
 
     @functools.cache  # noqa: B019 - the spaces are fixed per agent
     def observation_space(self, agent: str) -> spaces.Box:
@@ -99,23 +122,15 @@ class RallyEnv(ParallelEnv):
         return self._act_space
 
     def _observe(self, ball_state: tuple[float, ...]) -> dict[str, np.ndarray]:
-        c = self.court
-        sx, sy = 2.0 / c.width, 2.0 / c.height
-        x, y, vx, vy, w = ball_state
-        ball = (x * sx - 1.0, y * sy - 1.0, vx * 1e-3, vy * 1e-3, w * 0.02)
-        rackets = []
-        for i in range(2):
-            rx, rvx, ra, rw = self.physics._racket_values(i)
-            rackets.append((
-                rx * sx - 1.0, rvx / c.max_speed, ra / c.angle_limit, rw / c.max_angular_speed,
-            ))  # fmt: skip
-        obs = {}
-        for i, agent in enumerate(self.possible_agents):
-            values = ball + rackets[i] + rackets[1 - i]
-            o = np.array(values, dtype=np.float32)
-            if max(values) > OBS_BOUND or min(values) < -OBS_BOUND:
-                o.clip(-OBS_BOUND, OBS_BOUND, out=o)
-            obs[agent] = o
+        units = self.units
+        ball = units.ball(ball_state)
+        rackets = [units.racket(self.physics.racket_values(i)) for i in range(2)]
+        obs = {
+            agent: units.array(ball + rackets[i] + rackets[1 - i])
+            for i, agent in enumerate(self.possible_agents)
+        }
+        if self.mirror:  # player_1 sees the court reflected through the net (an exact negation)
+            obs["player_1"] *= self._mirror
         return obs
 
     def _infos(self, events: dict[str, Any]) -> dict[str, dict[str, Any]]:
@@ -129,7 +144,7 @@ class RallyEnv(ParallelEnv):
     ) -> tuple[dict[str, np.ndarray], dict[str, dict[str, Any]]]:
         if seed is not None:
             self.np_random, _ = gymnasium.utils.seeding.np_random(seed)
-        params = _reset_params(options)
+        params = params_from_options(options)
         self.agents = list(self.possible_agents)
         # A fresh world per rally: nothing carries over from the last one but the RNG.
         drawn = self.schedule.reset(self.np_random)
@@ -143,7 +158,7 @@ class RallyEnv(ParallelEnv):
             "outcome": "",
             "loser": None, "server": self.task.server,
         }  # fmt: skip
-        return self._observe(self.physics._ball_values()), self._infos(empty)
+        return self._observe(self.physics.ball_values()), self._infos(empty)
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         if not self.agents:
@@ -158,10 +173,12 @@ class RallyEnv(ParallelEnv):
                 torque, force = check_action(actions[agent])
             except ValueError as e:
                 raise ValueError(f"{agent}: {e}") from None
+            if self.mirror and i == 1:  # an action in the reflected frame, back to the world's
+                torque, force = -torque, -force
             physics.set_action(i, torque, force)
         contacts = physics.step()
         self._steps += 1
-        ball = physics._ball_values()
+        ball = physics.ball_values()
         ev = self.task.update(physics, contacts, ball)
         rewards = {
             agent: float(self.reward_fn(i, ev.returns, ev.returned, ev.drops))

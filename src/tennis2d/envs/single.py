@@ -56,64 +56,23 @@ of the schedule's draw.
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from tennis2d.envs.common import OBS_BOUND, ObservationUnits, check_action, params_from_options
 from tennis2d.envs.rendering import Renderer, check_render_mode
 from tennis2d.params import make_schedule
-from tennis2d.physics import CourtConfig, PhysicalParams, Physics
+from tennis2d.physics import CourtConfig, Physics
 from tennis2d.rewards import single_reward
 from tennis2d.tasks import SingleEvents, make_task
 
-__all__ = ["OBS_BOUND", "TARGET_INDEX", "Tennis2DEnv", "check_action"]
+__all__ = ["MAX_EPISODE_STEPS", "TARGET_INDEX", "Tennis2DEnv"]
 
-OBS_BOUND = 5.0  # observations are clipped to ±5 (a ball at 5000 px/s)
 MAX_EPISODE_STEPS = 150
 TARGET_INDEX = 9  # the observation entry that holds the target's x (the task's goal)
-
-
-def check_action(action: Any, shape: tuple[int, ...] = (2,)) -> tuple[float, float]:
-    """Validate one racket action; return it as two floats (the physics clips them).
-
-    Raises ``ValueError`` for a wrong shape or a non-finite entry, naming what was received.
-    """
-    if type(action) is np.ndarray and action.shape == shape:
-        a0, a1 = action.tolist()
-    else:
-        try:
-            arr = np.asarray(action, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise ValueError(f"action must be a sequence of 2 numbers, got {action!r}") from None
-        if arr.shape != shape:
-            raise ValueError(f"action must have shape {shape}, got shape {arr.shape}: {action!r}")
-        a0, a1 = float(arr[0]), float(arr[1])
-    if not (math.isfinite(a0) and math.isfinite(a1)):
-        raise ValueError(f"action must be finite, got {action!r}")
-    return a0, a1
-
-
-def _reset_params(options: dict[str, Any] | None) -> PhysicalParams | None:
-    """The ``params`` reset option (physical parameters for this episode), validated.
-
-    Other option keys are ignored with a warning (PettingZoo's API test passes arbitrary ones).
-    """
-    if not options:
-        return None
-    unknown = sorted(set(options) - {"params"})
-    if unknown:
-        gym.logger.warn(f"ignoring unknown reset option(s) {unknown}; known: ['params']")
-    spec = options.get("params")
-    if spec is None:
-        return None
-    if isinstance(spec, PhysicalParams):
-        return spec
-    if isinstance(spec, dict):
-        return PhysicalParams.from_dict(spec)
-    raise ValueError(f"reset option 'params' must be a PhysicalParams or a dict, got {spec!r}")
 
 
 class Tennis2DEnv(gym.Env):
@@ -142,20 +101,21 @@ class Tennis2DEnv(gym.Env):
         self._renderer: Renderer | None = None
         self._steps = 0
         self._max_steps = MAX_EPISODE_STEPS
-        c = court
-        self._scales = (
-            2.0 / c.width, 2.0 / c.height, 1e-3, 0.02,
-            1.0 / c.max_speed, 1.0 / c.angle_limit, 1.0 / c.max_angular_speed,
-        )  # fmt: skip
+        self.units = ObservationUnits(court)
+
+    @property
+    def elapsed_steps(self) -> int:
+        """Control steps played in this episode."""
+        return self._steps
 
     # -- the goal, for relabeling (the target is the task's goal) ---------------------------
     def x_to_obs(self, x: float) -> float:
         """A court x (px) in observation units, as the target's entry shows it."""
-        return x * self._scales[0] - 1.0
+        return self.units.x_to_obs(x)
 
     def x_from_obs(self, value: float) -> float:
         """The court x (px) of an observation-unit x."""
-        return (value + 1.0) / self._scales[0]
+        return self.units.x_from_obs(value)
 
     def landing_reward(self, landing_x: float, target_x: float) -> float:
         """The reward this environment pays for a landing at ``landing_x`` on ``target_x``."""
@@ -167,17 +127,9 @@ class Tennis2DEnv(gym.Env):
 
     # -- observation --------------------------------------------------------------------
     def _observe(self, ball: tuple[float, ...]) -> np.ndarray:
-        x, y, vx, vy, w = ball
-        rx, rvx, ra, rw = self.physics._racket_values(0)
-        sx, sy, sv, sw, srv, sa, srw = self._scales
-        values = (
-            x * sx - 1.0, y * sy - 1.0, vx * sv, vy * sv, w * sw,
-            rx * sx - 1.0, rvx * srv, ra * sa, rw * srw, self.task.target_x * sx - 1.0,
-        )  # fmt: skip
-        obs = np.array(values, dtype=np.float32)
-        if max(values) > OBS_BOUND or min(values) < -OBS_BOUND:  # cheaper than always clipping
-            obs.clip(-OBS_BOUND, OBS_BOUND, out=obs)
-        return obs
+        units = self.units
+        racket = units.racket(self.physics.racket_values(0))
+        return units.array((*units.ball(ball), *racket, units.x_to_obs(self.task.target_x)))
 
     def _info(self, ev: SingleEvents | None) -> dict[str, Any]:
         task = self.task
@@ -193,7 +145,7 @@ class Tennis2DEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        params = _reset_params(options)
+        params = params_from_options(options)
         # A fresh world per episode: PyMunk's contact and joint caches carry nothing over, so an
         # episode depends on its seed alone, whatever ran before it.
         drawn = self.schedule.reset(self.np_random)  # drawn even when overridden: same RNG stream
@@ -202,7 +154,7 @@ class Tennis2DEnv(gym.Env):
         self._steps = 0
         if self.render_mode == "human":
             self.render()
-        return self._observe(self.physics._ball_values()), self._info(None)
+        return self._observe(self.physics.ball_values()), self._info(None)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         torque, force = check_action(action)
@@ -210,7 +162,7 @@ class Tennis2DEnv(gym.Env):
         physics.set_action(0, torque, force)
         contacts = physics.step()
         self._steps += 1
-        ball = physics._ball_values()
+        ball = physics.ball_values()
         ev = self.task.update(physics, contacts, ball)
         reward = 0.0
         if ev.landing_x is not None:

@@ -17,10 +17,10 @@ from typing import Any
 
 import numpy as np
 
-from tennis2d.checkpoints import write_text_atomic
 from tennis2d.dynamics import datasets
 from tennis2d.experiments.runner import Run, run_all
 from tennis2d.experiments.specs import TABLE_6_1
+from tennis2d.files import atomic_path, write_text_atomic
 
 __all__ = ["make_data", "plan_runs", "reproduce_table_6_1", "write_report"]
 
@@ -83,11 +83,11 @@ def _probe(model: Any, data_dir: Path) -> dict[str, dict[str, float]]:
 
 def execute(run: Run, run_dir: Path) -> dict[str, Any]:
     """Train, evaluate and probe one model (a runner's ``execute``)."""
-    from tennis2d.dynamics.training import TrainConfig, evaluate_model, train
+    from tennis2d.dynamics.model_training import ModelTrainingConfig, evaluate_model, train_model
 
     data_dir = run_dir.parent.parent / "data"
-    model, history = train(
-        TrainConfig.from_dict(run.config), datasets.load(data_dir / "train.npz"), run_dir
+    model, history = train_model(
+        ModelTrainingConfig.from_dict(run.config), datasets.load(data_dir / "train.npz"), run_dir
     )
     metrics = {
         s: evaluate_model(model, datasets.load(data_dir / f"eval-{s}.npz"))
@@ -107,7 +107,7 @@ def _tsne_figure(out_dir: Path, variant: str, seed: int, path: Path) -> None:
     import matplotlib.pyplot as plt
     from sklearn.manifold import TSNE
 
-    from tennis2d.dynamics.training import load_model
+    from tennis2d.dynamics.model_training import load_model
 
     model = load_model(out_dir / "runs" / f"{variant}-seed{seed}" / "model.pt")
     # One embedding per set, shown twice: coloured by the wind and by the ball mass, the two
@@ -133,7 +133,8 @@ def _tsne_figure(out_dir: Path, variant: str, seed: int, path: Path) -> None:
             ax.set_yticks([])
     fig.suptitle(f"t-SNE of z: {TABLE_6_1['labels'][variant]} (seed {seed})")
     fig.tight_layout()
-    fig.savefig(path, dpi=90)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=90)
     plt.close(fig)
 
 

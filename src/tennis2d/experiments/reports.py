@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from tennis2d.checkpoints import write_text_atomic
+from tennis2d.files import atomic_path, write_text_atomic
 
 __all__ = ["write_rl_report"]
 
@@ -139,7 +139,8 @@ def _learning_curves(
     else:
         ax.legend(fontsize=8)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return True
 
@@ -172,7 +173,8 @@ def _flights(label: str, runs_by_eval: dict[str, list[dict]], path: Path) -> boo
     axes[0].legend(fontsize=8)
     fig.suptitle(f"{label}: ball position per step, mean ± std over evaluation episodes")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return True
 
@@ -202,7 +204,8 @@ def _hits(label: str, runs: list[dict], evaluation: str, path: Path) -> bool:
     axes[0].legend(fontsize=8, markerscale=3)
     fig.suptitle(f"{label}: hits of the evaluation episodes, all seeds")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110)
     plt.close(fig)
     return True
 

@@ -22,7 +22,9 @@ import fcntl
 import json
 import os
 import signal
+import sys
 import traceback
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -30,7 +32,9 @@ from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Run", "run_all"]
+from tennis2d.files import write_json_atomic
+
+__all__ = ["Run", "run_all", "start_local_ray"]
 
 
 @dataclass(frozen=True)
@@ -41,13 +45,6 @@ class Run:
 
 def _result_path(out_dir: Path, run: Run) -> Path:
     return out_dir / "runs" / run.id / "result.json"
-
-
-def _write_json(path: Path, obj: Any) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(obj, indent=2, sort_keys=True) + "\n")
-    tmp.replace(path)
 
 
 def _one_thread() -> None:
@@ -78,7 +75,7 @@ def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
         _set_aside_if_stale(run_dir, run)
         result = execute(run, run_dir)
         result = {"id": run.id, "config": run.config, **result}
-        _write_json(_result_path(out_dir, run), result)
+        write_json_atomic(_result_path(out_dir, run), result)
     return result
 
 
@@ -101,7 +98,7 @@ def _set_aside_if_stale(run_dir: Path, run: Run) -> None:
         for entry in list(run_dir.iterdir()):
             if entry.name != ".lock":
                 entry.rename(stale / entry.name)
-    _write_json(marker, run.config)
+    write_json_atomic(marker, run.config)
 
 
 def load_result(out_dir: str | Path, run: Run) -> dict | None:
@@ -112,6 +109,29 @@ def load_result(out_dir: str | Path, run: Run) -> dict | None:
         return json.loads(path.read_text())
     except json.JSONDecodeError:
         return None  # a torn file from an old crash: run it again
+
+
+# Ray binds a local instance to the loopback address only where it does not support clusters
+# (macOS, Windows); this switch, Ray's own, asks for that here too. It is read when ray is
+# first imported.
+RAY_LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def start_local_ray(workers: int) -> None:
+    """Start a Ray instance for this machine alone: its servers listen on 127.0.0.1, not on the
+    machine's network interface. (Once this process has imported Ray without the switch, Ray
+    keeps its own choice, and a warning says so.)"""
+    if "ray" not in sys.modules:
+        os.environ.setdefault(RAY_LOOPBACK_ENV, "0")
+    elif os.environ.get(RAY_LOOPBACK_ENV) != "0":
+        warnings.warn(
+            "ray was imported before tennis2d started it: the local Ray instance may listen on "
+            f"the network interface (set {RAY_LOOPBACK_ENV}=0 before importing ray)",
+            stacklevel=2,
+        )
+    import ray
+
+    ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
 
 
 def _ray_do(execute: Callable[[Run, Path], dict], run: Run, out_dir: str) -> dict:
@@ -130,18 +150,20 @@ def _run_ray(
     failures: dict[str, str],
     bar: Any,
 ) -> None:
-    try:
-        import ray
-    except ImportError:
-        raise RuntimeError(
-            "the ray backend needs Ray: pip install 'tennis2d[ray]' (or ray>=2.9)"
-        ) from None
-    started = not ray.is_initialized()
+    import importlib.util
+
+    if "ray" not in sys.modules and importlib.util.find_spec("ray") is None:
+        raise RuntimeError("the ray backend needs Ray: pip install 'tennis2d[ray]' (or ray>=2.9)")
+    started = "ray" not in sys.modules or not sys.modules["ray"].is_initialized()
     if started:
         if address:
+            import ray
+
             ray.init(address=address, log_to_driver=False)
         else:
-            ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
+            start_local_ray(workers)
+    import ray
+
     try:
         # max_retries covers a worker that died (killed, lost node); retry_exceptions a run
         # that raised. Either way a run is tried 1 + retries times.
@@ -152,7 +174,7 @@ def _run_ray(
             run = refs.pop(ready[0])
             try:
                 result = ray.get(ready[0])
-                _write_json(_result_path(out_dir, run), result)
+                write_json_atomic(_result_path(out_dir, run), result)
                 results[run.id] = result
             except Exception as e:
                 failures[run.id] = "".join(traceback.format_exception(e))

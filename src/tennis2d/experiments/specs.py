@@ -94,9 +94,17 @@ TABLE_4_1: dict[str, Any] = {
     "fixed": {"algo": "ddpg", "style": "fe"},
     "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
                "smash": {"task": "smash"}},
+    # Beyond the thesis: target relabeling (hindsight, issue 10) beside the plain learner, for
+    # DDPG and SAC with the thesis's other settings, so the rows differ by relabeling alone.
     "rows": {"linear": {"reward": "linear"}, "polynomial": {"reward": "polynomial"},
-             "rbf": {"reward": "rbf"}},
+             "rbf": {"reward": "rbf"},
+             "rbf-relabel": {"reward": "rbf", "relabel": "future:4"},
+             "rbf-sac": {"reward": "rbf", "algo": "sac"},
+             "rbf-sac-relabel": {"reward": "rbf", "algo": "sac", "relabel": "future:4"}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
+               "rbf-relabel": "RBF + target relabeling (beyond the thesis)",
+               "rbf-sac": "RBF, SAC (beyond the thesis)",
+               "rbf-sac-relabel": "RBF, SAC + target relabeling (beyond the thesis)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR"],
@@ -121,8 +129,15 @@ TABLE_4_2: dict[str, Any] = {
     "protocol": "rally",
     "fixed": {"algo": "ddpg", "task": "rally"},
     "groups": {"rally": {}},
-    "rows": {"drop": {"reward": "drop"}, "counter_hit": {"reward": "counter_hit"}},
-    "labels": {"drop": "Drop", "counter_hit": "Counter-hit", "rally": "Multi-agent"},
+    # Beyond the thesis: independent SAC agents, and one SAC learner playing both sides from
+    # mirrored observations (self-play, issue 10).
+    "rows": {"drop": {"reward": "drop"}, "counter_hit": {"reward": "counter_hit"},
+             "counter_hit-sac": {"reward": "counter_hit", "algo": "sac"},
+             "counter_hit-self-play-sac": {"reward": "counter_hit", "algo": "sac",
+                                           "self_play": True}},
+    "labels": {"drop": "Drop", "counter_hit": "Counter-hit", "rally": "Multi-agent",
+               "counter_hit-sac": "Counter-hit, independent SAC (beyond the thesis)",
+               "counter_hit-self-play-sac": "Counter-hit, SAC self-play (beyond the thesis)"},
     "evaluations": ["in"],
     "metrics": ["average_hits", "max_hits", "min_hits"],
     "figures": {"learning_curves": True},
@@ -168,7 +183,15 @@ TABLE_5_1: dict[str, Any] = {
 # (its §7.4.2 future work) and SAC (its §7.4.1 proposal for the rally's overfitting). Every row
 # is evaluated in- and out-of-distribution; the thesis gives Nonstationary RL out-of-distribution
 # only.
-def _dynarl_rows(out_of_distribution: str) -> dict[str, dict[str, Any]]:
+def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dict[str, Any]]:
+    """The rows of Tables 7.1-7.3: the thesis's, then ours; relabeling for the single tasks,
+    self-play for the rally (issue 10)."""
+    ours: dict[str, dict[str, Any]] = (
+        {"dynarl-true-self-play-sac": {"algo": "sac", "self_play": True,
+                                       "augment": {"predictor": "true"}}}
+        if rally
+        else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"}}
+    )  # fmt: skip
     return {
         "vanilla": {},
         "dynarl-dm": {"augment": {"predictor": "dm"}},
@@ -178,6 +201,7 @@ def _dynarl_rows(out_of_distribution: str) -> dict[str, dict[str, Any]]:
         "dynarl-l2cdm-finetune": {"augment": {"predictor": "l2cdm", "finetune": True}},
         "sac": {"algo": "sac"},
         "dynarl-true-sac": {"algo": "sac", "augment": {"predictor": "true"}},
+        **ours,
     }
 
 
@@ -190,6 +214,8 @@ DYNARL_LABELS = {
     "dynarl-l2cdm-finetune": "DynARL + L2CDM fine-tuned online (beyond the thesis)",
     "sac": "Vanilla SAC (beyond the thesis)",
     "dynarl-true-sac": "DynARL + True Dynamics, SAC (beyond the thesis)",
+    "dynarl-true-relabel": "DynARL + True Dynamics + target relabeling (beyond the thesis)",
+    "dynarl-true-self-play-sac": "DynARL + True Dynamics, one SAC in self-play (beyond the thesis)",
 }
 
 
@@ -262,7 +288,7 @@ TABLE_7_3: dict[str, Any] = {
     "fixed": {"algo": "ddpg", "task": "rally", "reward": "counter_hit"},
     "groups": {"rally": {}},
     # Out of distribution: the wind re-drawn every 100 control steps, the mass kept (§7.2.1).
-    "rows": _dynarl_rows("gusts:extrapolation"),
+    "rows": _dynarl_rows("gusts:extrapolation", rally=True),
     "evaluation_dynamics": {"in": None, "out": "gusts:extrapolation"},
     # Eight rows of two-agent runs: the quick profile trains 100 episodes, not 150, to stay
     # near 15 minutes on 2 cores.

@@ -57,7 +57,7 @@ def run_tags(run_id: str) -> tuple[str, str]:
 def execute(run: Run, run_dir: Path) -> dict[str, Any]:
     """The runner's execute: one training run and its evaluations, tagged for the report."""
     group, row = run_tags(run.id)
-    seed = rl.resolve(run.config)["seed"]
+    seed = rl.resolve(run.config).seed
     return {"group": group, "row": row, "seed": seed, **rl.execute(run, run_dir)}
 
 

@@ -1,4 +1,4 @@
-"""Environment wrappers: stacked observations and the thesis's planning styles (chapter 5).
+"""The tennis wrappers: stacked observations, the thesis's planning styles (chapter 5), DynARL.
 
 * :class:`FrameStack` (Gymnasium) and :class:`RallyFrameStack` (PettingZoo parallel) give the
   agent ``[s_t, s_{t-1}, s_{t-2}, s_{t-3}]`` flattened, newest first (thesis §4.2.2); at reset
@@ -24,7 +24,10 @@
   ball's next ``k`` predicted states to the observation.
 
 Apply :class:`PlanningStyle` first, :class:`FrameStack` around it and the augmentation last
-(``tennis2d.experiments.rl.make_env`` does), so the stack holds only what the agent observed.
+(``tennis2d.experiments.stack.make_env`` does), so the stack holds only what the agent observed.
+
+They read the world through the environments' public API only: ``physics.ball_values()``,
+``court``, ``elapsed_steps`` and the ``info`` keys the environments document.
 """
 
 from __future__ import annotations
@@ -35,6 +38,8 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from pettingzoo.utils import BaseParallelWrapper
+
+from tennis2d.envs.common import BALL_MIRROR, OBS_BOUND, ObservationUnits
 
 __all__ = [
     "STYLES",
@@ -53,7 +58,6 @@ STYLES = {
     "she": "Single-Step Half-Episode",
 }
 REST_ACTION = np.zeros(2, dtype=np.float32)
-OBS_BOUND = 5.0  # as the environments' observations
 
 
 def stack_space(space: spaces.Box, n: int) -> spaces.Box:
@@ -142,7 +146,7 @@ class PlanningStyle(gym.Wrapper):
 
     def _ball_on_agent_side(self) -> bool:
         base = self.env.unwrapped
-        return base.physics._ball_values()[0] < base.court.net_x
+        return base.physics.ball_values()[0] < base.court.net_x
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
@@ -178,31 +182,30 @@ class PlanningStyle(gym.Wrapper):
 
 # -- DynARL (thesis chapter 7) ---------------------------------------------------------------
 def _ball_state(base: Any) -> np.ndarray:
-    return np.array(base.physics._ball_values()[:4], dtype=np.float64)
+    return np.array(base.physics.ball_values()[:4], dtype=np.float64)
 
 
 class _Foresight:
-    """The ball's recent true states and the predictor's next ``k``, normalised like the
-    observation (x / 400 − 1, y / 300 − 1, v / 1000), for one environment."""
+    """The ball's recent true states and the predictor's next ``k`` in observation units
+    (:class:`~tennis2d.envs.common.ObservationUnits`), for one environment."""
 
     def __init__(self, base: Any, predictor: Any, k: int, learn: bool) -> None:
         if k < 1:
             raise ValueError(f"the number of predicted states k must be >= 1, got {k}")
         self.base, self.predictor, self.k, self.learn = base, predictor, int(k), learn
-        c = base.court
-        self.scale = np.array([2.0 / c.width, 2.0 / c.height, 1e-3, 1e-3])
-        self.offset = np.array([-1.0, -1.0, 0.0, 0.0])
+        units = ObservationUnits(base.court)
+        self.scale, self.offset = units.ball_xyv_scale, units.ball_xyv_offset
         self.window = np.zeros((max(1, predictor.history), 4))
         self.space = spaces.Box(-OBS_BOUND, OBS_BOUND, (4 * self.k,), np.float32)
 
     def reset(self) -> np.ndarray:
         self.window[:] = _ball_state(self.base)  # no history yet: the current state repeated
-        self._steps = self.base._steps
+        self._steps = self.base.elapsed_steps
         return self.predict()
 
     def step(self, clean: bool) -> np.ndarray:
         state = _ball_state(self.base)
-        one_step = self.base._steps == self._steps + 1
+        one_step = self.base.elapsed_steps == self._steps + 1
         observe = getattr(self.predictor, "observe", None)
         if self.learn and observe is not None and clean and one_step:
             # A free-flight transition of the ball (no contact this step) for online fine-tuning,
@@ -212,7 +215,7 @@ class _Foresight:
             observe(self.window.copy(), state, label)
         self.window[1:] = self.window[:-1]
         self.window[0] = state
-        self._steps = self.base._steps
+        self._steps = self.base.elapsed_steps
         return self.predict()
 
     def predict(self) -> np.ndarray:
@@ -255,11 +258,15 @@ class DynamicsAugment(gym.Wrapper):
 
 
 class RallyDynamicsAugment(BaseParallelWrapper):
-    """:class:`DynamicsAugment` for the rally: both players get the same predicted flight."""
+    """:class:`DynamicsAugment` for the rally: both players get the same predicted flight (in
+    ``player_1``'s reflected frame when the rally is mirrored)."""
 
     def __init__(self, env: Any, predictor: Any, k: int = 4, learn: bool = True) -> None:
         super().__init__(env)
         self.foresight = _Foresight(env.unwrapped, predictor, k, learn)
+        mirrored = getattr(env.unwrapped, "mirror", False)
+        flip = np.tile(np.array(BALL_MIRROR[:4], dtype=np.float32), self.foresight.k)
+        self._frames = {"player_1": flip} if mirrored else {}
         f = self.foresight.space
         self._spaces = {
             a: spaces.Box(
@@ -275,8 +282,13 @@ class RallyDynamicsAugment(BaseParallelWrapper):
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         observations, infos = self.env.reset(seed=seed, options=options)
-        future = self.foresight.reset()
-        return {a: np.concatenate([o, future]) for a, o in observations.items()}, infos
+        return self._augment(observations, self.foresight.reset()), infos
+
+    def _augment(self, observations: dict[str, Any], future: np.ndarray) -> dict[str, Any]:
+        return {
+            a: np.concatenate([o, future * self._frames[a] if a in self._frames else future])
+            for a, o in observations.items()
+        }
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         observations, rewards, terms, truncs, infos = self.env.step(actions)
@@ -284,5 +296,4 @@ class RallyDynamicsAugment(BaseParallelWrapper):
         ended = any(terms.values())
         clean = not (info.get("hitters") or info.get("bounces") or info.get("net_contact"))
         future = self.foresight.step(clean and not ended)
-        stacked = {a: np.concatenate([o, future]) for a, o in observations.items()}
-        return stacked, rewards, terms, truncs, infos
+        return self._augment(observations, future), rewards, terms, truncs, infos

@@ -12,23 +12,24 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import torch
 
-from tennis2d.checkpoints import save_atomic
 from tennis2d.dynamics.datasets import TrajectoryDataset, transitions
 from tennis2d.dynamics.losses import info_nce
 from tennis2d.dynamics.models import VARIANTS, DynamicsModel, ModelConfig
+from tennis2d.files import save_atomic, write_text_atomic
+from tennis2d.validation import field_names, refuse_unknown
 
-__all__ = ["TrainConfig", "evaluate_model", "load_model", "save_model", "train"]
+__all__ = ["ModelTrainingConfig", "evaluate_model", "load_model", "save_model", "train_model"]
 
 
 @dataclass(frozen=True)
-class TrainConfig:
+class ModelTrainingConfig:
     variant: str = "l2cdm"  # dm | bilinear-cdm | l2cdm
     seed: int = 0
     epochs: int = 200
@@ -53,11 +54,8 @@ class TrainConfig:
             raise ValueError("lr and temperature must be positive")
 
     @classmethod
-    def from_dict(cls, values: dict[str, Any]) -> TrainConfig:
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(values) - known)
-        if unknown:
-            raise ValueError(f"unknown training option(s) {unknown}; known: {sorted(known)}")
+    def from_dict(cls, values: dict[str, Any]) -> ModelTrainingConfig:
+        refuse_unknown(values, field_names(cls), "training option(s)")
         return cls(**values)
 
 
@@ -110,8 +108,8 @@ class _Sampler:
         return self.order[(self.offsets[chosen, None] + within).reshape(-1)]
 
 
-def train(
-    config: TrainConfig,
+def train_model(
+    config: ModelTrainingConfig,
     dataset: TrajectoryDataset,
     out_dir: str | Path | None = None,
     progress: bool = False,
@@ -136,7 +134,7 @@ def train(
     ckpt = Path(out_dir) / "checkpoint.pt" if out_dir is not None else None
     if ckpt is not None:
         ckpt.parent.mkdir(parents=True, exist_ok=True)
-        (ckpt.parent / "config.json").write_text(json.dumps(asdict(config), indent=2) + "\n")
+        write_text_atomic(ckpt.parent / "config.json", json.dumps(asdict(config), indent=2) + "\n")
         if ckpt.exists():
             try:
                 state = torch.load(ckpt, map_location="cpu", weights_only=True)

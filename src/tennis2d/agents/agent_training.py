@@ -1,0 +1,313 @@
+"""Training RL agents: episodes, periodic evaluation keeping the best model, resumable checkpoints.
+
+It knows agents and environments through their interfaces only: a Gymnasium env with one agent,
+or a PettingZoo parallel env with one independent agent per player (thesis §4.3.2: each has its
+own actor, critic and buffer, all trained at the same time) — or one agent for several players
+(self-play: the same object under each name; it acts for each and stores every player's
+transitions in its one buffer). Episodes are played by
+:func:`tennis2d.episodes.play`. ``evaluate_fn(policy) -> dict`` is given by the caller and scores
+a policy; ``score_key`` names the entry that picks the best model.
+
+Files in ``out_dir``:
+
+* ``checkpoint.pt``: everything needed to continue (agents with buffers, optimisers and RNG
+  states, the logs so far), written atomically every ``checkpoint_every`` episodes;
+* ``best.pt``: the policies of the best evaluation so far (``{"agents": ..., "extras": ...}``);
+* ``episodes.csv``, ``evals.csv``: one row per training episode / evaluation, rewritten with
+  each checkpoint, so they always agree with it; ``tb/``: the same as TensorBoard scalars.
+
+Episode ``e`` is reset with its own seed, so a run killed at any moment and started again
+continues from its last checkpoint and ends with the same numbers as one never interrupted.
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import io
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from tennis2d.agents.base import OffPolicyAgent
+from tennis2d.agents.relabel import GoalRelabeler
+from tennis2d.episodes import SINGLE, Step, is_multi_agent, parallel_view, play
+from tennis2d.files import load_checkpoint, save_atomic, write_text_atomic
+
+__all__ = ["AgentTraining", "AgentTrainingConfig", "joint_policy", "train_agents"]
+
+
+@dataclass
+class AgentTrainingConfig:
+    episodes: int = 1000  # the thesis: 1,000 single-agent, 2,000 rally
+    eval_every: int = 50  # training episodes between evaluations (0: only at the end)
+    checkpoint_every: int = 25
+    seed: int = 0
+    tensorboard: bool = True
+    progress: bool = True
+
+    def __post_init__(self) -> None:
+        for name in ("episodes", "checkpoint_every"):
+            if int(getattr(self, name)) < 1:
+                raise ValueError(
+                    f"AgentTrainingConfig.{name} must be >= 1, got {getattr(self, name)}"
+                )
+        if self.eval_every < 0:
+            raise ValueError(f"AgentTrainingConfig.eval_every must be >= 0, got {self.eval_every}")
+
+
+def _csv(rows: list[dict[str, Any]]) -> str:
+    if not rows:
+        return ""
+    keys: list[str] = []
+    for row in rows:
+        keys += [k for k in row if k not in keys]
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, fieldnames=keys, lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(rows)
+    return buf.getvalue()
+
+
+def joint_policy(agents: dict[str, OffPolicyAgent]) -> Callable[[Any], Any]:
+    """The deterministic policy of all agents: observations dict → actions dict, or, with
+    one agent, observation → action."""
+    if list(agents) == [SINGLE]:
+        return agents[SINGLE].policy()
+    policies = {name: a.policy() for name, a in agents.items()}
+    return lambda observations: {name: policies[name](o) for name, o in observations.items()}
+
+
+def _episode_seed(seed: int, episode: int) -> int:
+    # Training episodes never share a seed with evaluations (which count up from 0 or 10**6).
+    return 10**9 + seed * 10**6 + episode
+
+
+class AgentTraining:
+    """One training run of ``agents`` on ``env`` in ``out_dir``: :meth:`run` it (or continue it).
+
+    The arguments are :func:`train_agents`'s. The steps, in order: :meth:`restore` the last
+    checkpoint, then for each episode :meth:`play_episode`, :meth:`log_episode`, and on schedule
+    :meth:`evaluate` (which keeps the best policy, :meth:`save_best`) and :meth:`checkpoint`.
+    """
+
+    def __init__(
+        self,
+        env: Any,
+        agents: OffPolicyAgent | dict[str, OffPolicyAgent],
+        config: AgentTrainingConfig,
+        out_dir: str | Path,
+        evaluate_fn: Callable[[Callable], dict[str, Any]] | None = None,
+        score_key: str = "AR",
+        meta: dict[str, Any] | None = None,
+        extras: dict[str, Any] | None = None,
+        relabelers: dict[str, GoalRelabeler] | None = None,
+    ) -> None:
+        self.relabelers = relabelers or {}
+        self.extras = {**(extras or {}), **{f"relabel/{n}": r for n, r in self.relabelers.items()}}
+        self.out = Path(out_dir)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.agents = {SINGLE: agents} if isinstance(agents, OffPolicyAgent) else agents
+        self.multi = is_multi_agent(env)
+        if self.multi and set(self.agents) != set(env.possible_agents):
+            raise ValueError(
+                f"agents {sorted(self.agents)} != env agents {sorted(env.possible_agents)}"
+            )
+        if not self.multi and list(self.agents) != [SINGLE]:
+            raise ValueError("a Gymnasium env takes exactly one agent")
+        self.env = parallel_view(env)
+        # Each distinct agent once, under its first player's name (self-play shares one).
+        self.unique: dict[str, OffPolicyAgent] = {}
+        for name, agent in self.agents.items():
+            if all(agent is not a for a in self.unique.values()):
+                self.unique[name] = agent
+        self.config, self.evaluate_fn, self.score_key = config, evaluate_fn, score_key
+        self.identity = json.dumps(
+            {"config": dataclasses.asdict(config) | {"progress": None}, "meta": meta or {}},
+            sort_keys=True,
+        )
+        self.start, self.episode_rows, self.eval_rows = 0, [], []
+        self.best: dict[str, Any] = {"score": -math.inf, "episode": -1}
+        self.elapsed = 0.0  # training seconds before this process's start (restored)
+        self.writer: Any = None
+
+    @property
+    def checkpoint_path(self) -> Path:
+        return self.out / "checkpoint.pt"
+
+    # -- the steps ----------------------------------------------------------------------
+    def restore(self) -> None:
+        """Continue from ``checkpoint.pt`` if there is one (refused if its settings differ)."""
+        if not self.checkpoint_path.exists():
+            return
+        ckpt = load_checkpoint(self.checkpoint_path)
+        if ckpt.get("identity") != self.identity:
+            raise ValueError(
+                f"{self.checkpoint_path} belongs to a run with other settings; "
+                "use another --out or delete it"
+            )
+        for name, agent in self.unique.items():
+            agent.load_state_dict(ckpt["agents"][name])
+        for name, obj in self.extras.items():
+            obj.load_state_dict(ckpt["extras"][name])
+        self.start = int(ckpt["episode"])
+        self.episode_rows, self.eval_rows = json.loads(ckpt["episodes"]), json.loads(ckpt["evals"])
+        self.best, self.elapsed = json.loads(ckpt["best"]), float(ckpt["elapsed"])
+
+    def play_episode(self, episode: int) -> tuple[int, dict[str, float]]:
+        """One training episode: every transition observed, relabeled copies stored after it.
+        Returns its length and each agent's return."""
+        agents = self.agents
+        for agent in self.unique.values():
+            agent.start_episode(episode, self.config.episodes)
+        played: dict[str, list] = {name: [] for name in self.relabelers}
+
+        def act(observations: dict[str, Any]) -> dict[str, Any]:
+            return {name: agents[name].act(o) for name, o in observations.items()}
+
+        def observe(step: Step) -> None:
+            for name, agent in agents.items():
+                transition = (
+                    step.observations[name], step.actions[name], step.rewards[name],
+                    step.next_observations[name], step.terminations[name],
+                )  # fmt: skip
+                agent.observe(*transition)
+                if name in played:
+                    played[name].append(transition)
+
+        result = play(self.env, act, _episode_seed(self.config.seed, episode), on_step=observe)
+        for name, relabeler in self.relabelers.items():
+            for transition in relabeler.relabel(played[name], result.infos.get(name, {})):
+                agents[name].store(*transition)
+        return result.length, result.returns
+
+    def log_episode(self, episode: int, length: int, returns: dict[str, float]) -> None:
+        row: dict[str, Any] = {"episode": episode, "length": length}
+        for name in self.agents:
+            prefix = "" if not self.multi else f"{name}/"
+            row[f"{prefix}return"] = returns[name]
+            if name in self.unique:
+                row |= {f"{prefix}{k}": v for k, v in self.unique[name].pop_losses().items()}
+        row["noise_scale"] = getattr(next(iter(self.agents.values())).noise, "scale", 0.0)
+        self.episode_rows.append(row)
+        self._scalars("train", row, episode)
+
+    def evaluate(self, episode: int) -> None:
+        """Score the current policy; keep it (``best.pt``) if it is the best so far."""
+        if self.evaluate_fn is None:
+            return
+        metrics = self.evaluate_fn(joint_policy(self.agents))
+        score = float(metrics[self.score_key])
+        row = {"episode": episode, "score": score}
+        for k, v in metrics.items():
+            if isinstance(v, int | float):
+                row[k] = v
+            elif isinstance(v, dict):  # e.g. landing_error's quartiles: landing_error_median
+                row |= {f"{k}_{sk}": sv for sk, sv in v.items() if isinstance(sv, int | float)}
+        self.eval_rows.append(row)
+        self._scalars("eval", row, episode)
+        if score > self.best["score"]:
+            self.best.update(score=score, episode=episode)
+            self.save_best()
+
+    def save_best(self) -> None:
+        state = {
+            "agents": {name: a.policy_state() for name, a in self.agents.items()},
+            "extras": {name: obj.state_dict() for name, obj in self.extras.items()},
+        }
+        save_atomic(state, self.out / "best.pt")
+
+    def checkpoint(self, episode: int) -> None:
+        """Everything needed to continue after ``episode``, and the CSV logs, atomically."""
+        self.seconds = self.elapsed + (time.perf_counter() - self._t0)
+        state = {
+            "identity": self.identity,
+            "episode": episode,
+            "agents": {name: a.state_dict() for name, a in self.unique.items()},
+            "extras": {name: obj.state_dict() for name, obj in self.extras.items()},
+            "episodes": json.dumps(self.episode_rows),
+            "evals": json.dumps(self.eval_rows),
+            "best": json.dumps(self.best),
+            "elapsed": self.seconds,
+        }
+        save_atomic(state, self.checkpoint_path)
+        write_text_atomic(self.out / "episodes.csv", _csv(self.episode_rows))
+        write_text_atomic(self.out / "evals.csv", _csv(self.eval_rows))
+        if self.writer is not None:
+            self.writer.flush()
+
+    def _scalars(self, group: str, row: dict[str, Any], episode: int) -> None:
+        if self.writer is not None:
+            for k, v in row.items():
+                if k != "episode":
+                    self.writer.add_scalar(f"{group}/{k}", v, episode)
+
+    # -- the run ------------------------------------------------------------------------
+    def run(self) -> dict[str, Any]:
+        """Train to ``config.episodes`` (continuing a checkpoint); return the run's summary."""
+        from tqdm.auto import tqdm
+
+        config = self.config
+        self.restore()
+        if config.tensorboard:
+            from torch.utils.tensorboard import SummaryWriter
+
+            # purge_step drops events logged after the checkpoint by a run that was then killed.
+            self.writer = SummaryWriter(str(self.out / "tb"), purge_step=self.start or None)
+        self._t0, self.seconds = time.perf_counter(), self.elapsed
+        bar = tqdm(total=config.episodes, initial=self.start, desc="train", unit="ep",
+                   disable=not config.progress)  # fmt: skip
+        if self.start == 0 and self.evaluate_fn is not None and config.eval_every:
+            self.evaluate(0)  # the untrained policy: the first point of the learning curve
+        for episode in range(self.start, config.episodes):
+            done = episode + 1
+            self.log_episode(done, *self.play_episode(episode))
+            if (config.eval_every and done % config.eval_every == 0) or done == config.episodes:
+                self.evaluate(done)
+                bar.set_postfix(best=f"{self.best['score']:.3f}", at=self.best["episode"])
+            if done % config.checkpoint_every == 0 or done == config.episodes:
+                self.checkpoint(done)
+            bar.update()
+        bar.close()
+        if self.writer is not None:
+            self.writer.close()
+        if not (self.out / "best.pt").exists():  # no evaluation at all: the last policy is kept
+            self.save_best()
+        return {
+            "episodes": config.episodes,
+            "best_score": self.best["score"],
+            "best_episode": self.best["episode"],
+            "steps": sum(a.steps for a in self.unique.values()),
+            "updates": sum(a.updates for a in self.unique.values()),
+            "train_seconds": float(self.seconds),
+        }
+
+
+def train_agents(
+    env: Any,
+    agents: OffPolicyAgent | dict[str, OffPolicyAgent],
+    config: AgentTrainingConfig,
+    out_dir: str | Path,
+    evaluate_fn: Callable[[Callable], dict[str, Any]] | None = None,
+    score_key: str = "AR",
+    meta: dict[str, Any] | None = None,
+    extras: dict[str, Any] | None = None,
+    relabelers: dict[str, GoalRelabeler] | None = None,
+) -> dict[str, Any]:
+    """Train (or continue training) ``agents`` on ``env``; return a summary of the run.
+
+    ``meta`` (JSON-able) is stored with the checkpoint; a checkpoint written under different
+    ``meta`` or ``config`` is refused rather than silently continued. ``extras`` are other
+    objects whose state is part of the run (``state_dict`` / ``load_state_dict``: e.g. a
+    dynamics model fine-tuned online); they are checkpointed, and saved with the best policy.
+    ``relabelers``: a :class:`~tennis2d.agents.relabel.GoalRelabeler` per agent name, whose
+    extra transitions are stored after each episode (checkpointed with the run).
+    """
+    training = AgentTraining(
+        env, agents, config, out_dir, evaluate_fn, score_key, meta, extras, relabelers
+    )
+    return training.run()

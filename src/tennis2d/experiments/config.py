@@ -1,0 +1,244 @@
+"""The run configuration: one typed, validated schema for the CLI, the table specs and the files.
+
+A run is written down as a flat JSON object (a table spec's row, ``tennis2d train``'s flags,
+``run.json``, the ``config`` of ``result.json``); :meth:`RunConfig.from_dict` reads one — the
+defaults filled in, every value checked, unknown keys refused with the known ones listed — and
+:meth:`RunConfig.to_dict` writes it back, exactly as read plus the defaults, so a finished run's
+files and checkpoints keep matching their config. In code a run is a :class:`RunConfig`:
+
+==================== ======================================================================
+part                 fields
+==================== ======================================================================
+:class:`RunConfig`   what is trained where: task, algorithm, reward, dynamics, seed, ...
+``agent``            overrides of the algorithm's own config dataclass (``DDPGConfig``, ...)
+:class:`Augment`     DynARL (chapter 7): the predictor, ``k`` predicted states, fine-tuning
+:class:`Evaluation`  the periodic evaluations, the best-model rule and the final evaluations
+==================== ======================================================================
+
+JSON keys of the evaluation: ``eval_every``, ``eval_episodes``, ``select_by``,
+``final_eval_episodes``, ``evaluations`` (name → dynamics of each final evaluation).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from tennis2d.agents import ALGOS
+from tennis2d.agents.base import config_from_dict
+from tennis2d.agents.relabel import parse_strategy
+from tennis2d.envs.rally import MAX_CYCLES
+from tennis2d.envs.wrappers import STYLES
+from tennis2d.tasks import TASK_NAMES
+from tennis2d.validation import refuse_unknown
+
+__all__ = ["ENV_VERSION", "PRETRAINED", "SELECT_BY", "Augment", "Evaluation", "RunConfig"]
+
+# The environments' rules version (the ``-v1`` of the Gymnasium ids). The table specs put it in
+# every run's config, so the runner sets aside runs made under other rules instead of mixing
+# them into a report.
+ENV_VERSION = 1
+SELECT_BY = ("AR", "SR", "average_hits")
+PRETRAINED = Path(__file__).resolve().parents[1] / "pretrained"
+
+
+def _positive_int(value: Any, key: str) -> None:
+    if isinstance(value, bool) or not isinstance(value, int | float) or int(value) != value:
+        raise ValueError(f"run config {key!r} must be a positive integer, got {value!r}")
+    if value < 1:
+        raise ValueError(f"run config {key!r} must be a positive integer, got {value!r}")
+
+
+def model_path(name: str) -> Path:
+    """The file of a dynamics model: ``dm`` / ``l2cdm`` (shipped) or a path."""
+    path = PRETRAINED / f"{name}.pt" if name in ("dm", "l2cdm") else Path(name)
+    if not path.exists():
+        raise ValueError(f"no dynamics model {name!r} (looked for {path}); use dm, l2cdm or a file")
+    return path
+
+
+@dataclass(frozen=True)
+class Augment:
+    """DynARL's augmentation: ``k`` predicted ball states appended to the observation."""
+
+    predictor: str  # "true" (the physics itself), "dm", "l2cdm" or a model file
+    k: int = 4
+    finetune: bool | dict[str, Any] = False  # True or FinetunedPredictor options
+
+    @classmethod
+    def from_dict(cls, values: Any) -> Augment:
+        if not isinstance(values, dict) or "predictor" not in values:
+            raise ValueError("run config 'augment' must be a dict with a 'predictor'")
+        refuse_unknown(values, ("predictor", "k", "finetune"), "augment key(s)")
+        aug = cls(**values)
+        if aug.predictor == "true" and aug.finetune:
+            raise ValueError("the true dynamics cannot be fine-tuned; use a learnt predictor")
+        if aug.predictor != "true":
+            model_path(aug.predictor)  # a missing model fails now, not mid-sweep
+        return aug
+
+    @property
+    def learnt(self) -> bool:
+        return self.predictor != "true"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"predictor": self.predictor, "k": self.k, "finetune": self.finetune}
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Periodic evaluations (every ``every`` episodes, ``episodes`` each, from seed 10**6),
+    the best-model rule (``select_by``) and the final evaluations of the best model
+    (``final_episodes`` from seed 0, under each named dynamics of ``dynamics``)."""
+
+    every: int = 50
+    episodes: int = 50
+    select_by: str | None = None  # AR | SR (ties by AR) | average_hits; None: the task's default
+    final_episodes: int = 1000
+    dynamics: dict[str, Any] = field(default_factory=lambda: {"in": None})
+
+
+_JSON_OF_EVALUATION = {
+    "eval_every": "every",
+    "eval_episodes": "episodes",
+    "select_by": "select_by",
+    "final_eval_episodes": "final_episodes",
+    "evaluations": "dynamics",
+}
+
+
+_OMITTED_WHEN_FALSE = ("mirror", "self_play")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One RL training run (see the module docstring); build it with :meth:`from_dict`."""
+
+    task: str = "counter"
+    algo: str = "ddpg"
+    env_version: int = ENV_VERSION
+    reward: str | None = None  # None: rbf for the single tasks, counter_hit for the rally
+    distance_scale: float = 400.0  # px: d = |x_target - x_drop| / distance_scale (single tasks)
+    style: str = "fe"  # planning style (chapter 5)
+    dynamics: Any = None  # training dynamics (a tennis2d.params.make_schedule spec)
+    episodes: int = 1000
+    seed: int = 0
+    frame_stack: int = 4
+    max_cycles: int = MAX_CYCLES  # rally only
+    checkpoint_every: int = 25
+    relabel: str | None = None  # target relabeling: None, "final" or "future:K" (single tasks)
+    # The rally only, beyond the thesis: player_1 in its reflected frame; one shared learner.
+    mirror: bool = False
+    self_play: bool = False
+    agent: dict[str, Any] = field(default_factory=dict)  # the algorithm's config overrides
+    augment: Augment | None = None
+    evaluation: Evaluation = field(default_factory=Evaluation)
+
+    def __post_init__(self) -> None:
+        # The defaults that depend on the task, then the checks: a RunConfig is always valid.
+        if self.task not in TASK_NAMES:
+            raise ValueError(f"unknown task {self.task!r}; known: {list(TASK_NAMES)}")
+        if self.reward is None:
+            object.__setattr__(self, "reward", "counter_hit" if self.rally else "rbf")
+        if self.evaluation.select_by is None:
+            rule = "average_hits" if self.rally else "AR"
+            object.__setattr__(self, "evaluation", replace(self.evaluation, select_by=rule))
+        if self.self_play:  # one policy for both sides needs both to see the same frame
+            object.__setattr__(self, "mirror", True)
+        if isinstance(self.augment, dict):
+            object.__setattr__(self, "augment", Augment.from_dict(self.augment))
+        object.__setattr__(self, "agent", self._agent_defaults())
+        self.validate()
+
+    @property
+    def rally(self) -> bool:
+        return self.task == "rally"
+
+    # -- JSON -------------------------------------------------------------------------------
+    @classmethod
+    def keys(cls) -> list[str]:
+        """The JSON keys of a run config."""
+        top = [k for k in cls.__dataclass_fields__ if k != "evaluation"]
+        return sorted([*top, *_JSON_OF_EVALUATION])
+
+    @classmethod
+    def from_dict(cls, config: dict[str, Any]) -> RunConfig:
+        """Read a run config (JSON form), filling the defaults; ``ValueError`` if anything in it
+        is unknown or out of range."""
+        if isinstance(config, RunConfig):
+            return config
+        if not isinstance(config, dict):
+            raise ValueError(f"a run config is a dict, got {type(config).__name__}")
+        refuse_unknown(config, cls.keys(), "run config key(s)")
+        top = {k: v for k, v in config.items() if k not in _JSON_OF_EVALUATION}
+        evaluation = {n: config[k] for k, n in _JSON_OF_EVALUATION.items() if k in config}
+        return cls(**top, evaluation=Evaluation(**evaluation))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON form: every key, the defaults filled in (what ``run.json`` holds)."""
+        out: dict[str, Any] = {
+            k: getattr(self, k) for k in self.__dataclass_fields__ if k != "evaluation"
+        }
+        for key in _OMITTED_WHEN_FALSE:  # added after v1: written only when set, so the
+            if not out[key]:  # configs (and checkpoints) of earlier runs still match
+                del out[key]
+        out["agent"] = dict(self.agent)
+        out["augment"] = None if self.augment is None else self.augment.to_dict()
+        for key, name in _JSON_OF_EVALUATION.items():
+            out[key] = getattr(self.evaluation, name)
+        return out
+
+    # -- checks -----------------------------------------------------------------------------
+    def _agent_defaults(self) -> dict[str, Any]:
+        if not isinstance(self.agent, dict):
+            raise ValueError(f"run config 'agent' must be a dict of overrides, got {self.agent!r}")
+        agent = dict(self.agent)
+        if self.rally and "tau" not in agent:
+            agent["tau"] = 0.001  # the thesis's rally setting
+        if self.style in ("sfe", "she") and "random_steps" not in agent:
+            # One agent step per episode: warm up for 40 episodes, as 1,000 steps are in FE play.
+            agent["random_steps"] = 40
+        return agent
+
+    def validate(self) -> None:
+        """``ValueError`` naming the first field out of range."""
+        if self.algo not in ALGOS:
+            raise ValueError(f"unknown algo {self.algo!r}; known: {sorted(ALGOS)}")
+        config_from_dict(ALGOS[self.algo].config_class, self.agent)  # unknown agent keys, now
+        if self.style not in STYLES:
+            raise ValueError(f"unknown style {self.style!r}; known: {sorted(STYLES)}")
+        if self.env_version != ENV_VERSION:
+            raise ValueError(
+                f"run config env_version {self.env_version!r}: this tennis2d plays version "
+                f"{ENV_VERSION} of the rules (success = the ball touching the drawn target)"
+            )
+        ev = self.evaluation
+        if ev.select_by not in SELECT_BY or (self.rally != (ev.select_by == "average_hits")):
+            known = ["average_hits"] if self.rally else ["AR", "SR"]
+            raise ValueError(f"unknown select_by {ev.select_by!r} for this task; known: {known}")
+        if self.relabel is not None:
+            if self.rally:
+                raise ValueError("relabel is for the single-agent tasks (the rally has no target)")
+            parse_strategy(self.relabel)
+        scale = self.distance_scale
+        if (
+            isinstance(scale, bool)
+            or not isinstance(scale, int | float)
+            or not math.isfinite(scale)
+            or scale <= 0
+        ):
+            raise ValueError(
+                f"run config 'distance_scale' must be a positive number, got {scale!r}"
+            )
+        if (self.mirror or self.self_play) and not self.rally:
+            raise ValueError("mirror and self_play are for the rally (two players, one court)")
+        if self.rally and self.style != "fe":
+            raise ValueError("planning styles are for the single-agent tasks; the rally is 'fe'")
+        for key, value in (("episodes", self.episodes), ("frame_stack", self.frame_stack),
+                           ("final_eval_episodes", ev.final_episodes),
+                           ("eval_episodes", ev.episodes)):  # fmt: skip
+            _positive_int(value, key)
+        if not isinstance(ev.dynamics, dict) or not ev.dynamics:
+            raise ValueError("run config 'evaluations' must be a non-empty dict name -> dynamics")
