@@ -397,29 +397,24 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics"
-    )
-    p.add_argument("--version", action="version", version=f"tennis2d {__version__}")
-    sub = p.add_subparsers(dest="command", required=True)
+def _task_options(sp: argparse.ArgumentParser) -> None:
+    sp.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
+    sp.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
+    sp.add_argument("--dynamics", help="nominal|training|interpolation|extrapolation|gusts[:SET]")
+    sp.add_argument("--seed", type=int, default=0)
 
-    def common(sp: argparse.ArgumentParser) -> None:
-        sp.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
-        sp.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
-        sp.add_argument(
-            "--dynamics", help="nominal|training|interpolation|extrapolation|gusts[:SET]"
-        )
-        sp.add_argument("--seed", type=int, default=0)
 
+def _add_evaluate(sub: Any) -> None:
     e = sub.add_parser("evaluate", help="evaluate a policy and print HR/NPR/SR/AR (or hits)")
-    common(e)
+    _task_options(e)
     e.add_argument("--policy", choices=POLICIES, default="heuristic")
     e.add_argument("--episodes", type=int, default=100)
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.add_argument("--checkpoint", help="a `tennis2d train --out` directory: its best model")
     e.set_defaults(func=cmd_evaluate)
 
+
+def _add_train(sub: Any) -> None:
     t = sub.add_parser("train", help="train an agent (resumes an interrupted run in --out)")
     t.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
     t.add_argument("--algo", choices=["ddpg", "td3", "sac"], default="ddpg")
@@ -458,8 +453,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--out", required=True, help="run directory (checkpoints, logs, best.pt)")
     t.set_defaults(func=cmd_train)
 
+
+def _add_record_play_watch(sub: Any) -> None:
     r = sub.add_parser("record", help="write episodes of a policy to a GIF or MP4")
-    common(r)
+    _task_options(r)
     r.add_argument("--policy", choices=POLICIES, default="heuristic")
     r.add_argument("--out", required=True, help="FILE.gif or FILE.mp4")
     r.add_argument("--episodes", type=int, default=1)
@@ -468,7 +465,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.set_defaults(func=cmd_record)
 
     pl = sub.add_parser("play", help="play a task with the keyboard")
-    common(pl)
+    _task_options(pl)
     pl.set_defaults(func=cmd_play)
 
     w = sub.add_parser("watch", help="a shipped pretrained agent playing (window, or --out GIF)")
@@ -479,6 +476,8 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--dynamics", help="play under other dynamics, e.g. extrapolation")
     w.set_defaults(func=cmd_watch)
 
+
+def _add_demo_and_dynamics(sub: Any) -> None:
     d = sub.add_parser("demo", help="the heuristic and random policy on every task, with GIFs")
     d.add_argument("--out", default="results/demo")
     d.add_argument("--episodes", type=int, default=100)
@@ -503,6 +502,8 @@ def build_parser() -> argparse.ArgumentParser:
     dt.add_argument("--out", required=True, help="checkpoints and model.pt go here (resumes)")
     dt.set_defaults(func=cmd_dynamics_train)
 
+
+def _add_reproduce(sub: Any) -> None:
     rp = sub.add_parser("reproduce", help="reproduce a thesis table into a report")
     rp.add_argument(
         "table",
@@ -516,8 +517,19 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--report-only", action="store_true", help="report on finished runs; run none")
     rp.add_argument("--only", help="run only the runs whose id matches this glob (RL tables)")
     rp.add_argument("--backend", choices=["local", "ray"], default="local")
-    rp.add_argument("--address", help="Ray cluster address (default: start Ray locally)")
+    rp.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     rp.set_defaults(func=cmd_reproduce)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics"
+    )
+    p.add_argument("--version", action="version", version=f"tennis2d {__version__}")
+    sub = p.add_subparsers(dest="command", required=True)
+    for add in (_add_evaluate, _add_train, _add_record_play_watch, _add_demo_and_dynamics,
+                _add_reproduce):  # fmt: skip
+        add(sub)
     return p
 
 

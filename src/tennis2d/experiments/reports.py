@@ -10,13 +10,12 @@ of the ball after the hit against its distance to the target; Figs. 5.3-5.4).
 from __future__ import annotations
 
 import csv
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from tennis2d.files import atomic_path, write_text_atomic
+from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
 __all__ = ["write_rl_report"]
 
@@ -231,29 +230,10 @@ def _per_seed(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
     return lines
 
 
-def write_rl_report(
-    spec: dict[str, Any],
-    out_dir: Path,
-    profile_name: str,
-    profile: dict[str, Any],
-    runs: list[Any],
-    results: dict[str, dict],
-    failures: dict[str, str],
-    command: str,
-) -> Path:
-    """Write ``report.md`` and ``results.json`` of an RL table into ``out_dir``."""
-    out_dir = Path(out_dir)
-    labels = spec["labels"]
-    lines = [
-        f"# {spec['title']}",
-        "",
-        f"Profile `{profile_name}`: {profile['seeds']} seeds × {profile['episodes']} training "
-        f"episodes, best model (by {profile['eval_episodes']}-episode evaluations every "
-        f"{profile['eval_every']} episodes) evaluated on {profile['final_eval_episodes']} "
-        f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
-        "",
-        "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*.",
-    ]
+def _summary_tables(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
+    """One Markdown table per group and evaluation: our rows (mean (std) over seeds) beside
+    the thesis's."""
+    labels, lines = spec["labels"], []
     for group in spec["groups"]:
         for evaluation in spec["evaluations"]:
             title = labels.get(group, group)
@@ -276,10 +256,12 @@ def write_rl_report(
                 if thesis:
                     cells = [_thesis_cell(m, thesis.get(m)) for m in spec["metrics"]]
                     lines.append(f"| {name} (thesis) | " + " | ".join(cells) + " |")
-    if spec.get("per_seed"):
-        lines += _per_seed(spec, results)
-    figures = spec.get("figures", {})
-    fig_lines = []
+    return lines
+
+
+def _figures(spec: dict[str, Any], results: dict[str, dict], out_dir: Path) -> list[str]:
+    """Draw the spec's figures (learning curves, flights, hits); their Markdown lines."""
+    labels, figures, fig_lines = spec["labels"], spec.get("figures", {}), []
     for group in spec["groups"]:
         by_row = {
             row: [r for r in results.values() if r["group"] == group and r["row"] == row]
@@ -303,16 +285,13 @@ def write_rl_report(
             label = f"{labels.get(group, group)}, {labels.get(hit_row, hit_row)}"
             if _hits(label, by_row[hit_row], spec["evaluations"][0], out_dir / name):
                 fig_lines.append(f"![hits, {group}]({name})")
-    if fig_lines:
-        lines += ["", "## Figures", "", *fig_lines]
-    if failures:
-        lines += ["", "## Runs not in this report", ""]
-        lines += [
-            f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
-        ]
-    path = out_dir / "report.md"
-    out_dir.mkdir(parents=True, exist_ok=True)
-    write_text_atomic(path, "\n".join(lines) + "\n")
+    return ["", "## Figures", "", *fig_lines] if fig_lines else []
+
+
+def _results_json(
+    spec: dict[str, Any], profile_name: str, profile: dict[str, Any], results: dict[str, dict]
+) -> dict[str, Any]:
+    """``results.json``: every finished run, without the bulky flight statistics."""
     slim = []
     for r in sorted(results.values(), key=lambda r: r["id"]):
         evals = {
@@ -321,13 +300,42 @@ def write_rl_report(
         slim.append({"id": r["id"], "group": r["group"], "row": r["row"], "seed": r["seed"],
                      "train": r["train"], "evaluations": evals,
                      "periodic": r.get("periodic", [])})  # fmt: skip
-    write_text_atomic(
-        out_dir / "results.json",
-        json.dumps(
-            {"table": spec["name"], "profile": profile_name, **profile, "runs": slim},
-            indent=2,
-            sort_keys=True,
-        )
-        + "\n",
-    )
+    return {"table": spec["name"], "profile": profile_name, **profile, "runs": slim}
+
+
+def write_rl_report(
+    spec: dict[str, Any],
+    out_dir: Path,
+    profile_name: str,
+    profile: dict[str, Any],
+    runs: list[Any],
+    results: dict[str, dict],
+    failures: dict[str, str],
+    command: str,
+) -> Path:
+    """Write ``report.md`` and ``results.json`` of an RL table into ``out_dir``."""
+    out_dir = Path(out_dir)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    lines = [
+        f"# {spec['title']}",
+        "",
+        f"Profile `{profile_name}`: {profile['seeds']} seeds × {profile['episodes']} training "
+        f"episodes, best model (by {profile['eval_episodes']}-episode evaluations every "
+        f"{profile['eval_every']} episodes) evaluated on {profile['final_eval_episodes']} "
+        f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
+        "",
+        "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*.",
+        *_summary_tables(spec, results),
+    ]
+    if spec.get("per_seed"):
+        lines += _per_seed(spec, results)
+    lines += _figures(spec, results, out_dir)
+    if failures:
+        lines += ["", "## Runs not in this report", ""]
+        lines += [
+            f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
+        ]
+    path = out_dir / "report.md"
+    write_text_atomic(path, "\n".join(lines) + "\n")
+    write_json_atomic(out_dir / "results.json", _results_json(spec, profile_name, profile, results))
     return path
