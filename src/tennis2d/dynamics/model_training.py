@@ -108,6 +108,51 @@ class _Sampler:
         return self.order[(self.offsets[chosen, None] + within).reshape(-1)]
 
 
+def _restore(ckpt: Path, model: DynamicsModel, optimiser: Any, sampler: _Sampler) -> tuple:
+    """Load a training checkpoint into the model, optimiser, sampler and torch's RNG; return
+    ``(epochs done, history)``."""
+    try:
+        state = torch.load(ckpt, map_location="cpu", weights_only=True)
+        model.load_state_dict(state["model"])
+        optimiser.load_state_dict(state["optimiser"])
+        sampler.generator.set_state(state["sampler"])
+        torch.set_rng_state(state["torch_rng"])
+        return int(state["epoch"]), list(state["history"])
+    except Exception as e:
+        raise ValueError(f"{ckpt}: corrupt checkpoint ({e}); delete it to start over") from None
+
+
+def _train_epoch(
+    model: DynamicsModel,
+    optimiser: Any,
+    sampler: _Sampler,
+    data: tuple[torch.Tensor, torch.Tensor, torch.Tensor],
+    config: ModelTrainingConfig,
+    batches: int,
+) -> dict[str, float]:
+    """One epoch of ``batches`` batches: the MSE of the normalised next-state delta, plus the
+    variant's weighted InfoNCE term (chapter 6); returns the epoch's mean losses."""
+    x_all, y_all, labels = data
+    similarity = VARIANTS[config.variant]
+    model.train()
+    totals = {"mse": 0.0, "nce": 0.0}
+    for _ in range(batches):
+        idx = sampler.batch(config.params_per_batch)
+        x, y = x_all[idx], y_all[idx]
+        pred, z = model.forward_normalised(x)
+        mse = ((pred - y) ** 2).sum(dim=1).mean()
+        loss = mse
+        if similarity is not None:
+            nce = info_nce(model.p(z), labels[idx], similarity, config.temperature)
+            loss = loss + config.contrastive_weight * nce
+            totals["nce"] += nce.detach().item()
+        optimiser.zero_grad(set_to_none=True)
+        loss.backward()
+        optimiser.step()
+        totals["mse"] += mse.detach().item()
+    return {k: v / batches for k, v in totals.items()}
+
+
 def train_model(
     config: ModelTrainingConfig,
     dataset: TrajectoryDataset,
@@ -115,80 +160,42 @@ def train_model(
     progress: bool = False,
 ) -> tuple[DynamicsModel, list[dict[str, float]]]:
     """Train one model; with ``out_dir``, checkpoint there and resume from what is there."""
+    from tqdm.auto import tqdm
+
     torch.set_num_threads(config.threads)
     torch.manual_seed(config.seed)
     inputs_np, deltas_np, labels_np = transitions(dataset, config.history)
     inputs, deltas = torch.from_numpy(inputs_np), torch.from_numpy(deltas_np)
-    labels = torch.from_numpy(labels_np)
     model = DynamicsModel(ModelConfig(history=config.history))
     model.set_normalisation(inputs, deltas)
-    x_all = model.normalise_inputs(inputs)
-    y_all = ((deltas - model.out_mean) / model.out_std).float()
+    data = (
+        model.normalise_inputs(inputs),
+        ((deltas - model.out_mean) / model.out_std).float(),
+        torch.from_numpy(labels_np),
+    )
     optimiser = torch.optim.Adam(model.parameters(), lr=config.lr)
     sampler = _Sampler(labels_np, dataset.n_params, config.samples_per_param, config.seed)
-    similarity = VARIANTS[config.variant]
     batch_size = min(config.params_per_batch, dataset.n_params) * config.samples_per_param
     batches = max(1, len(inputs) // batch_size)
-    history: list[dict[str, float]] = []
-    start = 0
+    start, history = 0, []
     ckpt = Path(out_dir) / "checkpoint.pt" if out_dir is not None else None
     if ckpt is not None:
-        ckpt.parent.mkdir(parents=True, exist_ok=True)
         write_text_atomic(ckpt.parent / "config.json", json.dumps(asdict(config), indent=2) + "\n")
         if ckpt.exists():
-            try:
-                state = torch.load(ckpt, map_location="cpu", weights_only=True)
-                model.load_state_dict(state["model"])
-                optimiser.load_state_dict(state["optimiser"])
-                sampler.generator.set_state(state["sampler"])
-                torch.set_rng_state(state["torch_rng"])
-                start, history = int(state["epoch"]), list(state["history"])
-            except Exception as e:
-                raise ValueError(
-                    f"{ckpt}: corrupt checkpoint ({e}); delete it to start over"
-                ) from None
-    from tqdm.auto import tqdm
-
-    bar = tqdm(
-        range(start, config.epochs),
-        desc=f"{config.variant} seed {config.seed}",
-        unit="epoch",
-        initial=start,
-        total=config.epochs,
-        disable=not progress,
-    )
+            start, history = _restore(ckpt, model, optimiser, sampler)
+    bar = tqdm(range(start, config.epochs), desc=f"{config.variant} seed {config.seed}",
+               unit="epoch", initial=start, total=config.epochs, disable=not progress)  # fmt: skip
     for epoch in bar:
-        model.train()
-        totals = {"mse": 0.0, "nce": 0.0}
-        for _ in range(batches):
-            idx = sampler.batch(config.params_per_batch)
-            x, y = x_all[idx], y_all[idx]
-            pred, z = model.forward_normalised(x)
-            mse = ((pred - y) ** 2).sum(dim=1).mean()
-            loss = mse
-            if similarity is not None:
-                nce = info_nce(model.p(z), labels[idx], similarity, config.temperature)
-                loss = loss + config.contrastive_weight * nce
-                totals["nce"] += nce.detach().item()
-            optimiser.zero_grad(set_to_none=True)
-            loss.backward()
-            optimiser.step()
-            totals["mse"] += mse.detach().item()
-        history.append({"epoch": epoch + 1, **{k: v / batches for k, v in totals.items()}})
-        bar.set_postfix(mse=f"{history[-1]['mse']:.4f}")
-        done = epoch + 1 == config.epochs
-        if ckpt is not None and ((epoch + 1) % config.checkpoint_every == 0 or done):
-            save_atomic(
-                {
-                    "model": model.state_dict(),
-                    "optimiser": optimiser.state_dict(),
-                    "sampler": sampler.generator.get_state(),
-                    "torch_rng": torch.get_rng_state(),
-                    "epoch": epoch + 1,
-                    "history": history,
-                },
-                ckpt,
-            )
+        losses = _train_epoch(model, optimiser, sampler, data, config, batches)
+        history.append({"epoch": epoch + 1, **losses})
+        bar.set_postfix(mse=f"{losses['mse']:.4f}")
+        if ckpt is not None and (
+            (epoch + 1) % config.checkpoint_every == 0 or epoch + 1 == config.epochs
+        ):
+            state = {"model": model.state_dict(), "optimiser": optimiser.state_dict(),
+                     "sampler": sampler.generator.get_state(), "torch_rng": torch.get_rng_state(),
+                     "epoch": epoch + 1, "history": history}  # fmt: skip
+            save_atomic(state, ckpt)
     bar.close()
     model.eval()
     if out_dir is not None:

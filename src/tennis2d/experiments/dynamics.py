@@ -11,7 +11,6 @@ them?
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
@@ -20,7 +19,7 @@ import numpy as np
 from tennis2d.dynamics import datasets
 from tennis2d.experiments.runner import Run, run_all
 from tennis2d.experiments.specs import TABLE_6_1
-from tennis2d.files import atomic_path, write_text_atomic
+from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
 __all__ = ["make_data", "plan_runs", "reproduce_table_6_1", "write_report"]
 
@@ -138,32 +137,13 @@ def _tsne_figure(out_dir: Path, variant: str, seed: int, path: Path) -> None:
     plt.close(fig)
 
 
-def write_report(
-    out_dir: Path,
-    profile_name: str,
-    profile: dict[str, Any],
-    results: dict[str, dict],
-    failures: dict[str, str],
-    command: str,
-) -> Path:
-    """Markdown Table 6.1 (ours beside the thesis's), rollout errors, the probe, t-SNE figures."""
-    spec, sets = TABLE_6_1, TABLE_6_1["eval_sets"]
+def _rmse_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[str]:
+    """Table 6.1: one-step RMSE of each model, ours beside the thesis's."""
+    spec = TABLE_6_1
     lines = [
-        f"# {spec['title']}",
-        "",
-        f"Profile `{profile_name}`: {profile['seeds']} seeds × "
-        f"{profile['epochs']} epochs, {profile['trajectories']} flights per parameter. "
-        f"Command: `{command}`.",
-        "",
-        "Mean (std) over seeds of the one-step RMSE, position in px and velocity in px/s; "
-        "the thesis's Table 6.1 in the second row of each model.",
-        "",
         "| model | " + " | ".join(f"{s} pos | {s} vel" for s in sets) + " |",
         "|---|" + "---|---|" * len(sets),
     ]
-    per_variant: dict[str, list[dict]] = {
-        v: [r for r in results.values() if r["config"]["variant"] == v] for v in spec["variants"]
-    }
     for v in spec["variants"]:
         rs = per_variant[v]
         if rs:
@@ -181,19 +161,16 @@ def write_report(
             )
             + " |"
         )
-    lines += [
-        "",
-        "The true-dynamics predictor is the floor: 0 px and 0 px/s (it equals the "
-        "simulator's free flight bit for bit; `tests/test_dynamics.py`).",
-        "",
-        "## Rollouts (what DynARL feeds its agents)",
-        "",
-        "Position RMSE (px) of k-step autoregressive rollouts, mean over seeds.",
-        "",
+    return lines
+
+
+def _rollout_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[str]:
+    """Position RMSE of k-step rollouts, k = 1..4 (what DynARL feeds its agents)."""
+    lines = [
         "| model | set | " + " | ".join(f"k={k}" for k in range(1, 5)) + " |",
         "|---|---|" + "---|" * 4,
     ]
-    for v in spec["variants"]:
+    for v in TABLE_6_1["variants"]:
         for s in sets:
             rs = per_variant[v]
             if rs:
@@ -201,21 +178,18 @@ def write_report(
                     np.mean([r["metrics"][s]["rollout"][k]["position_rmse"] for r in rs])
                     for k in range(4)
                 ]
-                lines.append(
-                    f"| {spec['labels'][v]} | {s} | " + " | ".join(f"{x:.3f}" for x in ks) + " |"
-                )
-    lines += [
-        "",
-        "## Does z estimate the parameters? (beyond the thesis, §6.7.2)",
-        "",
-        "A linear regression from z to (mass, wind) fitted on the training set's z; R² mean "
-        "(std) over seeds. R² near 1 off the training grid means z *measures* the "
-        "parameters; near 0 or negative, it only separates the ones it was trained on.",
-        "",
+                label = TABLE_6_1["labels"][v]
+                lines.append(f"| {label} | {s} | " + " | ".join(f"{x:.3f}" for x in ks) + " |")
+    return lines
+
+
+def _probe_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[str]:
+    """R² of a linear regression from z to (mass, wind), per evaluation set."""
+    lines = [
         "| model | " + " | ".join(f"{s} mass | {s} wind" for s in sets) + " |",
         "|---|" + "---|---|" * len(sets),
     ]
-    for v in spec["variants"]:
+    for v in TABLE_6_1["variants"]:
         rs = per_variant[v]
         if rs:
             cells = [
@@ -223,7 +197,12 @@ def write_report(
                 f"{_fmt([r['probe'][s]['wind_r2'] for r in rs])}"
                 for s in sets
             ]
-            lines.append(f"| {spec['labels'][v]} | " + " | ".join(cells) + " |")
+            lines.append(f"| {TABLE_6_1['labels'][v]} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _tsne_figures(out_dir: Path, per_variant: dict[str, list[dict]]) -> list[str]:
+    """Draw the t-SNE figure of each model's first seed (when its model file is here)."""
     figures = []
     for v in ("l2cdm", "dm", "bilinear-cdm"):
         if per_variant[v]:
@@ -233,8 +212,56 @@ def write_report(
             if (out_dir / "runs" / f"{v}-seed{seed}" / "model.pt").exists():
                 _tsne_figure(out_dir, v, seed, out_dir / name)
             if (out_dir / name).exists():
-                figures.append(f"![t-SNE of z, {spec['labels'][v]}]({name})")
-    lines += ["", "## t-SNE of z (thesis Figs. 6.5, 6.6)", "", *figures]
+                figures.append(f"![t-SNE of z, {TABLE_6_1['labels'][v]}]({name})")
+    return figures
+
+
+def write_report(
+    out_dir: Path,
+    profile_name: str,
+    profile: dict[str, Any],
+    results: dict[str, dict],
+    failures: dict[str, str],
+    command: str,
+) -> Path:
+    """Markdown Table 6.1 (ours beside the thesis's), rollout errors, the probe, t-SNE figures."""
+    spec, sets = TABLE_6_1, TABLE_6_1["eval_sets"]
+    per_variant: dict[str, list[dict]] = {
+        v: [r for r in results.values() if r["config"]["variant"] == v] for v in spec["variants"]
+    }
+    lines = [
+        f"# {spec['title']}",
+        "",
+        f"Profile `{profile_name}`: {profile['seeds']} seeds × "
+        f"{profile['epochs']} epochs, {profile['trajectories']} flights per parameter. "
+        f"Command: `{command}`.",
+        "",
+        "Mean (std) over seeds of the one-step RMSE, position in px and velocity in px/s; "
+        "the thesis's Table 6.1 in the second row of each model.",
+        "",
+        *_rmse_table(per_variant, sets),
+        "",
+        "The true-dynamics predictor is the floor: 0 px and 0 px/s (it equals the "
+        "simulator's free flight bit for bit; `tests/test_dynamics.py`).",
+        "",
+        "## Rollouts (what DynARL feeds its agents)",
+        "",
+        "Position RMSE (px) of k-step autoregressive rollouts, mean over seeds.",
+        "",
+        *_rollout_table(per_variant, sets),
+        "",
+        "## Does z estimate the parameters? (beyond the thesis, §6.7.2)",
+        "",
+        "A linear regression from z to (mass, wind) fitted on the training set's z; R² mean "
+        "(std) over seeds. R² near 1 off the training grid means z *measures* the "
+        "parameters; near 0 or negative, it only separates the ones it was trained on.",
+        "",
+        *_probe_table(per_variant, sets),
+        "",
+        "## t-SNE of z (thesis Figs. 6.5, 6.6)",
+        "",
+        *_tsne_figures(out_dir, per_variant),
+    ]
     if failures:
         lines += ["", "## Runs not in this report", ""]
         lines += [
@@ -242,19 +269,8 @@ def write_report(
         ]
     path = out_dir / "report.md"
     write_text_atomic(path, "\n".join(lines) + "\n")
-    write_text_atomic(
-        out_dir / "results.json",
-        json.dumps(
-            {
-                "profile": profile_name,
-                **profile,
-                "runs": sorted(results.values(), key=lambda r: r["id"]),
-            },
-            indent=2,
-            sort_keys=True,
-        )
-        + "\n",
-    )
+    runs = sorted(results.values(), key=lambda r: r["id"])
+    write_json_atomic(out_dir / "results.json", {"profile": profile_name, **profile, "runs": runs})
     return path
 
 
