@@ -351,6 +351,13 @@ CALIBRATION: dict[str, Any] = {
         # landing: with d / 100 a 25-px miss still earns 0.94, no more than the critic's error.
         "td3-sharp-relabel": {**OURS, "algo": "td3", "distance_scale": 40.0, "relabel": "future:4"},
         "ddpg-sharp-relabel": {**OURS, "distance_scale": 40.0, "relabel": "future:4"},
+        # Our SAC learns late (its periodic SR is near 0 for 300-400 episodes) and is still
+        # rising at 1,000 on Counter and Smash: two levers on sample efficiency, one at a time.
+        "sac-ours-relabel-utd2": {**OURS_RELABEL, "algo": "sac",
+                                  "agent": {**OURS["agent"], "gradient_steps": 2}},
+        "sac-ours-relabel-lr3e-4": {**OURS_RELABEL, "algo": "sac",
+                                    "agent": {**OURS["agent"], "actor_lr": 3e-4,
+                                              "alpha_lr": 3e-4}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -367,6 +374,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel": "SAC, all four changes + target relabeling (future:4)",
         "td3-sharp-relabel": "TD3, all four changes, d = error / 40, relabeling",
         "ddpg-sharp-relabel": "DDPG, all four changes, d = error / 40, relabeling",
+        "sac-ours-relabel-utd2": "SAC, all four + relabeling, 2 updates per step",
+        "sac-ours-relabel-lr3e-4": "SAC, all four + relabeling, actor and α lr 3e-4",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
