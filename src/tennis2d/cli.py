@@ -16,7 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from tennis2d import __version__
-from tennis2d.episodes import is_multi_agent, parallel_policy, parallel_view, play
+from tennis2d.episodes import SINGLE, is_multi_agent, parallel_policy, parallel_view, play
 from tennis2d.files import write_text_atomic
 from tennis2d.metrics import SR_TOLERANCES, evaluate
 from tennis2d.policies import HeuristicPolicy, KeyboardPolicy, RallyHeuristic, RandomPolicy
@@ -164,29 +164,33 @@ def cmd_record(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_play(args: argparse.Namespace) -> int:
+def _quit_requested(_step: Any = None) -> bool:
+    """Whether the viewer closed the window or pressed Esc (drains PyGame's event queue)."""
     import pygame
 
+    return any(
+        event.type == pygame.QUIT or (event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE)
+        for event in pygame.event.get()
+    )
+
+
+def cmd_play(args: argparse.Namespace) -> int:
     if args.task == "rally":
         print("play supports the single-agent tasks (serve, counter, smash)", file=sys.stderr)
         return 2
     env = make_env(args.task, args.reward, args.dynamics, "human")
-    policy = KeyboardPolicy()
+    view, act = parallel_view(env), parallel_policy(KeyboardPolicy(), env)
     print("←/→ move the racket, ↑/↓ turn it (↑ clockwise); Esc or close the window to quit.")
     episode = 0
     try:
         while True:
-            obs, info = env.reset(seed=args.seed + episode)
-            done = False
-            while not done:
-                for event in pygame.event.get():
-                    if event.type == pygame.QUIT or (
-                        event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE
-                    ):
-                        return 0
-                obs, reward, terminated, truncated, info = env.step(policy(obs))
-                done = terminated or truncated
-            print(f"episode {episode}: {info['outcome'] or 'time limit'}, reward {reward:.3f}")
+            played = play(view, act, args.seed + episode, on_step=_quit_requested)
+            if played.stopped:
+                return 0
+            reward = played.returns[SINGLE]
+            print(
+                f"episode {episode}: {played.info['outcome'] or 'time limit'}, reward {reward:.3f}"
+            )
             episode += 1
     finally:
         env.close()
@@ -215,21 +219,13 @@ def cmd_watch(args: argparse.Namespace) -> int:
         out = record_episode(env, policy, args.out, seed=args.seed, episodes=args.episodes)
         print(json.dumps(out, indent=2))
         return 0
-    import pygame
 
     env = rl.make_env(cfg, dynamics, "human", predictor=predictor)
-
-    def quit_requested(_step: Any) -> bool:
-        return any(
-            event.type == pygame.QUIT
-            or (event.type == pygame.KEYDOWN and event.key == pygame.K_ESCAPE)
-            for event in pygame.event.get()
-        )
 
     view, act = parallel_view(env), parallel_policy(policy, env)
     try:
         for episode in range(args.episodes):
-            played = play(view, act, args.seed + episode, on_step=quit_requested)
+            played = play(view, act, args.seed + episode, on_step=_quit_requested)
             if played.stopped:
                 return 0
             info = played.info
