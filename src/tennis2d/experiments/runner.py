@@ -184,6 +184,42 @@ def _run_ray(
             ray.shutdown()
 
 
+def _run_serial(todo: list[Run], execute: Callable, out_dir: Path, retries: int,
+                results: dict[str, dict], failures: dict[str, str], bar: Any) -> None:  # fmt: skip
+    _one_thread()  # as in a worker: a second BLAS thread only fights other runs for cores
+    for run in todo:
+        for attempt in range(1 + retries):
+            try:
+                results[run.id] = _do(execute, run, out_dir)
+                break
+            except Exception:
+                if attempt == retries:
+                    failures[run.id] = traceback.format_exc()
+        bar.update()
+
+
+def _run_pool(todo: list[Run], execute: Callable, out_dir: Path, workers: int, retries: int,
+              results: dict[str, dict], failures: dict[str, str], bar: Any) -> None:  # fmt: skip
+    attempts = dict.fromkeys((r.id for r in todo), 0)
+    context = get_context("spawn")
+    with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
+        pending = {pool.submit(_do, execute, run, out_dir): run for run in todo}
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in finished:
+                run = pending.pop(fut)
+                try:
+                    results[run.id] = fut.result()
+                    bar.update()
+                except Exception as e:
+                    attempts[run.id] += 1
+                    if attempts[run.id] > retries:
+                        failures[run.id] = "".join(traceback.format_exception(e))
+                        bar.update()
+                    else:
+                        pending[pool.submit(_do, execute, run, out_dir)] = run
+
+
 def run_all(
     runs: Sequence[Run],
     execute: Callable[[Run, Path], dict],
@@ -199,6 +235,8 @@ def run_all(
     ``backend``: ``local`` (``workers`` processes on this machine) or ``ray`` (see the module
     docstring; ``workers`` is the CPU count of a local Ray instance).
     """
+    from tqdm.auto import tqdm
+
     if backend not in ("local", "ray"):
         raise ValueError(f"unknown backend {backend!r}; known: local, ray")
     out_dir = Path(out_dir)
@@ -214,44 +252,13 @@ def run_all(
         else:
             todo.append(run)
     failures: dict[str, str] = {}
-    from tqdm.auto import tqdm
-
     bar = tqdm(total=len(runs), initial=len(results), desc="runs", unit="run", disable=not progress)
-    attempts = dict.fromkeys((r.id for r in todo), 0)
     if backend == "ray":
         if todo:
             _run_ray(todo, execute, out_dir, workers, address, retries, results, failures, bar)
     elif workers <= 1:
-        _one_thread()  # as in a worker: a second BLAS thread only fights other runs for cores
-        for run in todo:
-            while True:
-                try:
-                    results[run.id] = _do(execute, run, out_dir)
-                    break
-                except Exception:
-                    attempts[run.id] += 1
-                    if attempts[run.id] > retries:
-                        failures[run.id] = traceback.format_exc()
-                        break
-            bar.update()
+        _run_serial(todo, execute, out_dir, retries, results, failures, bar)
     else:
-        with ProcessPoolExecutor(
-            workers, mp_context=get_context("spawn"), initializer=_worker_init
-        ) as pool:
-            pending = {pool.submit(_do, execute, run, out_dir): run for run in todo}
-            while pending:
-                finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-                for fut in finished:
-                    run = pending.pop(fut)
-                    try:
-                        results[run.id] = fut.result()
-                        bar.update()
-                    except Exception as e:
-                        attempts[run.id] += 1
-                        if attempts[run.id] > retries:
-                            failures[run.id] = "".join(traceback.format_exception(e))
-                            bar.update()
-                        else:
-                            pending[pool.submit(_do, execute, run, out_dir)] = run
+        _run_pool(todo, execute, out_dir, workers, retries, results, failures, bar)
     bar.close()
     return results, failures
