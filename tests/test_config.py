@@ -1,0 +1,80 @@
+"""The run configuration: one schema, JSON in and out exactly, every bad value refused."""
+
+import json
+from pathlib import Path
+
+import pytest
+
+from tennis2d.experiments import tables
+from tennis2d.experiments.config import PRETRAINED, Evaluation, RunConfig
+from tennis2d.experiments.specs import SPECS
+
+ROOT = Path(__file__).parents[1]
+
+
+def test_defaults_depend_on_the_task():
+    single, rally = RunConfig.from_dict({"task": "serve"}), RunConfig.from_dict({"task": "rally"})
+    assert (single.reward, single.evaluation.select_by) == ("rbf", "AR")
+    assert (rally.reward, rally.evaluation.select_by) == ("counter_hit", "average_hits")
+    assert rally.agent == {"tau": 0.001}  # the thesis's rally τ
+    assert RunConfig(task="counter", style="sfe").agent == {"random_steps": 40}
+
+
+def test_json_form_round_trips_for_every_run_of_every_spec():
+    n = 0
+    for spec in SPECS.values():
+        if spec.get("kind") != "rl":
+            continue
+        for profile in ("quick", "full"):
+            for run in tables.plan_runs(spec, tables.profile_of(spec, profile)):
+                cfg = RunConfig.from_dict(run.config)
+                assert RunConfig.from_dict(cfg.to_dict()) == cfg
+                assert json.loads(json.dumps(cfg.to_dict())) == cfg.to_dict()
+                n += 1
+    assert n > 400
+
+
+def test_the_shipped_agents_run_json_is_read_back_unchanged():
+    # A checkpoint's identity is its config's JSON form: an unchanged form keeps runs valid.
+    files = sorted((PRETRAINED / "agents").glob("*/run.json"))
+    assert len(files) == 4
+    for path in files:
+        stored = json.loads(path.read_text())
+        out = RunConfig.from_dict(stored).to_dict()
+        assert {k: out[k] for k in stored} == stored  # every stored value kept as it was
+        if "env_version" in stored:  # written by this schema (the rally's predates some keys)
+            assert out == stored
+
+
+def test_the_evaluation_keys_map_to_their_part():
+    cfg = RunConfig.from_dict({"task": "serve", "eval_every": 10, "eval_episodes": 7,
+                               "final_eval_episodes": 30, "select_by": "SR",
+                               "evaluations": {"in": None, "out": "extrapolation"}})  # fmt: skip
+    assert cfg.evaluation == Evaluation(10, 7, "SR", 30, {"in": None, "out": "extrapolation"})
+    assert cfg.to_dict()["eval_episodes"] == 7 and "evaluation" not in cfg.to_dict()
+
+
+@pytest.mark.parametrize(
+    ("config", "message"),
+    [
+        ({"tsak": "serve"}, r"unknown run config key\(s\) \['tsak'\]; known: \[.*'task'"),
+        ({"task": "tennis"}, "unknown task 'tennis'"),
+        ({"augment": {"predictor": "true", "kk": 2}}, r"unknown augment key\(s\) \['kk'\]"),
+        ({"augment": {"predictor": "true", "finetune": True}}, "cannot be fine-tuned"),
+        ({"augment": {"predictor": "nowhere.pt"}}, "no dynamics model"),
+        ({"agent": {"lr": 1e-3}}, r"unknown DDPGConfig key\(s\) \['lr'\]"),
+        ({"distance_scale": True}, "positive number"),
+        ({"distance_scale": float("nan")}, "positive number"),
+        ({"episodes": 2.5}, "positive integer"),
+        ({"frame_stack": 0}, "positive integer"),
+        ({"task": "serve", "self_play": True}, "for the rally"),
+        ({"task": "rally", "relabel": "final"}, "single-agent tasks"),
+        ({"task": "rally", "style": "sfe"}, "planning styles"),
+        ({"select_by": "HR"}, "unknown select_by"),
+        ({"env_version": 0}, "env_version"),
+        ({"evaluations": {}}, "non-empty"),
+    ],
+)
+def test_bad_configs_are_refused_with_a_clear_error(config, message):
+    with pytest.raises(ValueError, match=message):
+        RunConfig.from_dict(config)
