@@ -90,6 +90,27 @@ def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
         rl.execute(Run("a", _tiny(episodes=2, reward="linear")), tmp_path)
 
 
+def _rewrite_identity(ckpt: Path, change) -> None:
+    state = torch.load(ckpt, weights_only=True)
+    identity = json.loads(state["identity"])
+    change(identity["meta"])
+    state["identity"] = json.dumps(identity, sort_keys=True)
+    torch.save(state, ckpt)
+
+
+def test_a_checkpoint_from_before_a_key_was_added_is_continued_not_refused(tmp_path):
+    # A v1 checkpoint written before "relabel" existed means relabel=None: the same run.
+    first = rl.execute(Run("a", _tiny(episodes=4)), tmp_path)
+    ckpt = tmp_path / "checkpoint.pt"
+    _rewrite_identity(ckpt, lambda meta: meta.pop("relabel"))
+    again = rl.execute(Run("a", _tiny(episodes=4)), tmp_path)  # restored from episode 4
+    assert again["evaluations"] == first["evaluations"]
+    # Without env_version it was made under other rules (v0): refused, whatever else matches.
+    _rewrite_identity(ckpt, lambda meta: meta.pop("env_version"))
+    with pytest.raises(ValueError, match="other settings"):
+        rl.execute(Run("a", _tiny(episodes=4)), tmp_path)
+
+
 def test_unknown_run_config_keys_are_refused():
     with pytest.raises(ValueError, match="unknown run config key"):
         rl.resolve({"task": "serve", "epsiodes": 3})

@@ -106,7 +106,9 @@ class AgentTraining:
         meta: dict[str, Any] | None = None,
         extras: dict[str, Any] | None = None,
         relabelers: dict[str, GoalRelabeler] | None = None,
+        upgrade_meta: Callable[[Any], Any] | None = None,
     ) -> None:
+        self.upgrade_meta = upgrade_meta
         self.relabelers = relabelers or {}
         self.extras = {**(extras or {}), **{f"relabel/{n}": r for n, r in self.relabelers.items()}}
         self.out = Path(out_dir)
@@ -145,7 +147,7 @@ class AgentTraining:
         if not self.checkpoint_path.exists():
             return
         ckpt = load_checkpoint(self.checkpoint_path)
-        if ckpt.get("identity") != self.identity:
+        if self._stored_identity(ckpt.get("identity")) != self.identity:
             raise ValueError(
                 f"{self.checkpoint_path} belongs to a run with other settings; "
                 "use another --out or delete it"
@@ -157,6 +159,14 @@ class AgentTraining:
         self.start = int(ckpt["episode"])
         self.episode_rows, self.eval_rows = json.loads(ckpt["episodes"]), json.loads(ckpt["evals"])
         self.best, self.elapsed = json.loads(ckpt["best"]), float(ckpt["elapsed"])
+
+    def _stored_identity(self, identity: Any) -> Any:
+        """A checkpoint's identity, its meta brought to today's form by ``upgrade_meta``."""
+        if self.upgrade_meta is None or not isinstance(identity, str):
+            return identity
+        stored = json.loads(identity)
+        stored["meta"] = self.upgrade_meta(stored.get("meta", {}))
+        return json.dumps(stored, sort_keys=True)
 
     def play_episode(self, episode: int) -> tuple[int, dict[str, float]]:
         """One training episode: every transition observed, relabeled copies stored after it.
@@ -297,6 +307,7 @@ def train_agents(
     meta: dict[str, Any] | None = None,
     extras: dict[str, Any] | None = None,
     relabelers: dict[str, GoalRelabeler] | None = None,
+    upgrade_meta: Callable[[Any], Any] | None = None,
 ) -> dict[str, Any]:
     """Train (or continue training) ``agents`` on ``env``; return a summary of the run.
 
@@ -306,8 +317,11 @@ def train_agents(
     dynamics model fine-tuned online); they are checkpointed, and saved with the best policy.
     ``relabelers``: a :class:`~tennis2d.agents.relabel.GoalRelabeler` per agent name, whose
     extra transitions are stored after each episode (checkpointed with the run).
+    ``upgrade_meta``: maps a checkpoint's stored ``meta`` to the form ``meta`` has today (a
+    checkpoint from before a config key was added is then continued, not refused).
     """
     training = AgentTraining(
-        env, agents, config, out_dir, evaluate_fn, score_key, meta, extras, relabelers
-    )
+        env, agents, config, out_dir, evaluate_fn, score_key, meta, extras, relabelers,
+        upgrade_meta,
+    )  # fmt: skip
     return training.run()

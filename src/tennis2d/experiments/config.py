@@ -176,6 +176,21 @@ class RunConfig:
         evaluation = {n: config[k] for k, n in _JSON_OF_EVALUATION.items() if k in config}
         return cls(**top, evaluation=Evaluation(**evaluation))
 
+    @classmethod
+    def upgrade(cls, stored: dict[str, Any]) -> dict[str, Any]:
+        """The JSON form today of a run config written by an earlier tennis2d of the same rules.
+
+        A key added since means its default in a config written before it (the schema adds
+        keys only that way), so a v1 config missing some is the same run: read and written
+        back, it gains them. A config without ``env_version`` (rules v0) is returned as it
+        is: it is another run, whatever it looks like."""
+        if not isinstance(stored, dict) or stored.get("env_version") != ENV_VERSION:
+            return stored
+        try:
+            return cls.from_dict(stored).to_dict()
+        except ValueError:
+            return stored
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON form: every key, the defaults filled in (what ``run.json`` holds)."""
         out: dict[str, Any] = {

@@ -206,7 +206,7 @@ def execute(
     )  # fmt: skip
     summary = train_agents(
         env, agents, training, run_dir, evaluate_fn, "selection_score", meta=meta,
-        extras=extras, relabelers=make_relabelers(cfg, env),
+        extras=extras, relabelers=make_relabelers(cfg, env), upgrade_meta=RunConfig.upgrade,
     )  # fmt: skip
     if extras:
         summary["predictor_updates"] = predictor.updates
