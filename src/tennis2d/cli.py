@@ -119,7 +119,7 @@ def _checkpoint_env_policy(
     args: argparse.Namespace, render_mode: str | None
 ) -> tuple[Any, Any, str]:
     """The environment a trained agent was trained in (its dynamics replaceable) and its policy."""
-    from tennis2d.experiments import rl
+    from tennis2d.experiments import rl, stack
 
     cfg = rl.read_run_config(args.checkpoint)
     if cfg.task != args.task:
@@ -129,7 +129,7 @@ def _checkpoint_env_policy(
     dynamics = args.dynamics if args.dynamics is not None else "train"
     name = f"{cfg.algo} ({Path(args.checkpoint).name})"
     policy, predictor = rl.load_run(args.checkpoint, cfg=cfg)
-    env = rl.make_env(cfg, dynamics, render_mode, predictor=predictor)
+    env = stack.make_env(cfg, dynamics, render_mode, predictor=predictor)
     return env, policy, name
 
 
@@ -198,7 +198,7 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def cmd_watch(args: argparse.Namespace) -> int:
     """A shipped pretrained agent playing: a window, or a GIF/MP4 with ``--out``."""
-    from tennis2d.experiments import rl
+    from tennis2d.experiments import rl, stack
     from tennis2d.video import record_episode
 
     run_dir = rl.PRETRAINED / "agents" / args.task
@@ -215,12 +215,12 @@ def cmd_watch(args: argparse.Namespace) -> int:
     )
     print(f"{args.task}: {note or cfg.algo}")
     if args.out:
-        env = rl.make_env(cfg, dynamics, "rgb_array", predictor=predictor)
+        env = stack.make_env(cfg, dynamics, "rgb_array", predictor=predictor)
         out = record_episode(env, policy, args.out, seed=args.seed, episodes=args.episodes)
         print(json.dumps(out, indent=2))
         return 0
 
-    env = rl.make_env(cfg, dynamics, "human", predictor=predictor)
+    env = stack.make_env(cfg, dynamics, "human", predictor=predictor)
 
     view, act = parallel_view(env), parallel_policy(policy, env)
     try:
