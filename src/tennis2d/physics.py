@@ -400,6 +400,18 @@ class Physics:
         self._dt = court.dt
         self._gy = -court.gravity
 
+        self._build_walls()
+        self._build_ball()
+        self.rackets = [_Racket(space, court, i) for i in range(n_rackets)]
+        self._watch_contacts()
+        self.substep_hook: Any = None  # tests: called after every substep with (physics, k)
+        self.set_params(params or PhysicalParams())  # sets self.params
+        self.time = 0.0
+
+    # -- construction -------------------------------------------------------------------
+    def _build_walls(self) -> None:
+        """Floor, ceiling and net: static segments that only the ball collides with."""
+        court, space = self.court, self.space
         static = space.static_body
         wide = court.width  # the floor extends past the court so a ball rolling out is seen
         r_net = court.net_half_thickness
@@ -415,20 +427,23 @@ class Physics:
             shape.filter = pymunk.ShapeFilter(categories=_CAT_STATIC, mask=_CAT_BALL)
             space.add(shape)
 
+    def _build_ball(self) -> None:
+        """The ball: its mass and moment are set by :meth:`set_params`."""
         ball = pymunk.Body(1.0, 1.0)
-        ball_shape = pymunk.Circle(ball, court.ball_radius)
+        ball_shape = pymunk.Circle(ball, self.court.ball_radius)
         ball_shape.collision_type = _BALL
         ball_shape.filter = pymunk.ShapeFilter(categories=_CAT_BALL)
-        space.add(ball, ball_shape)
+        self.space.add(ball, ball_shape)
         self.ball, self._ball_shape = ball, ball_shape
         self._h_ball = _handle(ball)
-        self.rackets = [_Racket(space, court, i) for i in range(n_rackets)]
 
-        # Contact bookkeeping: begin/separate callbacks run only when contacts change, so a
-        # ball in free flight costs no Python callback at all.
+    def _watch_contacts(self) -> None:
+        """Contact bookkeeping: begin/separate callbacks run only when contacts change, so a
+        ball in free flight costs no Python callback at all."""
         self.contacts: list[Contact] = []
         self._touching = 0  # shapes currently touching the ball
         self._dirty = False  # a contact began, goes on or ended during the last substep
+        space = self.space
         for ctype, kind in ((_FLOOR, "floor"), (_NET, "net"), (_CEILING, "ceiling")):
             space.on_collision(
                 _BALL, ctype, begin=self._on_begin, separate=self._on_separate, data=(kind, -1)
@@ -441,9 +456,6 @@ class Physics:
                 separate=self._on_separate,
                 data=("racket", racket.index),
             )
-        self.substep_hook: Any = None  # tests: called after every substep with (physics, k)
-        self.set_params(params or PhysicalParams())  # sets self.params
-        self.time = 0.0
 
     # -- parameters ---------------------------------------------------------------------
     def set_params(self, params: PhysicalParams) -> None:
