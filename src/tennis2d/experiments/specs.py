@@ -358,6 +358,10 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-lr3e-4": {**OURS_RELABEL, "algo": "sac",
                                     "agent": {**OURS["agent"], "actor_lr": 3e-4,
                                               "alpha_lr": 3e-4}},
+        # Both levers learn earlier but plateau no higher on Serve (seed 0: 77.5 and 76.6 %
+        # against 82.3 %): is the plateau the reward's flatness near the target (d / 100 pays a
+        # 25-px miss 0.94)? SAC with the sharp reward, relabeled.
+        "sac-sharp-relabel": {**OURS_RELABEL, "algo": "sac", "distance_scale": 40.0},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -376,6 +380,7 @@ CALIBRATION: dict[str, Any] = {
         "ddpg-sharp-relabel": "DDPG, all four changes, d = error / 40, relabeling",
         "sac-ours-relabel-utd2": "SAC, all four + relabeling, 2 updates per step",
         "sac-ours-relabel-lr3e-4": "SAC, all four + relabeling, actor and α lr 3e-4",
+        "sac-sharp-relabel": "SAC, all four changes, d = error / 40, relabeling",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
