@@ -5,6 +5,16 @@ import os
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
+# One torch thread, as in the runner's workers: the test networks are small, and on a 2-core
+# machine that is also running something else, two threads per process fight for the cores
+# (beside a sweep, the DDPG-on-Pendulum test ran past its 600-s timeout with two threads).
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 # Slow checks run a reduced count by default (what CI runs); TENNIS2D_FULL=1 runs the full count.
 FULL = os.environ.get("TENNIS2D_FULL", "") == "1"
+
+
+def pytest_configure(config):
+    import torch
+
+    torch.set_num_threads(1)
