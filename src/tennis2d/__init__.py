@@ -21,18 +21,14 @@ __all__ = ["GYM_IDS", "CourtConfig", "PhysicalParams", "__version__"]
 GYM_IDS = {task: f"Tennis2D/{task.capitalize()}-v1" for task in TASKS}
 
 for _task, _id in GYM_IDS.items():
-    if _id not in registry:
-        register(
-            id=_id,
-            entry_point="tennis2d.envs.single:Tennis2DEnv",
-            max_episode_steps=MAX_EPISODE_STEPS,
-            kwargs={"task": _task},
-        )
-    _goal_id = _id.replace("-v", "Goal-v")
-    if _goal_id not in registry:
-        register(
-            id=_goal_id,
-            entry_point="tennis2d.envs.goal:TargetGoalEnv",
-            max_episode_steps=MAX_EPISODE_STEPS,
-            kwargs={"task": _task},
-        )
+    for _env_id, _entry in (
+        (_id, "tennis2d.envs.single:Tennis2DEnv"),
+        (_id.replace("-v", "Goal-v"), "tennis2d.envs.goal:TargetGoalEnv"),
+    ):
+        if _env_id not in registry:
+            register(
+                id=_env_id,
+                entry_point=_entry,
+                max_episode_steps=MAX_EPISODE_STEPS,
+                kwargs={"task": _task},
+            )

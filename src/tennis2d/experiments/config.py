@@ -45,9 +45,8 @@ PRETRAINED = Path(__file__).resolve().parents[1] / "pretrained"
 
 
 def _positive_int(value: Any, key: str) -> None:
-    if isinstance(value, bool) or not isinstance(value, int | float) or int(value) != value:
-        raise ValueError(f"run config {key!r} must be a positive integer, got {value!r}")
-    if value < 1:
+    is_number = isinstance(value, int | float) and not isinstance(value, bool)
+    if not is_number or not math.isfinite(value) or int(value) != value or value < 1:
         raise ValueError(f"run config {key!r} must be a positive integer, got {value!r}")
 
 

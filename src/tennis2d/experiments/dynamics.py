@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 
 from tennis2d.dynamics import datasets
+from tennis2d.experiments.reports import failures_section
 from tennis2d.experiments.runner import Run, run_all
 from tennis2d.experiments.specs import TABLE_6_1
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
@@ -261,12 +262,8 @@ def write_report(
         "## t-SNE of z (thesis Figs. 6.5, 6.6)",
         "",
         *_tsne_figures(out_dir, per_variant),
+        *failures_section(failures),
     ]
-    if failures:
-        lines += ["", "## Runs not in this report", ""]
-        lines += [
-            f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
-        ]
     path = out_dir / "report.md"
     write_text_atomic(path, "\n".join(lines) + "\n")
     runs = sorted(results.values(), key=lambda r: r["id"])

@@ -303,6 +303,16 @@ def _results_json(
     return {"table": spec["name"], "profile": profile_name, **profile, "runs": slim}
 
 
+def failures_section(failures: dict[str, str]) -> list[str]:
+    """The report's list of runs left out (not finished, or failed: the error's last line)."""
+    if not failures:
+        return []
+    lines = ["", "## Runs not in this report", ""]
+    return lines + [
+        f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
+    ]
+
+
 def write_rl_report(
     spec: dict[str, Any],
     out_dir: Path,
@@ -330,11 +340,7 @@ def write_rl_report(
     if spec.get("per_seed"):
         lines += _per_seed(spec, results)
     lines += _figures(spec, results, out_dir)
-    if failures:
-        lines += ["", "## Runs not in this report", ""]
-        lines += [
-            f"- `{k}`: {str(v).strip().splitlines()[-1]}" for k, v in sorted(failures.items())
-        ]
+    lines += failures_section(failures)
     path = out_dir / "report.md"
     write_text_atomic(path, "\n".join(lines) + "\n")
     write_json_atomic(out_dir / "results.json", _results_json(spec, profile_name, profile, results))
