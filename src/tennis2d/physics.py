@@ -392,7 +392,8 @@ class Physics:
         # Space.step is cpSpaceStep inside checks of bodies added since the last step and of
         # adds / removes queued by callbacks. This world adds nothing once built (its masses
         # are validated by PhysicalParams) and its callbacks only record contacts, so the C
-        # function is called directly: the same numbers, a fifth less time per control step.
+        # function is called directly: the same numbers, less time per control step (the
+        # benchmarks/env_speed.py ratio "via Space.step / direct").
         direct = _cp is not None and Physics.direct_step
         self._space_step = (
             functools.partial(_cp.cpSpaceStep, space._space) if direct else space.step
