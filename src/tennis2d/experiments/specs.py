@@ -362,6 +362,11 @@ CALIBRATION: dict[str, Any] = {
         # against 82.3 %): is the plateau the reward's flatness near the target (d / 100 pays a
         # 25-px miss 0.94)? SAC with the sharp reward, relabeled.
         "sac-sharp-relabel": {**OURS_RELABEL, "algo": "sac", "distance_scale": 40.0},
+        # None lifts it. But SAC's entropy bonus is paid every step and γ = 1: at the start
+        # (α = 0.1) ~40 steps of it outweigh the one terminal reward (≤ 1), and the periodic SR
+        # rose only once α had decayed to ~0.02-0.03 (episode 300, seed 0). Start α there.
+        "sac-ours-relabel-alpha0.01": {**OURS_RELABEL, "algo": "sac",
+                                       "agent": {**OURS["agent"], "init_alpha": 0.01}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -381,6 +386,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-utd2": "SAC, all four + relabeling, 2 updates per step",
         "sac-ours-relabel-lr3e-4": "SAC, all four + relabeling, actor and α lr 3e-4",
         "sac-sharp-relabel": "SAC, all four changes, d = error / 40, relabeling",
+        "sac-ours-relabel-alpha0.01": "SAC, all four + relabeling, initial α 0.01",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
