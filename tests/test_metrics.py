@@ -6,7 +6,7 @@ import pytest
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.experiments import rl
 from tennis2d.experiments.reports import run_metric, stability
-from tennis2d.metrics import evaluate, landing_metrics
+from tennis2d.metrics import evaluate, landing_metrics, target_bands
 
 
 def test_landing_metrics_count_every_episode_and_quartile_the_landed_ones():
@@ -17,6 +17,20 @@ def test_landing_metrics_count_every_episode_and_quartile_the_landed_ones():
     assert e == {"median": 30.0, "q25": 15.0, "q75": 50.0, "landed": 5}
     empty = landing_metrics([], episodes=4)
     assert empty["SR_80"] == 0.0 and empty["landing_error"]["median"] is None
+
+
+def test_target_bands_split_episodes_by_the_targets_x():
+    bands = target_bands(
+        targets=[420.0, 480.0, 499.9, 650.0, 720.0],
+        landings=[430.0, 440.0, None, 650.0, 700.0],
+        successes=[True, False, False, True, True],
+    )
+    assert list(bands) == ["400-500", "600-700", "700-800"]
+    near = bands["400-500"]
+    assert near["episodes"] == 3 and near["SR"] == pytest.approx(100 / 3)
+    assert near["median_error"] == 25.0  # |10| and |-40|; the episode that did not land is out
+    assert near["bias"] == -15.0  # short on average
+    assert bands["700-800"] == {"episodes": 1, "SR": 100.0, "median_error": 20.0, "bias": -20.0}
 
 
 def test_evaluation_landing_error_matches_the_episodes_it_played():
@@ -42,6 +56,9 @@ def test_evaluation_landing_error_matches_the_episodes_it_played():
     assert m["SR"] == 100.0 * successes / 20
     # Success is touching the target: every success lies within 30 px, SR_20 ≤ SR ≤ SR_40.
     assert m["SR_20"] <= m["SR"] <= m["SR_40"]
+    assert sum(b["episodes"] for b in m["by_target"].values()) == 20
+    band_successes = sum(b["SR"] * b["episodes"] / 100 for b in m["by_target"].values())
+    assert band_successes == pytest.approx(successes)
 
 
 def test_selection_by_sr_breaks_ties_by_ar_and_never_trades_a_success_for_it():

@@ -11,7 +11,10 @@ Single agent (thesis §4.2.2), over evaluation episodes:
   compared across implementations): ``|landing_x - target_x|`` in px over the episodes whose
   ball landed right of the net after a hit — its median and quartiles (``landing_error``) — and
   ``SR_10`` … ``SR_80``, the percentage of all episodes whose ball centre landed within 10, 20,
-  40 or 80 px of the target's centre.
+  40 or 80 px of the target's centre;
+* **by target** (ours): the same per 100-px band of the target's x (``by_target``: episodes,
+  SR, median landing error and its bias, the mean of ``landing_x - target_x``: + = long), which
+  shows where on the court an agent misses.
 
 Rally (thesis §4.3.2): **Average / Max / Min Hits**, the number of returns (hits by the racket
 whose turn it was) per rally, and each agent's average return.
@@ -30,7 +33,15 @@ import numpy as np
 
 from tennis2d.episodes import SINGLE, is_multi_agent, parallel_policy, parallel_view, play
 
-__all__ = ["SR_TOLERANCES", "evaluate", "evaluate_rally", "evaluate_single", "landing_metrics"]
+__all__ = [
+    "SR_TOLERANCES",
+    "TARGET_BAND",
+    "evaluate",
+    "evaluate_rally",
+    "evaluate_single",
+    "landing_metrics",
+    "target_bands",
+]
 
 Policy = Callable[[Any], Any]
 SR_TOLERANCES = (10, 20, 40, 80)  # px from the target's centre
@@ -52,6 +63,32 @@ def landing_metrics(errors: list[float], episodes: int) -> dict[str, Any]:
     return out
 
 
+TARGET_BAND = 100  # px: the width of a ``by_target`` band
+
+
+def target_bands(
+    targets: list[float], landings: list[float | None], successes: list[bool]
+) -> dict[str, dict[str, Any]]:
+    """Per ``TARGET_BAND``-px band of the target's x (keyed ``"lo-hi"``): the episodes, SR (%),
+    the median ``|landing_x - target_x|`` and the mean ``landing_x - target_x`` over the landed
+    ones (None if none landed)."""
+    bands: dict[int, list[tuple[float | None, bool]]] = {}
+    for target, landing, success in zip(targets, landings, successes, strict=True):
+        lo = int(target // TARGET_BAND) * TARGET_BAND
+        signed = None if landing is None else float(landing) - float(target)
+        bands.setdefault(lo, []).append((signed, success))
+    out = {}
+    for lo, rows in sorted(bands.items()):
+        signed = np.array([e for e, _ in rows if e is not None], dtype=np.float64)
+        out[f"{lo}-{lo + TARGET_BAND}"] = {
+            "episodes": len(rows),
+            "SR": 100.0 * sum(s for _, s in rows) / len(rows),
+            "median_error": float(np.median(np.abs(signed))) if signed.size else None,
+            "bias": float(signed.mean()) if signed.size else None,
+        }
+    return out
+
+
 def _progress(total: int, desc: str, enabled: bool) -> Any:
     from tqdm.auto import tqdm
 
@@ -67,6 +104,7 @@ def evaluate_single(
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     hits = passes = successes = 0
     returns, lengths, errors = [], [], []
+    targets, landings, success_flags = [], [], []
     outcomes: Counter[str] = Counter()
     view, act = parallel_view(env), parallel_policy(policy, env)
     with _progress(episodes, "evaluate", progress) as bar:
@@ -78,6 +116,9 @@ def evaluate_single(
             successes += bool(info["success"])
             if info["landing_x"] is not None:
                 errors.append(abs(float(info["landing_x"]) - float(info["target_x"])))
+            targets.append(float(info["target_x"]))
+            landings.append(info["landing_x"])
+            success_flags.append(bool(info["success"]))
             outcomes[info["outcome"] or "time_limit"] += 1
             returns.append(episode.returns[SINGLE])
             lengths.append(episode.length)
@@ -90,6 +131,7 @@ def evaluate_single(
         "SR": 100.0 * successes / n,
         "AR": float(np.mean(returns)),
         **landing_metrics(errors, episodes),
+        "by_target": target_bands(targets, landings, success_flags),
         "mean_length": float(np.mean(lengths)),
         "outcomes": dict(sorted(outcomes.items())),
     }
