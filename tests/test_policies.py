@@ -5,7 +5,8 @@ import pytest
 
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.metrics import evaluate
-from tennis2d.policies import HeuristicPolicy, RallyHeuristic, RandomPolicy
+from tennis2d.physics import Physics
+from tennis2d.policies import CEMPlanner, HeuristicPolicy, RallyHeuristic, RandomPolicy
 from tennis2d.rally_v0 import parallel_env
 
 
@@ -50,6 +51,26 @@ def test_rally_heuristic_keeps_the_ball_in_play():
     assert rand["average_hits"] < 1.5
     assert heuristic["average_hits"] >= 4.0
     assert heuristic["average_hits"] >= rand["average_hits"] + 3.0
+
+
+def _bounds():
+    return {"x_ready": (20.0, 300.0), "angle_ready": (-1.0, 1.0), "t_swing": (0, 25),
+            "torque": (0.3, 1.0), "force": (-1.0, 1.0)}  # fmt: skip
+
+
+def test_a_search_where_no_swing_touches_the_ball_gives_up_after_one_iteration():
+    physics, scored = Physics(), []
+
+    def never_touches(world, plan):
+        scored.append(plan)
+        return 2000.0
+
+    planner = CEMPlanner(16, 4, 5, np.random.default_rng(0))
+    planner.plan(physics, never_touches, _bounds(), give_up_above=2000.0)
+    assert len(scored) == 16
+    scored.clear()
+    planner.plan(physics, never_touches, _bounds())  # by default every iteration runs
+    assert len(scored) == 16 * 5
 
 
 def test_evaluation_is_reproducible_and_rejects_zero_episodes():

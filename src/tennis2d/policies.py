@@ -33,8 +33,16 @@ from tennis2d.tasks import LEFT, RIGHT
 
 _NO_COLLISION = pymunk.ShapeFilter(mask=0)
 PLAN_HORIZON = 90  # control steps a candidate swing is simulated for (6 s)
+_NO_TOUCH = 2000.0  # a rally candidate's cost when its swing never touches the ball
 
-__all__ = ["HeuristicPolicy", "KeyboardPolicy", "RallyHeuristic", "RandomPolicy", "SwingPlan"]
+__all__ = [
+    "CEMPlanner",
+    "HeuristicPolicy",
+    "KeyboardPolicy",
+    "RallyHeuristic",
+    "RandomPolicy",
+    "SwingPlan",
+]
 
 
 class RandomPolicy:
@@ -115,7 +123,7 @@ def _to_world(index: int, torque: float, force: float) -> tuple[float, float]:
     return (-torque, -force) if index == RIGHT else (torque, force)
 
 
-class _Planner:
+class CEMPlanner:
     """CEM over :class:`SwingPlan` parameters, simulated in a private world."""
 
     def __init__(
@@ -130,10 +138,12 @@ class _Planner:
         score: Any,
         bounds: dict[str, tuple[float, float]],
         tolerance: float = 0.0,
+        give_up_above: float = math.inf,
     ) -> tuple[SwingPlan, float]:
         """The best plan found and its cost; ``score(world, plan) -> cost`` simulates one.
 
-        Stops early once a plan costs at most ``tolerance``.
+        Stops early once a plan costs at most ``tolerance``, or after the first iteration if
+        no plan costs under ``give_up_above`` (nothing for the elite to refine).
         """
         names = ("x_ready", "angle_ready", "t_swing", "torque", "force")
         lo = np.array([bounds[n][0] for n in names])
@@ -144,7 +154,7 @@ class _Planner:
         n_rackets = len(physics.rackets)
         best: tuple[float, SwingPlan | None] = (math.inf, None)
         for it in range(self.iterations):
-            if best[0] <= tolerance:
+            if best[0] <= tolerance or (it > 0 and best[0] >= give_up_above):
                 break
             if it == 0:
                 samples = self.rng.uniform(lo, hi, size=(self.n_samples, len(names)))
@@ -202,10 +212,10 @@ class HeuristicPolicy:
         self.tolerance = tolerance
         self.restarts, self.restart_above = restarts, restart_above
         rng = np.random.default_rng(seed)
-        self.planner = _Planner(n_samples, n_elite, iterations, rng)
+        self.planner = CEMPlanner(n_samples, n_elite, iterations, rng)
         # A restart samples wider: the far targets' good swings lie in a small region that 64
         # first samples often miss (Serve: 6 of 6 such misses found with 256).
-        self.restart_planner = _Planner(restart_samples, n_elite, iterations, rng)
+        self.restart_planner = CEMPlanner(restart_samples, n_elite, iterations, rng)
         self._plan: SwingPlan | None = None
         self._step = 0
         self.expected_cost = math.nan
@@ -260,6 +270,12 @@ class RallyHeuristic:
     aiming 60 px in front of the middle of the other racket's range on a high arc, and searches
     again at the next step while no returning swing is found; once the ball is on the other
     side it goes back to a ready pose.
+
+    ``give_up`` (on by default; ``benchmarks/rally_heuristic.py`` measures it against the
+    search without it) ends a search after its first iteration when no candidate touched the
+    ball (the ball is not reachable yet: most searches in a rally are such, and refining
+    candidates that all miss finds nothing), and after ``n`` such searches in a row waits
+    ``min(n, 3) - 1`` steps before the next (a high lob stays out of reach for a second or more).
     """
 
     def __init__(
@@ -270,18 +286,22 @@ class RallyHeuristic:
         iterations: int = 4,
         tolerance: float = 10.0,
         seed: int = 0,
+        give_up: bool = True,
     ) -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
         self.tolerance = tolerance
         self.min_apex = 250.0  # px: returns below this apex are penalised
+        self.give_up_above = _NO_TOUCH if give_up else math.inf
         rng = np.random.default_rng(seed)
-        self.planners = [_Planner(n_samples, n_elite, iterations, rng) for _ in (LEFT, RIGHT)]
+        self.planners = [CEMPlanner(n_samples, n_elite, iterations, rng) for _ in (LEFT, RIGHT)]
         self.reset()
 
     def reset(self) -> None:
         self._plans: list[SwingPlan | None] = [None, None]
         self._plan_keys: list[Any] = [None, None]
         self._steps = [0, 0]
+        self._misses = [0, 0]  # searches in a row that found no swing touching the ball
+        self._next_search = [0, 0]  # the env step before which no search is made
 
     def _act(self, index: int, own_action: tuple[float, float]) -> np.ndarray:
         """An action of racket ``index`` in its own frame, as the env reads it: the world's,
@@ -332,8 +352,8 @@ class RallyHeuristic:
                     apex = max(apex, ball[1])
                 ev = task.update(world, contacts, ball)
                 if ev.terminated:
-                    return 1000.0 if hit else 2000.0
-            return 3000.0
+                    return 1000.0 if hit else _NO_TOUCH
+            return 3000.0  # still in flight at the horizon: never touched, or a hit held on
 
         return score
 
@@ -362,12 +382,20 @@ class RallyHeuristic:
                 continue
             # The world itself (not its id, which a new world may reuse) marks the rally.
             key = (physics, task.hits, physics.params)
-            if self._plan_keys[index] != key and not physics.ball_in_contact:
+            if (
+                self._plan_keys[index] != key
+                and not physics.ball_in_contact
+                and env.elapsed_steps >= self._next_search[index]
+            ):
                 self._plans[index], cost = self.planners[index].plan(
-                    physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance
-                )
+                    physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance,
+                    give_up_above=self.give_up_above,
+                )  # fmt: skip
                 # No good return found: search again next step from the ball's new state.
                 self._plan_keys[index] = key if cost < 1000.0 else None
+                untouched = cost >= _NO_TOUCH and self.give_up_above < math.inf
+                self._misses[index] = self._misses[index] + 1 if untouched else 0
+                self._next_search[index] = env.elapsed_steps + min(self._misses[index], 3)
                 self._steps[index] = 0
             plan = self._plans[index]
             if plan is None:

@@ -1,0 +1,82 @@
+"""Speed of the rally heuristic (the oracle planner of both rackets): seconds per return.
+
+The same rallies (reset seeds 0, 1, ...) are played by the planner without its saving (the
+baseline: every search runs all its CEM iterations, and a search follows every step that found
+no return) and with it (the default: a search in which no swing touches the ball stops after
+one iteration, and the next waits a step or two). For each it prints the returns (hits) per
+rally, the searches and simulated candidate swings per return, seconds per return, and the
+speed-up in seconds per return against the baseline measured in this same run. A saving that
+made the planner worse would show as fewer returns per rally.
+
+    .venv/bin/python benchmarks/rally_heuristic.py [--rallies 5] [--reward counter_hit]
+
+A rally ends at its first miss, so the variants play rallies of different lengths: compare
+seconds *per return*, and returns per rally for skill.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from tennis2d.episodes import play
+from tennis2d.policies import RallyHeuristic
+from tennis2d.rally_v0 import parallel_env
+
+VARIANTS = {"baseline": {"give_up": False}, "give up (default)": {"give_up": True}}
+
+
+class _Counting:
+    """Counts the searches and the candidate swings a policy's planners simulate."""
+
+    def __init__(self, policy: RallyHeuristic) -> None:
+        self.searches = self.candidates = 0
+        for planner in policy.planners:
+            planner.plan = self._wrap(planner.plan)
+
+    def _wrap(self, plan):
+        def counted(physics, score, *args, **kwargs):
+            def counted_score(world, swing):
+                self.candidates += 1
+                return score(world, swing)
+
+            self.searches += 1
+            return plan(physics, counted_score, *args, **kwargs)
+
+        return counted
+
+
+def measure(options: dict, rallies: int, reward: str) -> dict[str, float]:
+    env = parallel_env(reward=reward)
+    policy = RallyHeuristic(env, **options)
+    counts = _Counting(policy)
+    hits = 0
+    start = time.perf_counter()
+    for seed in range(rallies):
+        hits += play(env, policy, seed=seed).info["hits"]
+    seconds = time.perf_counter() - start
+    return {"hits": hits, "seconds": seconds, "searches": counts.searches,
+            "candidates": counts.candidates}  # fmt: skip
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--rallies", type=int, default=5)
+    parser.add_argument("--reward", default="counter_hit")
+    args = parser.parse_args()
+    results = {name: measure(opts, args.rallies, args.reward) for name, opts in VARIANTS.items()}
+    base = results["baseline"]
+    base_per_return = base["seconds"] / max(base["hits"], 1)
+    print(f"{args.rallies} rallies ({args.reward}), seeds 0..{args.rallies - 1}")
+    print(f"{'variant':<16} {'returns/rally':>13} {'searches/ret':>12} {'swings/ret':>10} "
+          f"{'s/return':>9} {'speed-up':>9}")  # fmt: skip
+    for name, r in results.items():
+        n = max(r["hits"], 1)
+        per_return = r["seconds"] / n
+        print(f"{name:<16} {r['hits'] / args.rallies:>13.1f} {r['searches'] / n:>12.2f} "
+              f"{r['candidates'] / n:>10.0f} {per_return:>9.3f} "
+              f"{base_per_return / per_return:>8.1f}x")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
