@@ -89,3 +89,31 @@ def test_stability_is_the_sr_spread_over_the_last_250_episodes():
     assert stability(run) == pytest.approx(float(np.std([10.0, 20.0, 30.0])))
     assert run_metric("median_error", run, "in") == 7.5
     assert stability({"periodic": []}) is None
+
+
+def test_the_collapse_check_counts_the_seeds_above_random_and_reads_the_critics(tmp_path):
+    from tennis2d.experiments.reports import write_rl_report
+
+    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
+            "rows": {"ddpg": {}}, "labels": {}, "evaluations": ["in"], "metrics": ["AR"],
+            "per_seed": True, "collapse_check": {"reference_ar": {"serve": 0.1}, "margin": 0.3,
+                                                 "source": "random"}}  # fmt: skip
+    results = {}
+    for seed, ar in enumerate([0.9, 0.35, 0.5]):
+        run_id = f"serve-ddpg-seed{seed}"
+        results[run_id] = {"id": run_id, "group": "serve", "row": "ddpg", "seed": seed,
+                           "config": {"algo": "ddpg"}, "evaluations": {"in": {"AR": ar}},
+                           "train": {}}  # fmt: skip
+        run_dir = tmp_path / "runs" / run_id
+        run_dir.mkdir(parents=True)
+        lines = ["episode,length,return,noise_scale,critic_loss,actor_loss"]
+        # 150 episodes; the last 100 read: Q = 1.5 + seed, return 0.25.
+        lines += [f"{i},20,0.25,1.0,0.01,{-(0.2 if i < 50 else 1.5 + seed)}" for i in range(150)]
+        (run_dir / "episodes.csv").write_text("\n".join(lines) + "\n")
+    profile = {"seeds": 3, "episodes": 150, "eval_every": 50, "eval_episodes": 10,
+               "final_eval_episodes": 10}  # fmt: skip
+    path = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd")
+    text = path.read_text()
+    row = next(line for line in text.splitlines() if line.startswith("| serve | ddpg |"))
+    # Threshold 0.4: seeds 0 and 2 are above it, seed 1 (0.35) is not.
+    assert row == "| serve | ddpg | 0.40 | 2 of 3 | 0.35 (1) | 1.50 – 3.50 | 0.25 – 0.25 |"

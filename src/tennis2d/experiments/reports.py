@@ -10,6 +10,7 @@ of the ball after the hit against its distance to the target; Figs. 5.3-5.4).
 from __future__ import annotations
 
 import csv
+import math
 from pathlib import Path
 from typing import Any
 
@@ -230,6 +231,68 @@ def _per_seed(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
     return lines
 
 
+CRITIC_WINDOW = 100  # training episodes at the end of a run over which its critic is read
+
+
+def _late_critic_value(run_dir: Path, algo: str) -> tuple[float, float] | None:
+    """``(Q, return)``: the critic's mean value of the actor's actions (−actor loss: DDPG and
+    TD3 only; SAC's holds its entropy term) and the mean training return, over the run's last
+    ``CRITIC_WINDOW`` training episodes; None where not available."""
+    path = run_dir / "episodes.csv"
+    if algo not in ("ddpg", "td3") or not path.exists():
+        return None
+    with open(path) as fh:
+        rows = list(csv.DictReader(fh))[-CRITIC_WINDOW:]
+    q = [-float(r["actor_loss"]) for r in rows if r.get("actor_loss")]
+    if not q:
+        return None
+    return float(np.mean(q)), float(np.mean([float(r["return"]) for r in rows]))
+
+
+def _collapse_check(spec: dict[str, Any], results: dict[str, dict], out_dir: Path) -> list[str]:
+    """Per group and row: how many seeds beat the random policy's AR by the spec's margin
+    (``spec["collapse_check"]``: ``reference_ar`` per group, ``margin``, ``source``), and the
+    critics' late value estimates beside the returns they estimate."""
+    check = spec["collapse_check"]
+    labels, evaluation, margin = spec["labels"], spec["evaluations"][0], check["margin"]
+    lines = ["", "## Collapse check", "",
+             f"A seed has collapsed when its AR is below the random policy's AR + {margin} "
+             f"({check['source']}). *Critic's Q*: the critic's mean value of the actor's own "
+             f"actions over the last {CRITIC_WINDOW} training episodes (DDPG and TD3), beside "
+             "the mean training return over them; no return exceeds 1 (one reward ≤ 1, γ = 1), "
+             "so a Q above 1 is overestimation. Lowest over seeds – highest.", "",
+             "| task | method | threshold | seeds above it | lowest AR (seed) | critic's Q "
+             "| training return |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for group in spec["groups"]:
+        threshold = check["reference_ar"][group] + margin
+        for row in spec["rows"]:
+            runs = sorted(
+                (r for r in results.values() if r["group"] == group and r["row"] == row),
+                key=lambda r: r["seed"],
+            )
+            if not runs:
+                continue
+            ars = [(run_metric("AR", r, evaluation), r["seed"]) for r in runs]
+            above = sum(ar is not None and ar >= threshold for ar, _ in ars)
+            low, seed = min(ars, key=lambda a: -math.inf if a[0] is None else a[0])
+            lowest = "–" if low is None else f"{low:.2f} ({seed})"
+            late = [
+                v for r in runs
+                if (v := _late_critic_value(out_dir / "runs" / r["id"], r["config"]["algo"]))
+            ]  # fmt: skip
+            q = _span([v[0] for v in late])
+            ret = _span([v[1] for v in late])
+            lines.append(f"| {labels.get(group, group)} | {labels.get(row, row)} | "
+                         f"{threshold:.2f} | {above} of {len(runs)} | {lowest} | {q} | "
+                         f"{ret} |")  # fmt: skip
+    return lines
+
+
+def _span(values: list[float]) -> str:
+    return f"{min(values):.2f} – {max(values):.2f}" if values else "–"
+
+
 def _summary_tables(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
     """One Markdown table per group and evaluation: our rows (mean (std) over seeds) beside
     the thesis's."""
@@ -339,6 +402,8 @@ def write_rl_report(
     ]
     if spec.get("per_seed"):
         lines += _per_seed(spec, results)
+    if spec.get("collapse_check"):
+        lines += _collapse_check(spec, results, out_dir)
     lines += _figures(spec, results, out_dir)
     lines += failures_section(failures)
     path = out_dir / "report.md"

@@ -426,6 +426,15 @@ AGENTS: dict[str, Any] = {
     "per_seed": True,
     "curve": "SR",
     "figures": {"learning_curves": True},
+    # The random policy's AR (RBF, d = error / 400), 1,000 episodes: `tennis2d evaluate TASK
+    # --policy random --episodes 1000 --seed 0 --json` (results/evaluation/). Our rows' reward
+    # divides by 100, which pays every miss no more than d / 400 does: for them the check is
+    # stricter still.
+    "collapse_check": {
+        "reference_ar": {"serve": 0.0669, "counter": 0.0293, "smash": 0.1016}, "margin": 0.3,
+        "source": "AR with d = error / 400, `tennis2d evaluate TASK --policy random --episodes "
+                  "1000 --seed 0 --json`; our rows divide by 100, so for them it is stricter",
+    },
     # Table 4.1's RBF row (the thesis's target size is not published: compare landing errors).
     "thesis": {"serve": {"thesis": _m(100.0, 0, 100.0, 0, 95.5, 1.4)},
                "counter": {"thesis": _m(99.8, 0.3, 94.7, 2.4, 37.0, 7.1)},
