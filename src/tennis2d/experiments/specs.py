@@ -134,10 +134,14 @@ TABLE_4_2: dict[str, Any] = {
     "rows": {"drop": {"reward": "drop"}, "counter_hit": {"reward": "counter_hit"},
              "counter_hit-sac": {"reward": "counter_hit", "algo": "sac"},
              "counter_hit-self-play-sac": {"reward": "counter_hit", "algo": "sac",
-                                           "self_play": True}},
+                                           "self_play": True},
+             # Counter-hit pays a return only once the other racket returns it in turn; drop
+             # pays a well-placed return at its landing, whatever comes next.
+             "drop-self-play-sac": {"reward": "drop", "algo": "sac", "self_play": True}},
     "labels": {"drop": "Drop", "counter_hit": "Counter-hit", "rally": "Multi-agent",
                "counter_hit-sac": "Counter-hit, independent SAC (beyond the thesis)",
-               "counter_hit-self-play-sac": "Counter-hit, SAC self-play (beyond the thesis)"},
+               "counter_hit-self-play-sac": "Counter-hit, SAC self-play (beyond the thesis)",
+               "drop-self-play-sac": "Drop, SAC self-play (beyond the thesis)"},
     "evaluations": ["in"],
     "metrics": ["average_hits", "max_hits", "min_hits"],
     "figures": {"learning_curves": True},
