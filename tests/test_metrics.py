@@ -5,7 +5,7 @@ import pytest
 
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.experiments import rl
-from tennis2d.experiments.reports import run_metric, stability
+from tennis2d.experiments.reports import run_metric, stability, write_rl_report
 from tennis2d.metrics import evaluate, landing_metrics, target_bands
 
 
@@ -92,8 +92,6 @@ def test_stability_is_the_sr_spread_over_the_last_250_episodes():
 
 
 def test_the_collapse_check_counts_the_seeds_above_random_and_reads_the_critics(tmp_path):
-    from tennis2d.experiments.reports import write_rl_report
-
     spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
             "rows": {"ddpg": {}}, "labels": {}, "evaluations": ["in"], "metrics": ["AR"],
             "per_seed": True, "collapse_check": {"reference_ar": {"serve": 0.1}, "margin": 0.3,
