@@ -115,3 +115,24 @@ def test_the_collapse_check_counts_the_seeds_above_random_and_reads_the_critics(
     row = next(line for line in text.splitlines() if line.startswith("| serve | ddpg |"))
     # Threshold 0.4: seeds 0 and 2 are above it, seed 1 (0.35) is not.
     assert row == "| serve | ddpg | 0.40 | 2 of 3 | 0.35 (1) | 1.50 – 3.50 | 0.25 – 0.25 |"
+
+
+def test_the_report_averages_sr_by_target_band_over_the_seeds_that_have_it(tmp_path):
+    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
+            "rows": {"sac": {}}, "labels": {"sac": "SAC"}, "evaluations": ["in"],
+            "metrics": ["SR"]}  # fmt: skip
+    band = {"episodes": 10, "median_error": 5.0, "bias": 1.0}
+    results = {
+        f"r{seed}": {"id": f"r{seed}", "group": "serve", "row": "sac", "seed": seed, "train": {},
+                     "evaluations": {"in": {"SR": 50.0, "by_target": by_target}}}
+        for seed, by_target in enumerate([
+            {"400-500": {**band, "SR": 40.0}, "700-800": {**band, "SR": 90.0}},
+            {"400-500": {**band, "SR": 60.0}},
+            None,  # evaluated before by_target existed: left out, not counted as 0
+        ])
+    }  # fmt: skip
+    profile = {"seeds": 3, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
+               "final_eval_episodes": 1}  # fmt: skip
+    text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
+    assert "| method | n | 400-500 | 700-800 |" in text
+    assert "| SAC | 2 | 50.0 | 90.0 |" in text

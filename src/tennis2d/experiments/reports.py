@@ -289,6 +289,42 @@ def _collapse_check(spec: dict[str, Any], results: dict[str, dict], out_dir: Pat
     return lines
 
 
+def _by_target(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
+    """Per group and row: SR (%) per band of the target's x, mean over the seeds whose final
+    evaluation has it (``by_target``; runs evaluated before it was added have none)."""
+    labels, evaluation, lines = spec["labels"], spec["evaluations"][0], []
+    for group in spec["groups"]:
+        rows = []
+        for row in spec["rows"]:
+            bands = [
+                e["by_target"]
+                for r in results.values()
+                if r["group"] == group and r["row"] == row
+                and (e := r["evaluations"].get(evaluation)) and e.get("by_target")
+            ]  # fmt: skip
+            if bands:
+                rows.append((row, bands))
+        if not rows:
+            continue
+        names = sorted({b for _, bands in rows for run in bands for b in run},
+                       key=lambda b: float(b.split("-")[0]))  # fmt: skip
+        if not lines:
+            lines = ["", "## Where they miss", "",
+                     "SR (%) by the target's x (px; the net at 400), mean over the seeds whose "
+                     "evaluation has it (n); the median landing error and its bias (+ = long) "
+                     "are in each run's result.json (`by_target`)."]  # fmt: skip
+        lines += ["", f"**{labels.get(group, group)}**", "",
+                  "| method | n | " + " | ".join(names) + " |",
+                  "|---|---|" + "---|" * len(names)]  # fmt: skip
+        for row, bands in rows:
+            cells = []
+            for name in names:
+                values = [run[name]["SR"] for run in bands if name in run]
+                cells.append(f"{np.mean(values):.1f}" if values else "–")
+            lines.append(f"| {labels.get(row, row)} | {len(bands)} | " + " | ".join(cells) + " |")
+    return lines
+
+
 def _span(values: list[float]) -> str:
     return f"{min(values):.2f} – {max(values):.2f}" if values else "–"
 
@@ -404,6 +440,8 @@ def write_rl_report(
         lines += _per_seed(spec, results)
     if spec.get("collapse_check"):
         lines += _collapse_check(spec, results, out_dir)
+    if spec["protocol"] == "single":
+        lines += _by_target(spec, results)
     lines += _figures(spec, results, out_dir)
     lines += failures_section(failures)
     path = out_dir / "report.md"
