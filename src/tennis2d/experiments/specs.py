@@ -371,6 +371,8 @@ CALIBRATION: dict[str, Any] = {
         # rose only once α had decayed to ~0.02-0.03 (episode 300, seed 0). Start α there.
         "sac-ours-relabel-alpha0.01": {**OURS_RELABEL, "algo": "sac",
                                        "agent": {**OURS["agent"], "init_alpha": 0.01}},
+        # Two of five Serve seeds are still rising at 1,000 episodes: is it the budget?
+        "sac-ours-relabel-2000ep": {**OURS_RELABEL, "algo": "sac", "episodes": 2000},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -391,6 +393,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-lr3e-4": "SAC, all four + relabeling, actor and α lr 3e-4",
         "sac-sharp-relabel": "SAC, all four changes, d = error / 40, relabeling",
         "sac-ours-relabel-alpha0.01": "SAC, all four + relabeling, initial α 0.01",
+        "sac-ours-relabel-2000ep": "SAC, all four + relabeling, 2,000 episodes",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
