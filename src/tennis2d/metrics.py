@@ -103,7 +103,7 @@ def evaluate_single(
     if episodes < 1:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
     hits = passes = successes = 0
-    returns, lengths, errors = [], [], []
+    returns, lengths = [], []
     targets, landings, success_flags = [], [], []
     outcomes: Counter[str] = Counter()
     view, act = parallel_view(env), parallel_policy(policy, env)
@@ -114,8 +114,6 @@ def evaluate_single(
             hits += info["hits"] > 0
             passes += bool(info["ever_net_pass"])
             successes += bool(info["success"])
-            if info["landing_x"] is not None:
-                errors.append(abs(float(info["landing_x"]) - float(info["target_x"])))
             targets.append(float(info["target_x"]))
             landings.append(info["landing_x"])
             success_flags.append(bool(info["success"]))
@@ -124,6 +122,7 @@ def evaluate_single(
             lengths.append(episode.length)
             bar.update()
     n = float(episodes)
+    errors = [abs(float(x) - t) for t, x in zip(targets, landings, strict=True) if x is not None]
     return {
         "episodes": episodes,
         "HR": 100.0 * hits / n,

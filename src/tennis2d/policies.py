@@ -291,7 +291,7 @@ class RallyHeuristic:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
         self.tolerance = tolerance
         self.min_apex = 250.0  # px: returns below this apex are penalised
-        self.give_up_above = _NO_TOUCH if give_up else math.inf
+        self.give_up = give_up
         rng = np.random.default_rng(seed)
         self.planners = [CEMPlanner(n_samples, n_elite, iterations, rng) for _ in (LEFT, RIGHT)]
         self.reset()
@@ -389,11 +389,11 @@ class RallyHeuristic:
             ):
                 self._plans[index], cost = self.planners[index].plan(
                     physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance,
-                    give_up_above=self.give_up_above,
+                    give_up_above=_NO_TOUCH if self.give_up else math.inf,
                 )  # fmt: skip
                 # No good return found: search again next step from the ball's new state.
                 self._plan_keys[index] = key if cost < 1000.0 else None
-                untouched = cost >= _NO_TOUCH and self.give_up_above < math.inf
+                untouched = self.give_up and cost >= _NO_TOUCH
                 self._misses[index] = self._misses[index] + 1 if untouched else 0
                 self._next_search[index] = env.elapsed_steps + min(self._misses[index], 3)
                 self._steps[index] = 0
