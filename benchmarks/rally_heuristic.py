@@ -1,17 +1,21 @@
 """Speed of the rally heuristic (the oracle planner of both rackets): seconds per return.
 
-The same rallies (reset seeds 0, 1, ...) are played by the planner without its saving (the
-baseline: every search runs all its CEM iterations, and a search follows every step that found
-no return) and with it (the default: a search in which no swing touches the ball stops after
-one iteration, and the next waits a step or two). For each it prints the returns (hits) per
-rally, the searches and simulated candidate swings per return, seconds per return, and the
-speed-up in seconds per return against the baseline measured in this same run. A saving that
-made the planner worse would show as fewer returns per rally.
+The same rallies (reset seeds 0, 1, ...) are played by the planner without its savings (the
+baseline: every search runs all its CEM iterations unless a plan lands within 10 px of the
+aim, and a search follows every step that found no return), then with each saving added in
+turn (see ``RallyHeuristic``): a search in which no swing touches the ball stops after one
+iteration; no search until the ball's predicted free flight nearly reaches the racket; a
+search stops at a plan within 60 px; a search starts from the last returning plan (the
+default). For each it prints the returns (hits) per rally, the searches and simulated
+candidate swings per return, seconds per return, and the speed-up in seconds per return
+against the baseline measured in this same run. A saving that made the planner worse would
+show as fewer returns per rally.
 
     .venv/bin/python benchmarks/rally_heuristic.py [--rallies 5] [--reward counter_hit]
 
-A rally ends at its first miss, so the variants play rallies of different lengths: compare
-seconds *per return*, and returns per rally for skill.
+A rally ends at its first miss or at the time limit (3,000 steps, 200 s, about 140 returns),
+so the variants play rallies of different lengths: compare seconds *per return*, and returns
+per rally for skill.
 """
 
 from __future__ import annotations
@@ -23,7 +27,14 @@ from tennis2d.episodes import play
 from tennis2d.policies import RallyHeuristic
 from tennis2d.rally_v0 import parallel_env
 
-VARIANTS = {"baseline": {"give_up": False}, "give up (default)": {"give_up": True}}
+_OFF = {"give_up": False, "wait_for_reach": False, "warm_start": False, "tolerance": 10.0}
+VARIANTS = {
+    "baseline": _OFF,
+    "give up": {**_OFF, "give_up": True},
+    "+ wait": {**_OFF, "give_up": True, "wait_for_reach": True},
+    "+ tolerance 60": {**_OFF, "give_up": True, "wait_for_reach": True, "tolerance": 60.0},
+    "+ warm (default)": {},
+}
 
 
 class _Counting:

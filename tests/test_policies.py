@@ -6,7 +6,7 @@ import pytest
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.metrics import evaluate
 from tennis2d.physics import Physics
-from tennis2d.policies import CEMPlanner, HeuristicPolicy, RallyHeuristic, RandomPolicy
+from tennis2d.policies import CEMPlanner, HeuristicPolicy, RallyHeuristic, RandomPolicy, SwingPlan
 from tennis2d.rally_v0 import parallel_env
 
 
@@ -82,3 +82,53 @@ def test_evaluation_is_reproducible_and_rejects_zero_episodes():
     assert sum(a["outcomes"].values()) == 20
     with pytest.raises(ValueError, match="episodes must be >= 1"):
         evaluate(RandomPolicy(env.action_space), env, 0)
+
+
+def test_a_warm_started_search_tries_its_start_first_and_samples_around_it():
+    physics, scored = Physics(), []
+    start = SwingPlan(160.0, 0.0, 12, 1, 0.6, 0.0)
+
+    def cost(world, plan):
+        scored.append(plan)
+        return 0.0 if plan == start else 100.0
+
+    planner = CEMPlanner(16, 4, 3, np.random.default_rng(0))
+    assert planner.plan(physics, cost, _bounds(), tolerance=1.0, start=start) == (start, 0.0)
+    assert scored == [start]  # stops at the first plan within the tolerance
+
+    scored.clear()
+    planner.plan(physics, lambda w, p: cost(w, p) + 50.0, _bounds(), tolerance=1.0, start=start)
+    assert scored[0] == start and len(scored) == 16 * 3
+    first = np.array([p.x_ready for p in scored[:16]])
+    # Spread 0.1 of the 280-px box (28 px) around 160, not uniform over it (std 81 px).
+    assert abs(first.mean() - 160.0) < 25.0 and first.std() < 45.0
+
+
+def _in_reach(court, index, x, y):
+    lo, hi = court.left_range if index == 0 else court.right_range
+    reach = court.racket_length + court.racket_half_thickness + court.ball_radius
+    dx = max(lo - x, 0.0, x - hi)
+    return dx * dx + (y - court.racket_line_y) ** 2 <= reach * reach
+
+
+def test_the_rally_heuristic_searches_once_the_ball_is_free_of_the_other_racket():
+    env = parallel_env(max_cycles=300)
+    searches = {True: [], False: []}
+    hits = {}
+    for wait in (True, False):
+        policy = RallyHeuristic(env, n_samples=32, iterations=3, wait_for_reach=wait)
+        for index, planner in enumerate(policy.planners):
+            plan = planner.plan
+
+            def recorded(physics, *args, _plan=plan, _index=index, _wait=wait, **kwargs):
+                x, y = physics.ball_values()[:2]
+                searches[_wait].append(_in_reach(physics.court, 1 - _index, x, y))
+                return _plan(physics, *args, **kwargs)
+
+            planner.plan = recorded
+        hits[wait] = evaluate(policy, env, 2, seed=0)["average_hits"]
+    # Without waiting, searches start while the ball is still at the other racket (the world
+    # copy then misses the contact under way); with it, never, and the rally is no shorter.
+    assert any(searches[False]) and not any(searches[True])
+    assert len(searches[True]) < len(searches[False])
+    assert hits[True] >= hits[False] and hits[True] >= 4.0

@@ -21,6 +21,8 @@ observation) and plans in a private copy of the world:
 from __future__ import annotations
 
 import copy
+import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any
@@ -139,11 +141,16 @@ class CEMPlanner:
         bounds: dict[str, tuple[float, float]],
         tolerance: float = 0.0,
         give_up_above: float = math.inf,
+        start: SwingPlan | None = None,
+        start_spread: float = 0.1,
     ) -> tuple[SwingPlan, float]:
         """The best plan found and its cost; ``score(world, plan) -> cost`` simulates one.
 
         Stops early once a plan costs at most ``tolerance``, or after the first iteration if
-        no plan costs under ``give_up_above`` (nothing for the elite to refine).
+        no plan costs under ``give_up_above`` (nothing for the elite to refine). Given a
+        ``start`` plan (say, the one that worked last time), it tries that plan first, stops at
+        the first candidate within ``tolerance``, and samples its first iteration around it
+        (``start_spread`` of each parameter's range) instead of uniformly over the box.
         """
         names = ("x_ready", "angle_ready", "t_swing", "torque", "force")
         lo = np.array([bounds[n][0] for n in names])
@@ -153,16 +160,25 @@ class CEMPlanner:
         snapshot = physics.snapshot()
         n_rackets = len(physics.rackets)
         best: tuple[float, SwingPlan | None] = (math.inf, None)
+        if start is not None:
+            mean = np.clip(
+                [start.x_ready, start.angle_ready, start.t_swing, start.torque, start.force],
+                lo, hi,
+            )  # fmt: skip
+            std = start_spread * (hi - lo)
+            p_cw = 0.9 if start.direction == 1 else 0.1
         for it in range(self.iterations):
             if best[0] <= tolerance or (it > 0 and best[0] >= give_up_above):
                 break
-            if it == 0:
+            if it == 0 and start is None:
                 samples = self.rng.uniform(lo, hi, size=(self.n_samples, len(names)))
             else:
                 samples = np.clip(
                     self.rng.normal(mean, std, size=(self.n_samples, len(names))), lo, hi
                 )
             dirs = np.where(self.rng.random(self.n_samples) < p_cw, 1, -1)
+            if it == 0 and start is not None:
+                samples[0], dirs[0] = mean, start.direction
             results = []
             for row, d in zip(samples, dirs, strict=True):
                 plan = SwingPlan(
@@ -176,6 +192,8 @@ class CEMPlanner:
                 results.append((cost, plan, row, d))
                 if cost < best[0]:
                     best = (cost, plan)
+                if start is not None and cost <= tolerance:
+                    break
             results.sort(key=lambda r: r[0])
             elite = results[: self.n_elite]
             rows = np.array([r[2] for r in elite])
@@ -271,11 +289,26 @@ class RallyHeuristic:
     again at the next step while no returning swing is found; once the ball is on the other
     side it goes back to a ready pose.
 
-    ``give_up`` (on by default; ``benchmarks/rally_heuristic.py`` measures it against the
-    search without it) ends a search after its first iteration when no candidate touched the
-    ball (the ball is not reachable yet: most searches in a rally are such, and refining
-    candidates that all miss finds nothing), and after ``n`` such searches in a row waits
-    ``min(n, 3) - 1`` steps before the next (a high lob stays out of reach for a second or more).
+    A search stops at the first plan whose cost (px from the aim, plus twice every px the
+    arc's apex stays under 250 px) is at most ``tolerance``: the other racket reaches any
+    landing in its range, so a return within 60 px of the aim is as good as a perfect one.
+    Three savings, each on by default (``benchmarks/rally_heuristic.py`` measures them
+    against the search without them):
+
+    * ``wait_for_reach``: before its first search for a ball, a racket predicts the ball's
+      free flight (one simulation with both rackets taken out of the world) and makes no
+      search until the ball is at most ``reach_lead`` steps from entering its reach (within a
+      racket length, plus the racket's and the ball's thickness, of the line its pivot slides
+      on). Searches of a ball still far away find no swing that touches it: they were half of
+      all the candidate swings simulated.
+    * ``give_up`` ends a search after its first iteration when no candidate touched the ball
+      (refining candidates that all miss finds nothing), and after ``n`` such searches in a
+      row waits ``min(n, 3) - 1`` steps before the next.
+    * ``warm_start`` begins a search from the racket's last returning plan, its ready x and
+      swing time shifted by how much further along and how much later this ball arrives
+      (``CEMPlanner.plan``'s ``start``); if nothing near it returns the ball, a search of the
+      whole box follows. A rally's returns resemble each other, so most such searches stop
+      within a few dozen candidates.
     """
 
     def __init__(
@@ -284,14 +317,21 @@ class RallyHeuristic:
         n_samples: int = 48,
         n_elite: int = 8,
         iterations: int = 4,
-        tolerance: float = 10.0,
+        tolerance: float = 60.0,
         seed: int = 0,
         give_up: bool = True,
+        wait_for_reach: bool = True,
+        reach_lead: int = 30,
+        warm_start: bool = True,
     ) -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
         self.tolerance = tolerance
         self.min_apex = 250.0  # px: returns below this apex are penalised
         self.give_up = give_up
+        self.wait_for_reach = wait_for_reach
+        self.warm_start = warm_start
+        # A swing may start up to 25 steps into its plan and needs a few more to sweep round.
+        self.reach_lead = reach_lead
         rng = np.random.default_rng(seed)
         self.planners = [CEMPlanner(n_samples, n_elite, iterations, rng) for _ in (LEFT, RIGHT)]
         self.reset()
@@ -302,6 +342,10 @@ class RallyHeuristic:
         self._steps = [0, 0]
         self._misses = [0, 0]  # searches in a row that found no swing touching the ball
         self._next_search = [0, 0]  # the env step before which no search is made
+        self._reach_keys: list[Any] = [None, None]  # the ball flight last predicted for
+        # The last plan that returned, and the ball's arrival it answered (see _warm_start).
+        self._last_returns: list[tuple[SwingPlan, tuple[int, float]] | None] = [None, None]
+        self._arrivals: list[tuple[int, float] | None] = [None, None]  # (env step, x) predicted
 
     def _act(self, index: int, own_action: tuple[float, float]) -> np.ndarray:
         """An action of racket ``index`` in its own frame, as the env reads it: the world's,
@@ -357,6 +401,48 @@ class RallyHeuristic:
 
         return score
 
+    def _in_reach(self, index: int, x: float, y: float) -> bool:
+        """Whether a ball centred at (x, y) can touch racket ``index`` wherever it stands."""
+        court = self.env.court
+        lo, hi = court.left_range if index == LEFT else court.right_range
+        reach = court.racket_length + court.racket_half_thickness + court.ball_radius
+        dx = lo - x if x < lo else (x - hi if x > hi else 0.0)
+        return dx * dx + (y - court.racket_line_y) ** 2 <= reach * reach
+
+    def _flight_to_reach(self, index: int) -> tuple[int, bool, float]:
+        """Control steps until the ball, flying free of both rackets, first comes within reach
+        of a racket, whether that racket is ``index``, and the ball's x then ((0, False, nan)
+        if it comes within reach of neither before the horizon: no prediction). Out of both
+        reaches no racket can touch it, so the free flight is the ball's flight until then."""
+        physics = self.env.physics
+        world = Physics(physics.court, physics.params, n_rackets=len(physics.rackets))
+        world.restore(physics.snapshot())
+        for racket in world.rackets:
+            racket.shape.filter = _NO_COLLISION
+        for step in range(PLAN_HORIZON):
+            x, y = world.ball_values()[:2]
+            if self._in_reach(index, x, y):
+                return step, True, x
+            if self._in_reach(1 - index, x, y):
+                return step, False, x
+            world.step()
+        return 0, False, math.nan
+
+    def _warm_start(self, index: int) -> SwingPlan | None:
+        """The last returning plan, moved to meet this ball: its swing shifted by the change in
+        the ball's predicted arrival (steps ahead, and x in the racket's own frame)."""
+        last, arrival = self._last_returns[index], self._arrivals[index]
+        if last is None or arrival is None:
+            return None
+        plan, (steps_then, x_then) = last
+        steps_now = arrival[0] - self.env.elapsed_steps
+        dx = arrival[1] - x_then
+        return dataclasses.replace(
+            plan,
+            x_ready=plan.x_ready + (-dx if index == RIGHT else dx),
+            t_swing=max(0, plan.t_swing + steps_now - steps_then),
+        )
+
     def _ready(self, index: int) -> np.ndarray:
         lo, hi = self.env.court.left_range
         ready = SwingPlan(0.5 * (lo + hi) - 40.0, math.pi / 2, 10**9, 1, 0.0, 0.0)
@@ -382,15 +468,41 @@ class RallyHeuristic:
                 continue
             # The world itself (not its id, which a new world may reuse) marks the rally.
             key = (physics, task.hits, physics.params)
+            near_other = False
+            if self.wait_for_reach:
+                if self._in_reach(1 - index, *physics.ball_values()[:2]):
+                    # The other racket may touch the ball again: no flight to predict yet.
+                    near_other, self._reach_keys[index] = True, None
+                elif self._reach_keys[index] != key:
+                    # A new free flight (or new physics): no search until it is nearly in reach.
+                    self._reach_keys[index] = key
+                    steps, ours, x = self._flight_to_reach(index)
+                    self._arrivals[index] = (env.elapsed_steps + steps, x) if ours else None
+                    # Coming to the other racket first: nothing to search before it gets there.
+                    wait = steps - self.reach_lead if ours else steps
+                    self._next_search[index] = max(
+                        self._next_search[index], env.elapsed_steps + wait
+                    )
             if (
                 self._plan_keys[index] != key
+                and not near_other
                 and not physics.ball_in_contact
                 and env.elapsed_steps >= self._next_search[index]
             ):
-                self._plans[index], cost = self.planners[index].plan(
-                    physics, self._score_for(index), _swing_bounds(env.court, 25), self.tolerance,
+                search = functools.partial(
+                    self.planners[index].plan, physics, self._score_for(index),
+                    _swing_bounds(env.court, 25), self.tolerance,
                     give_up_above=_NO_TOUCH if self.give_up else math.inf,
                 )  # fmt: skip
+                start = self._warm_start(index) if self.warm_start else None
+                self._plans[index], cost = search(start=start)
+                if start is not None and cost >= 1000.0:
+                    # Not like the last return: search the whole box.
+                    self._plans[index], cost = search()
+                arrival = self._arrivals[index]
+                if cost < 1000.0 and arrival is not None:
+                    steps_ahead = arrival[0] - env.elapsed_steps
+                    self._last_returns[index] = (self._plans[index], (steps_ahead, arrival[1]))
                 # No good return found: search again next step from the ball's new state.
                 self._plan_keys[index] = key if cost < 1000.0 else None
                 untouched = self.give_up and cost >= _NO_TOUCH
