@@ -295,20 +295,23 @@ class RallyHeuristic:
     Three savings, each on by default (``benchmarks/rally_heuristic.py`` measures them
     against the search without them):
 
-    * ``wait_for_reach``: before its first search for a ball, a racket predicts the ball's
-      free flight (one simulation with both rackets taken out of the world) and makes no
-      search until the ball is at most ``reach_lead`` steps from entering its reach (within a
-      racket length, plus the racket's and the ball's thickness, of the line its pivot slides
-      on). Searches of a ball still far away find no swing that touches it: they were half of
-      all the candidate swings simulated.
+    * ``wait_for_reach``: no search while the ball is within the other racket's reach (a
+      racket length, plus the racket's half-thickness and the ball's radius, of the line its
+      pivot slides on): that racket's plan runs on and may touch the ball again, which is no
+      new return, so a plan made before was kept for a flight that no longer happened. Once
+      the ball is out of both reaches, its free flight (one simulation with both rackets
+      taken out of the world) is its flight until it enters one, and the first search waits
+      until the ball is at most ``reach_lead`` steps from this racket's reach (searches of a
+      ball still far away find no swing that touches it).
     * ``give_up`` ends a search after its first iteration when no candidate touched the ball
       (refining candidates that all miss finds nothing), and after ``n`` such searches in a
       row waits ``min(n, 3) - 1`` steps before the next.
     * ``warm_start`` begins a search from the racket's last returning plan, its ready x and
       swing time shifted by how much further along and how much later this ball arrives
-      (``CEMPlanner.plan``'s ``start``); if nothing near it returns the ball, a search of the
-      whole box follows. A rally's returns resemble each other, so most such searches stop
-      within a few dozen candidates.
+      (``CEMPlanner.plan``'s ``start``; the arrival is ``wait_for_reach``'s prediction, so
+      it needs that); if nothing near it returns the ball, a search of the whole box follows.
+      A rally's returns resemble each other, so most such searches stop within a few dozen
+      candidates.
     """
 
     def __init__(
