@@ -127,8 +127,8 @@ def test_the_rally_heuristic_searches_once_the_ball_is_free_of_the_other_racket(
 
             planner.plan = recorded
         hits[wait] = evaluate(policy, env, 2, seed=0)["average_hits"]
-    # Without waiting, searches start while the ball is still at the other racket (the world
-    # copy then misses the contact under way); with it, never, and the rally is no shorter.
+    # Without waiting, searches start while the ball is still at the other racket (which may
+    # touch it again and change its flight); with it, never, and the rally is no shorter.
     assert any(searches[False]) and not any(searches[True])
     assert len(searches[True]) < len(searches[False])
     assert hits[True] >= hits[False] and hits[True] >= 4.0
