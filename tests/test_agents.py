@@ -16,6 +16,7 @@ from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_
 from tennis2d.files import load_checkpoint
 
 SMALL = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 0}
+RL_ALGOS = sorted(a for a in ALGOS if a != "dagger")  # the ones with a critic
 
 
 def test_buffer_is_a_ring_and_round_trips():
@@ -110,7 +111,7 @@ def _fill(agent, n=64, seed=0):
                       float(rng.random()), rng.standard_normal(agent.obs_dim), False)  # fmt: skip
 
 
-@pytest.mark.parametrize("algo", sorted(ALGOS))
+@pytest.mark.parametrize("algo", RL_ALGOS)
 def test_each_algorithm_fits_a_constant_reward(algo):
     # One-step episodes with reward 1 everywhere: Q(s, a) must learn 1 for every s, a.
     agent = make_agent(algo, 4, 2, {**SMALL, "critic_lr": 3e-3, "actor_lr": 1e-3}, device="cpu")
@@ -129,7 +130,7 @@ def test_each_algorithm_fits_a_constant_reward(algo):
     assert act.shape == (2,) and act.dtype == np.float32 and np.all(np.abs(act) <= 1)
 
 
-@pytest.mark.parametrize("algo", sorted(ALGOS))
+@pytest.mark.parametrize("algo", RL_ALGOS)
 def test_state_round_trips_through_a_safe_load(algo, tmp_path):
     a = make_agent(algo, 6, 2, SMALL, seed=3, device="cpu")
     _fill(a, 80)
@@ -205,3 +206,57 @@ def test_twin_critics_are_one_module_with_the_checkpoint_names_of_two(algo):
     assert len(agent.critic_opt.param_groups[0]["params"]) == len(list(twin.parameters()))
     state = agent.state_dict()
     assert {"critic1", "critic2", "critic1_target", "critic2_target"} <= set(state["modules"])
+
+
+def _expert(obs, proposal=None):
+    """A smooth expert for the imitation tests: a fixed function of the observation."""
+    return np.tanh(np.array([0.8 * obs[0] - 0.5 * obs[2], 0.6 * obs[1] * obs[3]]))
+
+
+def test_dagger_plays_the_expert_then_itself_and_learns_its_labels():
+    from tennis2d.agents import DAgger
+
+    agent = DAgger(4, 2, {"hidden": [64, 64], "expert_episodes": 1, "learning_starts": 64,
+                          "batch_size": 64, "lr": 3e-3, "gradient_steps": 2}, seed=0)  # fmt: skip
+    rng = np.random.default_rng(0)
+    with pytest.raises(RuntimeError, match="expert"):
+        agent.act(np.zeros(4, dtype=np.float32))
+    agent.expert = _expert
+    held_out = rng.standard_normal((500, 4)).astype(np.float32)
+    labels = np.array([_expert(o) for o in held_out])
+    before = agent.imitation_error(held_out, labels)
+    played_expert = []
+    for episode in range(2):
+        agent.start_episode(episode, 2)
+        for _ in range(1500):
+            obs = rng.standard_normal(4).astype(np.float32)
+            action = agent.act(obs)
+            played_expert.append(np.allclose(action, _expert(obs), atol=1e-6))
+            agent.observe(obs, action, 0.0, obs, False)
+    assert all(played_expert[:1500])  # β = 1: the expert's action is played ...
+    assert not any(played_expert[1600:])  # ... then the policy's, which is not exactly it
+    after = agent.imitation_error(held_out, labels)
+    # The buffer holds the expert's labels whoever played, so the policy converges to them.
+    assert after < 0.01 and after < before / 10, (before, after)
+    with pytest.raises(RuntimeError, match="did not label"):
+        agent.observe(np.ones(4, dtype=np.float32), np.zeros(2), 0.0, np.ones(4), False)
+
+
+def test_dagger_state_round_trips_through_a_safe_load(tmp_path):
+    a = make_agent("dagger", 4, 2, {**SMALL, "expert_episodes": 0}, seed=3, device="cpu")
+    b = make_agent("dagger", 4, 2, {**SMALL, "expert_episodes": 0}, seed=4, device="cpu")
+    a.expert = b.expert = _expert
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        obs = rng.standard_normal(4).astype(np.float32)
+        a.observe(obs, a.act(obs), 0.0, obs, False)
+    torch.save(a.state_dict(), tmp_path / "s.pt")
+    b.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
+    for agent in (a, b):
+        r = np.random.default_rng(1)
+        for _ in range(20):
+            obs = r.standard_normal(4).astype(np.float32)
+            agent.observe(obs, agent.act(obs), 0.0, obs, False)
+    obs = np.ones(4, dtype=np.float32)
+    assert np.array_equal(a.act(obs, explore=False), b.act(obs, explore=False))
+    assert a.updates == b.updates

@@ -413,10 +413,12 @@ def _add_evaluate(sub: Any) -> None:
 def _add_train(sub: Any) -> None:
     t = sub.add_parser("train", help="train an agent (resumes an interrupted run in --out)")
     t.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
-    t.add_argument("--algo", choices=["ddpg", "td3", "sac"], default="ddpg")
+    t.add_argument("--algo", choices=["ddpg", "td3", "sac", "dagger"], default="ddpg")
     t.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
-    t.add_argument("--style", choices=["fe", "he", "sfe", "she"], default="fe",
-                   help="planning style (chapter 5)")  # fmt: skip
+    t.add_argument(
+        "--style", choices=["fe", "he", "sfe", "she", "swing"], default="fe",
+        help="planning style (chapter 5); the rally's: fe, or swing (one swing per return)",
+    )  # fmt: skip
     t.add_argument("--dynamics", help="training dynamics (as for evaluate)")
     t.add_argument("--episodes", type=int, default=1000)
     t.add_argument("--seed", type=int, default=0)

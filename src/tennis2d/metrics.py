@@ -175,4 +175,7 @@ def evaluate(
     """Evaluate ``policy`` on a single-agent env or on the rally, whichever ``env`` is."""
     if is_multi_agent(env):
         return evaluate_rally(policy, env, episodes, seed, progress)
+    if getattr(env.unwrapped, "turn_based_rally", False):  # the rally, one swing per return
+        view = parallel_view(env)
+        return evaluate_rally(parallel_policy(policy, env), view, episodes, seed, progress)
     return evaluate_single(policy, env, episodes, seed, progress)

@@ -44,6 +44,8 @@ __all__ = [
     "RallyHeuristic",
     "RandomPolicy",
     "SwingPlan",
+    "own_frame_racket",
+    "within_reach",
 ]
 
 
@@ -111,7 +113,7 @@ def _swing_bounds(court: Any, last_swing_step: int) -> dict[str, tuple[float, fl
     }
 
 
-def _to_own(physics: Physics, index: int) -> tuple[float, float, float, float]:
+def own_frame_racket(physics: Physics, index: int) -> tuple[float, float, float, float]:
     """Racket ``index``'s state in its own frame (the right racket mirrored to the left)."""
     x, vx, angle, w = physics.racket_values(index)
     if index == RIGHT:
@@ -119,6 +121,16 @@ def _to_own(physics: Physics, index: int) -> tuple[float, float, float, float]:
         # sense of rotation.
         return physics.court.width - x, -vx, -angle, -w
     return x, vx, angle, w
+
+
+def within_reach(court: Any, index: int, x: float, y: float) -> bool:
+    """Whether a ball centred at (x, y) can touch racket ``index`` of ``court`` wherever the
+    racket stands: within a racket length, plus its half-thickness and the ball's radius, of
+    the line its pivot slides on."""
+    lo, hi = court.left_range if index == LEFT else court.right_range
+    reach = court.racket_length + court.racket_half_thickness + court.ball_radius
+    dx = lo - x if x < lo else (x - hi if x > hi else 0.0)
+    return dx * dx + (y - court.racket_line_y) ** 2 <= reach * reach
 
 
 def _to_world(index: int, torque: float, force: float) -> tuple[float, float]:
@@ -359,7 +371,7 @@ class RallyHeuristic:
 
     def _play(self, index: int, plan: SwingPlan) -> np.ndarray:
         """The plan's next action for racket ``index``."""
-        own = _to_own(self.env.physics, index)
+        own = own_frame_racket(self.env.physics, index)
         action = self._act(index, plan.action(self._steps[index], *own))
         self._steps[index] += 1
         return action
@@ -382,7 +394,7 @@ class RallyHeuristic:
             hit, apex = False, 0.0
             for step in range(PLAN_HORIZON):
                 world.set_action(
-                    index, *_to_world(index, *plan.action(step, *_to_own(world, index)))
+                    index, *_to_world(index, *plan.action(step, *own_frame_racket(world, index)))
                 )
                 contacts = world.step()
                 for c in contacts:
@@ -404,13 +416,26 @@ class RallyHeuristic:
 
         return score
 
+    def search_swing(
+        self, index: int, latest_swing: int = 25, start: SwingPlan | None = None
+    ) -> tuple[SwingPlan, float]:
+        """Search a swing for racket ``index`` from the world's state now: the best plan found
+        (its steps counted from now, the swing starting by step ``latest_swing``) and its
+        cost (under 1000: the ball lands on the other side; see the class doc). A ``start``
+        plan is tried and sampled around first; if nothing near it returns the ball, a search
+        of the whole box follows."""
+        search = functools.partial(
+            self.planners[index].plan, self.env.physics, self._score_for(index),
+            _swing_bounds(self.env.court, latest_swing), self.tolerance,
+            give_up_above=_NO_TOUCH if self.give_up else math.inf,
+        )  # fmt: skip
+        plan, cost = search(start=start)
+        if start is not None and cost >= 1000.0:
+            plan, cost = search()  # not like the start: search the whole box
+        return plan, cost
+
     def _in_reach(self, index: int, x: float, y: float) -> bool:
-        """Whether a ball centred at (x, y) can touch racket ``index`` wherever it stands."""
-        court = self.env.court
-        lo, hi = court.left_range if index == LEFT else court.right_range
-        reach = court.racket_length + court.racket_half_thickness + court.ball_radius
-        dx = lo - x if x < lo else (x - hi if x > hi else 0.0)
-        return dx * dx + (y - court.racket_line_y) ** 2 <= reach * reach
+        return within_reach(self.env.court, index, x, y)
 
     def _flight_to_reach(self, index: int) -> tuple[int, bool, float]:
         """Control steps until the ball, flying free of both rackets, first comes within reach
@@ -449,7 +474,7 @@ class RallyHeuristic:
     def _ready(self, index: int) -> np.ndarray:
         lo, hi = self.env.court.left_range
         ready = SwingPlan(0.5 * (lo + hi) - 40.0, math.pi / 2, 10**9, 1, 0.0, 0.0)
-        return self._act(index, ready.action(0, *_to_own(self.env.physics, index)))
+        return self._act(index, ready.action(0, *own_frame_racket(self.env.physics, index)))
 
     def __call__(self, observations: dict[str, Any]) -> dict[str, np.ndarray]:
         env = self.env
@@ -492,16 +517,8 @@ class RallyHeuristic:
                 and not physics.ball_in_contact
                 and env.elapsed_steps >= self._next_search[index]
             ):
-                search = functools.partial(
-                    self.planners[index].plan, physics, self._score_for(index),
-                    _swing_bounds(env.court, 25), self.tolerance,
-                    give_up_above=_NO_TOUCH if self.give_up else math.inf,
-                )  # fmt: skip
                 start = self._warm_start(index) if self.warm_start else None
-                self._plans[index], cost = search(start=start)
-                if start is not None and cost >= 1000.0:
-                    # Not like the last return: search the whole box.
-                    self._plans[index], cost = search()
+                self._plans[index], cost = self.search_swing(index, start=start)
                 arrival = self._arrivals[index]
                 if cost < 1000.0 and arrival is not None:
                     steps_ahead = arrival[0] - env.elapsed_steps

@@ -53,8 +53,12 @@ def record_episode(
     def draw(*_: Any) -> None:
         frames.append(env.render()[::scale, ::scale])
 
+    on_step: Any = draw
+    if hasattr(env.unwrapped, "on_control_step"):
+        # One step of a turn-based env (the rally's swings) is many control steps: draw each.
+        env.unwrapped.on_control_step, on_step = draw, None
     for i in range(episodes):
-        episode = play(view, act, seed + i, on_step=draw, reset_policy=policy, on_reset=draw)
+        episode = play(view, act, seed + i, on_step=on_step, reset_policy=policy, on_reset=draw)
         frames.extend([frames[-1]] * hold_frames)  # pause on the outcome
         outcome = episode.info.get("outcome", "")
         summary.append(

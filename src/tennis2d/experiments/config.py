@@ -32,7 +32,7 @@ from tennis2d.agents.relabel import parse_strategy
 from tennis2d.envs.rally import MAX_CYCLES
 from tennis2d.envs.wrappers import STYLES
 from tennis2d.tasks import TASK_NAMES
-from tennis2d.validation import refuse_unknown
+from tennis2d.validation import field_names, refuse_unknown
 
 __all__ = ["ENV_VERSION", "PRETRAINED", "SELECT_BY", "Augment", "Evaluation", "RunConfig"]
 
@@ -109,6 +109,9 @@ _JSON_OF_EVALUATION = {
 
 
 _OMITTED_WHEN_FALSE = ("mirror", "self_play")
+# The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
+# tennis2d.envs.swing).
+RALLY_STYLES = {"fe": "Full-Episode", "swing": "One swing per return"}
 
 
 @dataclass(frozen=True)
@@ -209,7 +212,8 @@ class RunConfig:
         if not isinstance(self.agent, dict):
             raise ValueError(f"run config 'agent' must be a dict of overrides, got {self.agent!r}")
         agent = dict(self.agent)
-        if self.rally and "tau" not in agent:
+        has = field_names(ALGOS[self.algo].config_class) if self.algo in ALGOS else set()
+        if self.rally and "tau" not in agent and "tau" in has:
             agent["tau"] = 0.001  # the thesis's rally setting
         if self.style in ("sfe", "she") and "random_steps" not in agent:
             # One agent step per episode: warm up for 40 episodes, as 1,000 steps are in FE play.
@@ -221,8 +225,11 @@ class RunConfig:
         if self.algo not in ALGOS:
             raise ValueError(f"unknown algo {self.algo!r}; known: {sorted(ALGOS)}")
         config_from_dict(ALGOS[self.algo].config_class, self.agent)  # unknown agent keys, now
-        if self.style not in STYLES:
-            raise ValueError(f"unknown style {self.style!r}; known: {sorted(STYLES)}")
+        styles = RALLY_STYLES if self.rally else STYLES
+        if self.style not in styles:
+            raise ValueError(
+                f"unknown style {self.style!r} for task {self.task!r}; known: {sorted(styles)}"
+            )
         if self.env_version != ENV_VERSION:
             raise ValueError(
                 f"run config env_version {self.env_version!r}: this tennis2d plays version "
@@ -248,8 +255,12 @@ class RunConfig:
             )
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
-        if self.rally and self.style != "fe":
-            raise ValueError("planning styles are for the single-agent tasks; the rally is 'fe'")
+        if self.style == "swing" and not self.self_play:
+            raise ValueError("the swing style plays both rackets with one policy: set self_play")
+        if self.algo == "dagger" and self.style != "swing":
+            raise ValueError(
+                "dagger imitates the swing oracle: it needs task 'rally', style 'swing'"
+            )
         for key, value in (("episodes", self.episodes), ("frame_stack", self.frame_stack),
                            ("final_eval_episodes", ev.final_episodes),
                            ("eval_episodes", ev.episodes)):  # fmt: skip

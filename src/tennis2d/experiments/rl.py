@@ -26,7 +26,7 @@ from tennis2d.episodes import is_multi_agent
 from tennis2d.experiments.config import ENV_VERSION, PRETRAINED, RunConfig
 from tennis2d.experiments.flights import FlightLog, flight_summary
 from tennis2d.experiments.runner import Run
-from tennis2d.experiments.stack import make_env, make_predictor
+from tennis2d.experiments.stack import make_env, make_expert, make_predictor
 from tennis2d.files import load_checkpoint, write_json_atomic
 from tennis2d.metrics import evaluate
 
@@ -192,6 +192,11 @@ def execute(
     eval_env = make_env(cfg, predictor=predictor, learn=False)
     agents = make_agents(cfg, env, device)
     extras = {"predictor": predictor} if hasattr(predictor, "observe") else {}
+    if cfg.algo == "dagger":  # imitation: every agent asks the env's oracle for its labels
+        expert = make_expert(cfg, env)
+        for agent in agents.values():
+            agent.expert = expert
+        extras["expert"] = expert
     ev = cfg.evaluation
 
     def evaluate_fn(policy: Any) -> dict[str, Any]:

@@ -6,7 +6,8 @@ reports all build their environments with :func:`make_env`, from the run's
 
 * single tasks: :class:`~tennis2d.envs.single.Tennis2DEnv` (its dynamics schedule inside) →
   time limit → planning style → frame stack (→ DynARL augmentation);
-* the rally: :class:`~tennis2d.envs.rally.RallyEnv` → frame stack (→ augmentation).
+* the rally: :class:`~tennis2d.envs.rally.RallyEnv` → frame stack (→ augmentation) (→ one
+  swing per return, :class:`~tennis2d.envs.swing.RallySwings`, for style ``swing``).
 
 A reference policy (heuristic, random) plays the same stack with ``frame_stack=1`` and style
 ``fe``, which is the plain task env with its time limit.
@@ -25,6 +26,7 @@ import gymnasium as gym
 
 from tennis2d.envs.rally import RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
+from tennis2d.envs.swing import RallySwings, SwingOracle
 from tennis2d.envs.wrappers import (
     DynamicsAugment,
     FrameStack,
@@ -34,7 +36,7 @@ from tennis2d.envs.wrappers import (
 )
 from tennis2d.experiments.config import RunConfig, model_path
 
-__all__ = ["make_env", "make_predictor", "make_task_env"]
+__all__ = ["make_env", "make_expert", "make_predictor", "make_task_env"]
 
 
 def make_predictor(cfg: RunConfig) -> Any:
@@ -102,6 +104,15 @@ def make_env(
     if inner is not None:
         env = inner(env)
     if cfg.rally:
-        return _augment(RallyFrameStack(env, cfg.frame_stack), cfg, predictor, learn)
+        env = _augment(RallyFrameStack(env, cfg.frame_stack), cfg, predictor, learn)
+        return RallySwings(env) if cfg.style == "swing" else env
     env = PlanningStyle(gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS), cfg.style)
     return _augment(FrameStack(env, cfg.frame_stack), cfg, predictor, learn)
+
+
+def make_expert(cfg: RunConfig, env: Any) -> SwingOracle:
+    """The expert an imitation learner (``algo: dagger``) of ``cfg`` asks, bound to ``env``
+    (the run's training stack): the rally's swing oracle, seeded from the run's seed."""
+    if not isinstance(env, RallySwings):
+        raise ValueError("the expert is the swing oracle: it needs the rally with style 'swing'")
+    return SwingOracle(env, seed=cfg.seed * 100 + 60)

@@ -1,0 +1,296 @@
+"""The rally played one swing per return: a turn-based, cooperative view of self-play.
+
+::
+
+    from tennis2d.envs.rally import RallyEnv
+    from tennis2d.envs.swing import RallySwings
+
+    env = RallySwings(RallyEnv(mirror=True))
+    obs, info = env.reset(seed=0)
+    while True:
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        if terminated or truncated:
+            break
+
+Beyond the thesis. The thesis's rally agents send a torque and a force at every control step
+(15 per second) and learn, from a reward given once the other racket answers, which of some
+forty steps' actions made a return. Here the agent's one decision per incoming ball is a
+*swing*: the same parametric controller the heuristic oracle plans with
+(:class:`~tennis2d.policies.SwingPlan`) — hold the pivot at ``x_ready`` and the angle at
+``angle_ready`` until ``t_swing`` control steps after the decision, then rotate with torque
+fraction ``torque`` in direction ``direction`` while pushing with force fraction ``force`` —
+and the environment plays it out step by step. The rally's physics, rules and per-step
+observations are unchanged; only the decisions are fewer.
+
+* **Turns.** The environment is a Gymnasium env with one agent, who plays whichever racket
+  the ball comes to: the receiver of the serve (a lob over the net) at reset, then the racket
+  opposite the last hitter as soon as the ball has left the hitter's reach (a racket length,
+  and the racket's and ball's half-widths, of the line its pivot slides on) on a flight that
+  crosses the net before it could come back within that reach. If the racket not to move
+  touches a ball the mover missed, the turn passes all the same, unrewarded. The inner rally
+  must be mirrored (``RallyEnv(mirror=True)``), so each racket's observation and swing are
+  in its own frame and one policy plays both sides. ``info["mover"]`` (0 left, 1 right)
+  says whose turn the observation is.
+* **Observation**: the mover's observation from the inner parallel stack at the decision
+  (by default the 13 rally features; give it a :class:`~tennis2d.envs.wrappers.RallyFrameStack`
+  and a :class:`~tennis2d.envs.wrappers.RallyDynamicsAugment` for stacked frames and DynARL's
+  predicted flight).
+* **Action** ``Box(-1, 1, (6,))``, mapped linearly onto the oracle's search box:
+  ``x_ready`` over the racket's range (px from its own baseline), ``angle_ready`` over
+  ±``angle_limit``, ``t_swing`` over 0..``latest_swing`` steps (rounded), ``direction`` the sign
+  of entry 3 (+1 top-down), ``torque`` over [0.3, 1], ``force`` over [-1, 1].
+* **Reward**, given when the turn passes: +1 if the ball, flying on free of both rackets
+  (nothing but the other racket can touch it now), would first land on the other side — a
+  return the other racket may play, whether or not it then does; the environment follows
+  that flight, up to 6 s, in a copy of the world — else 0; 0 when the rally ends first.
+  The rally is cooperative, so one value serves both sides: the return of an episode counts
+  the good returns, and a discount < 1 makes a swing worth more when the ball it sends is
+  returned in turn.
+* Between turns the racket that is not to move plays on its last swing while the ball is on
+  its side, then holds the oracle's ready pose. ``info`` is the inner rally's last step's
+  (``hits``, ``outcome``, ...) plus ``mover`` and ``control_steps`` (steps this turn took).
+  The episode ends when the rally does (``terminated``) or at its ``max_cycles``
+  (``truncated``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+from gymnasium import spaces
+
+from tennis2d.physics import Physics
+from tennis2d.policies import RallyHeuristic, SwingPlan, own_frame_racket, within_reach
+from tennis2d.tasks import LEFT, RIGHT
+
+__all__ = ["LATEST_SWING", "RallySwings", "SwingOracle"]
+
+LATEST_SWING = 30  # control steps: the oracle's returns come 17-25 steps after the other's
+FLIGHT_HORIZON = 90  # control steps a return's free flight is followed for (6 s)
+_AGENTS = ("player_0", "player_1")
+_NO_COLLISION = pymunk.ShapeFilter(mask=0)
+
+
+class RallySwings(gym.Env):
+    """One swing per return, both rackets played by one agent in turn. See the module doc."""
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["human", "rgb_array"], "render_fps": 15}
+    turn_based_rally = True  # what tennis2d.metrics.evaluate reads to score it as a rally
+
+    def __init__(self, rally: Any, latest_swing: int = LATEST_SWING) -> None:
+        base = rally.unwrapped
+        if not getattr(base, "mirror", False):
+            raise ValueError("RallySwings needs a mirrored rally: RallyEnv(mirror=True)")
+        if int(latest_swing) != latest_swing or latest_swing < 1:
+            raise ValueError(f"latest_swing must be a positive integer, got {latest_swing!r}")
+        self.rally = rally
+        self.base = base
+        self.latest_swing = int(latest_swing)
+        self.observation_space = rally.observation_space(_AGENTS[0])
+        self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        self.render_mode = getattr(base, "render_mode", None)
+        self.on_control_step: Any = None  # called after every inner step (e.g. to record frames)
+        self._plans: list[SwingPlan | None] = [None, None]
+        self._plan_steps = [0, 0]
+        self._mover = LEFT
+        self._handed_over = None
+        self._observations: dict[str, np.ndarray] = {}
+
+    # -- the swing -------------------------------------------------------------------------
+    def swing(self, action: Any) -> SwingPlan:
+        """The :class:`SwingPlan` an action in ``[-1, 1]^6`` stands for (see the module doc)."""
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (6,):
+            raise ValueError(f"action must have shape (6,), got shape {a.shape}: {action!r}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {action!r}")
+        a = np.clip(a, -1.0, 1.0)
+        court = self.base.court
+        lo, hi = court.left_range
+
+        def between(v: float, low: float, high: float) -> float:
+            return low + 0.5 * (v + 1.0) * (high - low)
+
+        return SwingPlan(
+            x_ready=between(a[0], lo, hi),
+            angle_ready=between(a[1], -court.angle_limit, court.angle_limit),
+            t_swing=round(between(a[2], 0.0, self.latest_swing)),
+            direction=1 if a[3] >= 0.0 else -1,
+            torque=between(a[4], 0.3, 1.0),
+            force=float(a[5]),
+        )
+
+    def action_of(self, plan: SwingPlan) -> np.ndarray:
+        """The action that stands for ``plan`` (the inverse of :meth:`swing`, its swing step
+        clipped to 0..``latest_swing``; direction as ±0.5)."""
+        court = self.base.court
+        lo, hi = court.left_range
+        lim = court.angle_limit
+
+        def unit(v: float, low: float, high: float) -> float:
+            return min(max(2.0 * (v - low) / (high - low) - 1.0, -1.0), 1.0)
+
+        return np.array((
+            unit(plan.x_ready, lo, hi), unit(plan.angle_ready, -lim, lim),
+            unit(plan.t_swing, 0.0, self.latest_swing), 0.5 * plan.direction,
+            unit(plan.torque, 0.3, 1.0), min(max(plan.force, -1.0), 1.0),
+        ), dtype=np.float32)  # fmt: skip
+
+    @property
+    def mover(self) -> int:
+        """The racket whose turn it is (0 left, 1 right)."""
+        return self._mover
+
+    def _ready_pose(self) -> SwingPlan:
+        lo, hi = self.base.court.left_range
+        return SwingPlan(0.5 * (lo + hi) - 40.0, math.pi / 2, 10**9, 1, 0.0, 0.0)
+
+    def _control(self, index: int) -> np.ndarray:
+        """Racket ``index``'s action this step, in its own frame (the mirrored rally's)."""
+        physics = self.base.physics
+        plan = self._plans[index]
+        ball_side = LEFT if physics.ball.position.x < self.base.court.net_x else RIGHT
+        if plan is not None and index != self._mover and ball_side != index:
+            self._plans[index] = plan = None  # its ball is over the net: back to ready
+        if plan is None:
+            plan, step = self._ready_pose(), 0
+        else:
+            step = self._plan_steps[index]
+            self._plan_steps[index] += 1
+        torque, force = plan.action(step, *own_frame_racket(physics, index))
+        return np.array((torque, force), dtype=np.float32)
+
+    def _new_ball_in_flight(self) -> tuple[int, bool] | None:
+        """``(hitter, lands over)`` once the last hitter's return is out of its reach and,
+        flying on free of both rackets (nothing else can touch it now), crosses the net
+        before it could come back within that reach; None before (or with no return). The
+        hitter is the mover, or the other racket if it touched a ball the mover missed;
+        *lands over*: that free flight first lands on the other side."""
+        physics, task = self.base.physics, self.base.task
+        hitter = task.last_hitter
+        if hitter is None or hitter == self._handed_over:
+            return None
+        court = physics.court
+        x, y = physics.ball_values()[:2]
+        if within_reach(court, hitter, x, y):
+            return None
+        world = Physics(court, physics.params, n_rackets=len(physics.rackets))
+        world.restore(physics.snapshot())
+        for racket in world.rackets:
+            racket.shape.filter = _NO_COLLISION
+        r = court.ball_radius
+        crossed = False
+        for _ in range(FLIGHT_HORIZON):
+            for c in world.step():
+                if c.kind == "floor":
+                    over = (c.x >= court.net_x) == (hitter == LEFT)
+                    return (hitter, over) if crossed else None
+            x, y = world.ball_values()[:2]
+            crossed = crossed or (x >= court.net_x) == (hitter == LEFT)
+            if not crossed and within_reach(court, hitter, x, y):
+                return None  # it may come back to the hitter's racket: not yet
+            if x < -r or x > court.width + r or y < -r:
+                return (hitter, False) if crossed else None
+        return (hitter, False) if crossed else None
+
+    # -- Gymnasium API ---------------------------------------------------------------------
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        self._observations, infos = self.rally.reset(seed=seed, options=options)
+        self._plans, self._plan_steps = [None, None], [0, 0]
+        # The serve is a lob launched from behind the server's racket over the net: the
+        # receiver plays first.
+        self._mover = 1 - self.base.task.server
+        self._handed_over: int | None = None  # the last hitter whose ball began a new turn
+        info = dict(infos[_AGENTS[0]], mover=self._mover, control_steps=0)
+        return self._observations[_AGENTS[self._mover]], info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if not self.rally.agents:
+            raise RuntimeError("step() called on a finished rally; call reset() first")
+        mover = self._mover
+        self._plans[mover], self._plan_steps[mover] = self.swing(action), 0
+        steps = 0
+        while True:
+            actions = {agent: self._control(i) for i, agent in enumerate(_AGENTS)}
+            self._observations, _, terms, truncs, infos = self.rally.step(actions)
+            steps += 1
+            if self.on_control_step is not None:
+                self.on_control_step()
+            info = dict(infos[_AGENTS[0]], control_steps=steps)
+            terminated, truncated = any(terms.values()), any(truncs.values())
+            if terminated or truncated:
+                return self._observations[_AGENTS[mover]], 0.0, terminated, truncated, {
+                    **info, "mover": mover,
+                }  # fmt: skip
+            ball = self._new_ball_in_flight()
+            if ball is not None:
+                hitter, lands_over = ball
+                self._handed_over, self._mover = hitter, 1 - hitter
+                info["mover"] = self._mover
+                reward = 1.0 if hitter == mover and lands_over else 0.0
+                return self._observations[_AGENTS[self._mover]], reward, False, False, info
+
+    def render(self) -> np.ndarray | None:
+        return self.rally.render()
+
+    def close(self) -> None:
+        self.rally.close()
+
+
+class SwingOracle:
+    """The heuristic oracle in swing space: at each turn it searches a swing for the mover
+    from the world's state then (:meth:`tennis2d.policies.RallyHeuristic.search_swing`, the
+    CEM planner in a copy of the world, privileged like every heuristic) and plays it as an
+    action of :class:`RallySwings`. A search starts from the side's last returning swing.
+
+    It labels any state a learner reaches with a swing the oracle would play there, which is
+    what imitation from it (:class:`tennis2d.agents.DAgger`) needs. Many swings return a
+    ball; told the learner's own proposal, it labels the state with the good swing it finds
+    nearest that proposal (the proposal itself when it is good), so that the labels of nearby
+    states agree and regression on them does not average distant swings into a bad one.
+    """
+
+    def __init__(self, env: RallySwings, seed: int = 0, tolerance: float = 60.0) -> None:
+        self.env = env
+        self.planner = RallyHeuristic(env.base, seed=seed, tolerance=tolerance)
+        self.reset()
+
+    def reset(self) -> None:
+        self._last: list[SwingPlan | None] = [None, None]
+
+    def state_dict(self) -> dict[str, Any]:
+        """Its search's random stream and last swings (plain values), so that a run that
+        learns from it continues exactly after a restart."""
+        rng = self.planner.planners[0].rng  # one generator, shared by both sides' planners
+        last = [None if p is None else dataclasses.asdict(p) for p in self._last]
+        return {"rng": json.dumps(rng.bit_generator.state), "last": json.dumps(last)}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.planner.planners[0].rng.bit_generator.state = json.loads(state["rng"])
+        self._last = [None if p is None else SwingPlan(**p) for p in json.loads(state["last"])]
+
+    def plan(self, proposal: Any = None) -> tuple[SwingPlan, float]:
+        """The mover's swing for the world's state now, and its planning cost. Given a
+        ``proposal`` (an action), the search starts from it instead of the side's last swing:
+        the proposal itself if it returns the ball, else the first good swing found near it."""
+        index = self.env.mover
+        start = self._last[index] if proposal is None else self.env.swing(proposal)
+        plan, cost = self.planner.search_swing(index, self.env.latest_swing, start=start)
+        if cost < 1000.0:
+            self._last[index] = plan
+        return plan, cost
+
+    def __call__(self, observation: Any, proposal: Any = None) -> np.ndarray:
+        """The oracle's action; with a learner's ``proposal``, the good swing nearest it that
+        the search finds (a label for imitation that stays with the learner's choice among
+        the many swings that return a ball)."""
+        return self.env.action_of(self.plan(proposal)[0])
