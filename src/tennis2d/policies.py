@@ -155,6 +155,7 @@ class CEMPlanner:
         give_up_above: float = math.inf,
         start: SwingPlan | None = None,
         start_spread: float = 0.1,
+        iterations: int | None = None,
     ) -> tuple[SwingPlan, float]:
         """The best plan found and its cost; ``score(world, plan) -> cost`` simulates one.
 
@@ -163,6 +164,7 @@ class CEMPlanner:
         ``start`` plan (say, the one that worked last time), it tries that plan first, stops at
         the first candidate within ``tolerance``, and samples its first iteration around it
         (``start_spread`` of each parameter's range) instead of uniformly over the box.
+        ``iterations``: this search's (default: the planner's).
         """
         names = ("x_ready", "angle_ready", "t_swing", "torque", "force")
         lo = np.array([bounds[n][0] for n in names])
@@ -179,7 +181,7 @@ class CEMPlanner:
             )  # fmt: skip
             std = start_spread * (hi - lo)
             p_cw = 0.9 if start.direction == 1 else 0.1
-        for it in range(self.iterations):
+        for it in range(self.iterations if iterations is None else iterations):
             if best[0] <= tolerance or (it > 0 and best[0] >= give_up_above):
                 break
             if it == 0 and start is None:
@@ -417,18 +419,31 @@ class RallyHeuristic:
         return score
 
     def search_swing(
-        self, index: int, latest_swing: int = 25, start: SwingPlan | None = None
+        self,
+        index: int,
+        latest_swing: int = 25,
+        start: SwingPlan | None = None,
+        near: tuple[float, ...] = (),
     ) -> tuple[SwingPlan, float]:
         """Search a swing for racket ``index`` from the world's state now: the best plan found
         (its steps counted from now, the swing starting by step ``latest_swing``) and its
         cost (under 1000: the ball lands on the other side; see the class doc). A ``start``
         plan is tried and sampled around first; if nothing near it returns the ball, a search
-        of the whole box follows."""
+        of the whole box follows. ``near``: spreads (fractions of each parameter's range, in
+        increasing order) of one-iteration searches around ``start``, tried in turn until one
+        finds a plan within tolerance — the good plan nearest the start, roughly — before the
+        whole box."""
         search = functools.partial(
             self.planners[index].plan, self.env.physics, self._score_for(index),
             _swing_bounds(self.env.court, latest_swing), self.tolerance,
             give_up_above=_NO_TOUCH if self.give_up else math.inf,
         )  # fmt: skip
+        if start is not None and near:
+            for spread in near:
+                plan, cost = search(start=start, start_spread=spread, iterations=1)
+                if cost <= self.tolerance:
+                    return plan, cost
+            return search()
         plan, cost = search(start=start)
         if start is not None and cost >= 1000.0:
             plan, cost = search()  # not like the start: search the whole box

@@ -74,6 +74,8 @@ __all__ = ["LATEST_SWING", "RallySwings", "SwingOracle"]
 LATEST_SWING = 30  # control steps: the oracle's returns come 17-25 steps after the other's
 FLIGHT_HORIZON = 90  # control steps a return's free flight is followed for (6 s)
 _AGENTS = ("player_0", "player_1")
+# The oracle's searches around a learner's proposal, nearest first (fractions of each range).
+NEAR_SPREADS = (0.02, 0.05, 0.1, 0.2, 0.4)
 _NO_COLLISION = pymunk.ShapeFilter(mask=0)
 
 
@@ -250,47 +252,76 @@ class SwingOracle:
     """The heuristic oracle in swing space: at each turn it searches a swing for the mover
     from the world's state then (:meth:`tennis2d.policies.RallyHeuristic.search_swing`, the
     CEM planner in a copy of the world, privileged like every heuristic) and plays it as an
-    action of :class:`RallySwings`. A search starts from the side's last returning swing.
+    action of :class:`RallySwings`.
 
-    It labels any state a learner reaches with a swing the oracle would play there, which is
-    what imitation from it (:class:`tennis2d.agents.DAgger`) needs. Many swings return a
-    ball; told the learner's own proposal, it labels the state with the good swing it finds
-    nearest that proposal (the proposal itself when it is good), so that the labels of nearby
-    states agree and regression on them does not average distant swings into a bad one.
+    Many swings return a ball, and a search returns whichever it meets first, so two near
+    states may get far-apart swings: no function of the state to imitate. So the oracle
+    anchors its swings: the first good swing it finds (a search of the whole box) becomes
+    its *anchor*, with the ball's predicted arrival at the racket's reach (steps ahead, x);
+    for every later ball it starts from the anchor shifted by how much later and further
+    along this ball arrives, and takes the first good swing of searches ever wider around
+    that (``NEAR_SPREADS``; the whole box if none). Its swings then vary with the ball's
+    arrival, smoothly but for the searches' small spread, which is what imitation from it
+    (:class:`tennis2d.agents.DAgger`) needs: it labels any state a learner reaches.
     """
 
     def __init__(self, env: RallySwings, seed: int = 0, tolerance: float = 60.0) -> None:
         self.env = env
         self.planner = RallyHeuristic(env.base, seed=seed, tolerance=tolerance)
-        self.reset()
+        self.anchor: tuple[SwingPlan, int, float] | None = None  # (swing, steps ahead, own x)
 
     def reset(self) -> None:
-        self._last: list[SwingPlan | None] = [None, None]
+        """Nothing to reset between rallies: the anchor is kept for the oracle's lifetime."""
 
     def state_dict(self) -> dict[str, Any]:
-        """Its search's random stream and last swings (plain values), so that a run that
-        learns from it continues exactly after a restart."""
+        """Its search's random stream and anchor (plain values), so that a run that learns
+        from it continues exactly after a restart."""
         rng = self.planner.planners[0].rng  # one generator, shared by both sides' planners
-        last = [None if p is None else dataclasses.asdict(p) for p in self._last]
-        return {"rng": json.dumps(rng.bit_generator.state), "last": json.dumps(last)}
+        anchor = None
+        if self.anchor is not None:
+            plan, steps, x = self.anchor
+            anchor = [dataclasses.asdict(plan), steps, x]
+        return {"rng": json.dumps(rng.bit_generator.state), "anchor": json.dumps(anchor)}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         self.planner.planners[0].rng.bit_generator.state = json.loads(state["rng"])
-        self._last = [None if p is None else SwingPlan(**p) for p in json.loads(state["last"])]
+        anchor = json.loads(state["anchor"])
+        self.anchor = None if anchor is None else (SwingPlan(**anchor[0]), anchor[1], anchor[2])
 
-    def plan(self, proposal: Any = None) -> tuple[SwingPlan, float]:
-        """The mover's swing for the world's state now, and its planning cost. Given a
-        ``proposal`` (an action), the search starts from it instead of the side's last swing:
-        the proposal itself if it returns the ball, else the first good swing found near it."""
-        index = self.env.mover
-        start = self._last[index] if proposal is None else self.env.swing(proposal)
-        plan, cost = self.planner.search_swing(index, self.env.latest_swing, start=start)
-        if cost < 1000.0:
-            self._last[index] = plan
-        return plan, cost
+    def plan(self) -> tuple[SwingPlan, float]:
+        """The mover's swing for the world's state now, and its planning cost (under 1000:
+        the ball lands on the other side)."""
+        index, latest = self.env.mover, self.env.latest_swing
+        arrival = self._arrival(index)
+        if self.anchor is None or arrival is None:
+            plan, cost = self.planner.search_swing(index, latest)
+            if self.anchor is None and arrival is not None and cost < 1000.0:
+                self.anchor = (plan, *arrival)
+            return plan, cost
+        anchor, steps_then, x_then = self.anchor
+        start = dataclasses.replace(
+            anchor,
+            x_ready=anchor.x_ready + arrival[1] - x_then,
+            t_swing=min(max(anchor.t_swing + arrival[0] - steps_then, 0), latest),
+        )
+        return self.planner.search_swing(index, latest, start=start, near=NEAR_SPREADS)
+
+    def _arrival(self, index: int) -> tuple[int, float] | None:
+        """Control steps until the ball, flying free of both rackets, comes within racket
+        ``index``'s reach, and its x then in the racket's own frame (None: not within 6 s)."""
+        physics = self.env.base.physics
+        court = physics.court
+        world = Physics(court, physics.params, n_rackets=len(physics.rackets))
+        world.restore(physics.snapshot())
+        for racket in world.rackets:
+            racket.shape.filter = _NO_COLLISION
+        for step in range(FLIGHT_HORIZON):
+            x, y = world.ball_values()[:2]
+            if within_reach(court, index, x, y):
+                return step, (x if index == LEFT else court.width - x)
+            world.step()
+        return None
 
     def __call__(self, observation: Any, proposal: Any = None) -> np.ndarray:
-        """The oracle's action; with a learner's ``proposal``, the good swing nearest it that
-        the search finds (a label for imitation that stays with the learner's choice among
-        the many swings that return a ball)."""
-        return self.env.action_of(self.plan(proposal)[0])
+        """The oracle's action (``proposal``, a learner's action, is not used)."""
+        return self.env.action_of(self.plan()[0])

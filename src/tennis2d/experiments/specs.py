@@ -122,6 +122,26 @@ TABLE_4_1: dict[str, Any] = {
     },
 }  # fmt: skip
 
+# The rally played one swing per return (beyond the thesis; tennis2d.envs.swing), one policy
+# for both sides. An episode is a few dozen decisions, not 3,000 control steps, so these rows
+# train 10× the protocol's episodes (20,000 rallies at full, in about the time of 2,000 plain
+# ones). SAC: a discount of 0.95 (a return is worth more when it is returned in turn, up to
+# about 20 returns ahead), our agents' buffer and learning rates, 2,000 random swings first,
+# a low starting temperature that learns fast, 2 updates per swing.
+SWING_SAC: dict[str, Any] = {
+    "algo": "sac", "self_play": True, "style": "swing", "episodes_factor": 10,
+    "agent": {"gamma": 0.95, "buffer_size": 200_000, "critic_lr": 1e-3, "actor_lr": 3e-4,
+              "tau": 0.005, "random_steps": 2000, "init_alpha": 0.01, "alpha_lr": 1e-3,
+              "gradient_steps": 2},
+}  # fmt: skip
+# Imitation (beyond the thesis): DAgger from the swing oracle (tennis2d.envs.swing.SwingOracle);
+# the oracle plays the first 30 rallies, the learner after, the oracle labelling its states.
+# Each swing asks the oracle for a search, so a fifth of the protocol's episodes (400 at full).
+SWING_DAGGER: dict[str, Any] = {
+    "algo": "dagger", "self_play": True, "style": "swing", "episodes_factor": 0.2,
+    "agent": {"expert_episodes": 30, "gradient_steps": 8},
+}  # fmt: skip
+
 TABLE_4_2: dict[str, Any] = {
     "name": "table-4.2",
     "kind": "rl",
@@ -137,11 +157,18 @@ TABLE_4_2: dict[str, Any] = {
                                            "self_play": True},
              # Counter-hit pays a return only once the other racket returns it in turn; drop
              # pays a well-placed return at its landing, whatever comes next.
-             "drop-self-play-sac": {"reward": "drop", "algo": "sac", "self_play": True}},
+             "drop-self-play-sac": {"reward": "drop", "algo": "sac", "self_play": True},
+             # One swing per return (tennis2d.envs.swing): the reward is the swing env's own
+             # (a return that lands over the net), so the rally reward is unused.
+             "swing-self-play-sac": SWING_SAC,
+             "swing-dagger": SWING_DAGGER},
     "labels": {"drop": "Drop", "counter_hit": "Counter-hit", "rally": "Multi-agent",
                "counter_hit-sac": "Counter-hit, independent SAC (beyond the thesis)",
                "counter_hit-self-play-sac": "Counter-hit, SAC self-play (beyond the thesis)",
-               "drop-self-play-sac": "Drop, SAC self-play (beyond the thesis)"},
+               "drop-self-play-sac": "Drop, SAC self-play (beyond the thesis)",
+               "swing-self-play-sac": "One swing per return, SAC self-play (beyond the thesis)",
+               "swing-dagger": "One swing per return, DAgger from the swing oracle "
+                               "(imitation; beyond the thesis)"},
     "evaluations": ["in"],
     "metrics": ["average_hits", "max_hits", "min_hits"],
     "figures": {"learning_curves": True},
@@ -192,7 +219,8 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
     self-play for the rally (issue 10)."""
     ours: dict[str, dict[str, Any]] = (
         {"dynarl-true-self-play-sac": {"algo": "sac", "self_play": True,
-                                       "augment": {"predictor": "true"}}}
+                                       "augment": {"predictor": "true"}},
+         "dynarl-true-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "true"}}}
         if rally
         else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"}}
     )  # fmt: skip
@@ -220,6 +248,8 @@ DYNARL_LABELS = {
     "dynarl-true-sac": "DynARL + True Dynamics, SAC (beyond the thesis)",
     "dynarl-true-relabel": "DynARL + True Dynamics + target relabeling (beyond the thesis)",
     "dynarl-true-self-play-sac": "DynARL + True Dynamics, one SAC in self-play (beyond the thesis)",
+    "dynarl-true-swing-self-play-sac": "DynARL + True Dynamics, one swing per return, SAC "
+    "self-play (beyond the thesis)",
 }
 
 

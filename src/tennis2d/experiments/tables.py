@@ -36,9 +36,18 @@ def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
     for seed in range(profile["seeds"]):
         for group, g in spec["groups"].items():
             for row, r in spec["rows"].items():
-                # A row may set a profile key (e.g. a larger evaluation): the row wins.
+                # A row may set a profile key (e.g. a larger evaluation): the row wins. It may
+                # also train ``episodes_factor`` times the profile's episodes (a rally played
+                # one swing per return makes an episode many times cheaper, an expert's
+                # labels many times dearer).
+                r = dict(r)
+                factor = r.pop("episodes_factor", 1)
                 config = {"env_version": rl.ENV_VERSION, **spec["fixed"], **g, **settings, **r,
                           "seed": seed}  # fmt: skip
+                if factor != 1:
+                    if not isinstance(factor, int | float) or not factor > 0:
+                        raise ValueError(f"{spec['name']} row {row}: episodes_factor {factor!r}")
+                    config["episodes"] = max(1, round(config["episodes"] * factor))
                 if "evaluation_dynamics" in spec:
                     config["evaluations"] = dict(spec["evaluation_dynamics"])
                 rl.resolve(config)  # a bad spec fails here, before anything runs
