@@ -155,3 +155,13 @@ def test_swing_oracle_rallies_and_resumes_exactly():
     other = SwingOracle(env, seed=99)
     other.load_state_dict(state)
     assert other.plan() == oracle.plan()
+
+
+def test_a_recording_has_a_frame_per_control_step(tmp_path):
+    from tennis2d.video import record_episode
+
+    env = RallySwings(RallyEnv(mirror=True, max_cycles=60, render_mode="rgb_array"))
+    rng = np.random.default_rng(0)
+    out = record_episode(env, lambda obs: rng.uniform(-1, 1, 6), tmp_path / "r.gif", scale=4)
+    steps = env.base.elapsed_steps
+    assert out["frames"] == 1 + steps + 8  # the reset, every control step, the held outcome
