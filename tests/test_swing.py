@@ -165,3 +165,30 @@ def test_a_recording_has_a_frame_per_control_step(tmp_path):
     out = record_episode(env, lambda obs: rng.uniform(-1, 1, 6), tmp_path / "r.gif", scale=4)
     steps = env.base.elapsed_steps
     assert out["frames"] == 1 + steps + 8  # the reset, every control step, the held outcome
+
+
+@pytest.mark.parametrize("algo", ["sac", "dagger"])
+def test_a_swing_run_trains_evaluates_and_reloads(algo, tmp_path):
+    import torch
+
+    from tennis2d.experiments import rl
+    from tennis2d.experiments.runner import Run
+
+    agent = {"hidden": [16, 16], "batch_size": 4, "learning_starts": 4}
+    agent |= {"expert_episodes": 1} if algo == "dagger" else {"random_steps": 2}
+    cfg = {"task": "rally", "style": "swing", "self_play": True, "algo": algo, "episodes": 2,
+           "eval_every": 1, "eval_episodes": 1, "final_eval_episodes": 2, "max_cycles": 80,
+           "agent": agent}  # fmt: skip
+    result = rl.execute(Run("r", cfg), tmp_path)
+    m = result["evaluations"]["in"]
+    assert m["episodes"] == 2 and m["min_hits"] <= m["average_hits"] <= m["max_hits"]
+    state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert list(state["agents"]) == ["agent"]  # one learner for both rackets
+    assert state["agents"]["agent"]["buffer"]["size"] > 0
+    if algo == "dagger":  # the oracle's search stream travels with the run
+        assert "expert" in state["extras"]
+    policy, _ = rl.load_run(tmp_path)
+    env = make_env(rl.read_run_config(tmp_path))
+    obs, _ = env.reset(seed=0)
+    action = policy(obs)
+    assert action.shape == (6,) and np.all(np.abs(action) <= 1)

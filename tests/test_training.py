@@ -114,7 +114,7 @@ def test_a_checkpoint_from_before_a_key_was_added_is_continued_not_refused(tmp_p
 def test_unknown_run_config_keys_are_refused():
     with pytest.raises(ValueError, match="unknown run config key"):
         rl.resolve({"task": "serve", "epsiodes": 3})
-    with pytest.raises(ValueError, match="planning styles"):
+    with pytest.raises(ValueError, match="unknown style 'he' for task 'rally'"):
         rl.resolve({"task": "rally", "style": "he"})
     assert rl.resolve({"task": "rally"}).agent["tau"] == 0.001  # the thesis's rally τ
     assert main(["train", "serve", "--out", "/tmp/never", "--agent", '{"nope": 1}']) == 2

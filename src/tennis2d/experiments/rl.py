@@ -213,7 +213,7 @@ def execute(
         env, agents, training, run_dir, evaluate_fn, "selection_score", meta=meta,
         extras=extras, relabelers=make_relabelers(cfg, env), upgrade_meta=RunConfig.upgrade,
     )  # fmt: skip
-    if extras:
+    if "predictor" in extras:
         summary["predictor_updates"] = predictor.updates
     policy, best_predictor = load_run(run_dir, device=device, cfg=cfg)
     evaluations = {
