@@ -45,6 +45,7 @@ __all__ = [
     "RandomPolicy",
     "SwingPlan",
     "own_frame_racket",
+    "racketless_copy",
     "within_reach",
 ]
 
@@ -131,6 +132,16 @@ def within_reach(court: Any, index: int, x: float, y: float) -> bool:
     reach = court.racket_length + court.racket_half_thickness + court.ball_radius
     dx = lo - x if x < lo else (x - hi if x > hi else 0.0)
     return dx * dx + (y - court.racket_line_y) ** 2 <= reach * reach
+
+
+def racketless_copy(physics: Physics) -> Physics:
+    """A fresh world placed exactly like ``physics``, its rackets taken out of every collision:
+    the ball's free flight, which is its flight wherever no racket can reach it."""
+    world = Physics(physics.court, physics.params, n_rackets=len(physics.rackets))
+    world.restore(physics.snapshot())
+    for racket in world.rackets:
+        racket.shape.filter = _NO_COLLISION
+    return world
 
 
 def _to_world(index: int, torque: float, force: float) -> tuple[float, float]:
@@ -457,11 +468,7 @@ class RallyHeuristic:
         of a racket, whether that racket is ``index``, and the ball's x then ((0, False, nan)
         if it comes within reach of neither before the horizon: no prediction). Out of both
         reaches no racket can touch it, so the free flight is the ball's flight until then."""
-        physics = self.env.physics
-        world = Physics(physics.court, physics.params, n_rackets=len(physics.rackets))
-        world.restore(physics.snapshot())
-        for racket in world.rackets:
-            racket.shape.filter = _NO_COLLISION
+        world = racketless_copy(self.env.physics)
         for step in range(PLAN_HORIZON):
             x, y = world.ball_values()[:2]
             if self._in_reach(index, x, y):

@@ -62,11 +62,15 @@ from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
-import pymunk
 from gymnasium import spaces
 
-from tennis2d.physics import Physics
-from tennis2d.policies import RallyHeuristic, SwingPlan, own_frame_racket, within_reach
+from tennis2d.policies import (
+    RallyHeuristic,
+    SwingPlan,
+    own_frame_racket,
+    racketless_copy,
+    within_reach,
+)
 from tennis2d.tasks import LEFT, RIGHT
 
 __all__ = ["LATEST_SWING", "RallySwings", "SwingOracle"]
@@ -76,7 +80,6 @@ FLIGHT_HORIZON = 90  # control steps a return's free flight is followed for (6 s
 _AGENTS = ("player_0", "player_1")
 # The oracle's searches around a learner's proposal, nearest first (fractions of each range).
 NEAR_SPREADS = (0.02, 0.05, 0.1, 0.2, 0.4)
-_NO_COLLISION = pymunk.ShapeFilter(mask=0)
 
 
 class RallySwings(gym.Env):
@@ -182,10 +185,7 @@ class RallySwings(gym.Env):
         x, y = physics.ball_values()[:2]
         if within_reach(court, hitter, x, y):
             return None
-        world = Physics(court, physics.params, n_rackets=len(physics.rackets))
-        world.restore(physics.snapshot())
-        for racket in world.rackets:
-            racket.shape.filter = _NO_COLLISION
+        world = racketless_copy(physics)
         r = court.ball_radius
         crossed = False
         for _ in range(FLIGHT_HORIZON):
@@ -309,12 +309,8 @@ class SwingOracle:
     def _arrival(self, index: int) -> tuple[int, float] | None:
         """Control steps until the ball, flying free of both rackets, comes within racket
         ``index``'s reach, and its x then in the racket's own frame (None: not within 6 s)."""
-        physics = self.env.base.physics
-        court = physics.court
-        world = Physics(court, physics.params, n_rackets=len(physics.rackets))
-        world.restore(physics.snapshot())
-        for racket in world.rackets:
-            racket.shape.filter = _NO_COLLISION
+        court = self.env.base.court
+        world = racketless_copy(self.env.base.physics)
         for step in range(FLIGHT_HORIZON):
             x, y = world.ball_values()[:2]
             if within_reach(court, index, x, y):
