@@ -78,7 +78,8 @@ __all__ = ["LATEST_SWING", "RallySwings", "SwingOracle"]
 LATEST_SWING = 30  # control steps: the oracle's returns come 17-25 steps after the other's
 FLIGHT_HORIZON = 90  # control steps a return's free flight is followed for (6 s)
 _AGENTS = ("player_0", "player_1")
-# The oracle's searches around a learner's proposal, nearest first (fractions of each range).
+# The swing oracle's searches around its shifted anchor, nearest first (fractions of each
+# parameter's range), before a search of the whole box.
 NEAR_SPREADS = (0.02, 0.05, 0.1, 0.2, 0.4)
 
 
@@ -104,7 +105,7 @@ class RallySwings(gym.Env):
         self._plans: list[SwingPlan | None] = [None, None]
         self._plan_steps = [0, 0]
         self._mover = LEFT
-        self._handed_over = None
+        self._handed_over: int | None = None  # the last hitter whose ball began a new turn
         self._observations: dict[str, np.ndarray] = {}
 
     # -- the swing -------------------------------------------------------------------------
@@ -211,7 +212,7 @@ class RallySwings(gym.Env):
         # The serve is a lob launched from behind the server's racket over the net: the
         # receiver plays first.
         self._mover = 1 - self.base.task.server
-        self._handed_over: int | None = None  # the last hitter whose ball began a new turn
+        self._handed_over = None
         info = dict(infos[_AGENTS[0]], mover=self._mover, control_steps=0)
         return self._observations[_AGENTS[self._mover]], info
 
