@@ -123,11 +123,12 @@ TABLE_4_1: dict[str, Any] = {
 }  # fmt: skip
 
 # The rally played one swing per return (beyond the thesis; tennis2d.envs.swing), one policy
-# for both sides. An episode is a few dozen decisions, not 3,000 control steps, so these rows
-# train 10× the protocol's episodes (20,000 rallies at full, in about the time of 2,000 plain
-# ones). SAC: a discount of 0.95 (a return is worth more when it is returned in turn, up to
-# about 20 returns ahead), our agents' buffer and learning rates, 2,000 random swings first,
-# a low starting temperature that learns fast, 2 updates per swing.
+# for both sides. An episode is a handful of decisions, not one per control step, so these rows
+# train 10× the protocol's episodes (20,000 rallies at full: 72 min of training for seed 0,
+# against 108 min for the 2,000 rallies of the per-step self-play SAC row, both on one core
+# beside other work). SAC: a discount of 0.95 (a return is worth more when it is returned in
+# turn, up to about 20 returns ahead), our agents' buffer and learning rates, 2,000 random
+# swings first, a low starting temperature that learns fast, 2 updates per swing.
 SWING_SAC: dict[str, Any] = {
     "algo": "sac", "self_play": True, "style": "swing", "episodes_factor": 10,
     "agent": {"gamma": 0.95, "buffer_size": 200_000, "critic_lr": 1e-3, "actor_lr": 3e-4,
