@@ -243,8 +243,9 @@ def test_dagger_plays_the_expert_then_itself_and_learns_its_labels():
 
 
 def test_dagger_state_round_trips_through_a_safe_load(tmp_path):
-    a = make_agent("dagger", 4, 2, {**SMALL, "expert_episodes": 0}, seed=3, device="cpu")
-    b = make_agent("dagger", 4, 2, {**SMALL, "expert_episodes": 0}, seed=4, device="cpu")
+    small = {k: v for k, v in SMALL.items() if k != "random_steps"}  # DAgger does not warm up
+    a = make_agent("dagger", 4, 2, {**small, "expert_episodes": 0}, seed=3, device="cpu")
+    b = make_agent("dagger", 4, 2, {**small, "expert_episodes": 0}, seed=4, device="cpu")
     a.expert = b.expert = _expert
     rng = np.random.default_rng(0)
     for _ in range(40):

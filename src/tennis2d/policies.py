@@ -44,6 +44,7 @@ __all__ = [
     "RallyHeuristic",
     "RandomPolicy",
     "SwingPlan",
+    "free_flight_to_reach",
     "own_frame_racket",
     "racketless_copy",
     "within_reach",
@@ -142,6 +143,23 @@ def racketless_copy(physics: Physics) -> Physics:
     for racket in world.rackets:
         racket.shape.filter = _NO_COLLISION
     return world
+
+
+def free_flight_to_reach(
+    physics: Physics, rackets: tuple[int, ...], horizon: int
+) -> tuple[int, int, float] | None:
+    """``(steps, racket, x)``: control steps until the ball, flying free of both rackets, first
+    comes within reach of one of ``rackets`` (checked in that order), that racket and the
+    ball's x then; None if it reaches none within ``horizon`` steps."""
+    court = physics.court
+    world = racketless_copy(physics)
+    for step in range(horizon):
+        x, y = world.ball_values()[:2]
+        for index in rackets:
+            if within_reach(court, index, x, y):
+                return step, index, x
+        world.step()
+    return None
 
 
 def _to_world(index: int, torque: float, force: float) -> tuple[float, float]:
@@ -468,15 +486,11 @@ class RallyHeuristic:
         of a racket, whether that racket is ``index``, and the ball's x then ((0, False, nan)
         if it comes within reach of neither before the horizon: no prediction). Out of both
         reaches no racket can touch it, so the free flight is the ball's flight until then."""
-        world = racketless_copy(self.env.physics)
-        for step in range(PLAN_HORIZON):
-            x, y = world.ball_values()[:2]
-            if self._in_reach(index, x, y):
-                return step, True, x
-            if self._in_reach(1 - index, x, y):
-                return step, False, x
-            world.step()
-        return 0, False, math.nan
+        reached = free_flight_to_reach(self.env.physics, (index, 1 - index), PLAN_HORIZON)
+        if reached is None:
+            return 0, False, math.nan
+        step, racket, x = reached
+        return step, racket == index, x
 
     def _warm_start(self, index: int) -> SwingPlan | None:
         """The last returning plan, moved to meet this ball: its swing shifted by the change in

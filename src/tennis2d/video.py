@@ -54,15 +54,20 @@ def record_episode(
         frames.append(env.render()[::scale, ::scale])
 
     on_step: Any = draw
-    if hasattr(env.unwrapped, "on_control_step"):
+    turn_based = hasattr(env.unwrapped, "on_control_step")
+    if turn_based:
         # One step of a turn-based env (the rally's swings) is many control steps: draw each.
         env.unwrapped.on_control_step, on_step = draw, None
-    for i in range(episodes):
-        episode = play(view, act, seed + i, on_step=on_step, reset_policy=policy, on_reset=draw)
-        frames.extend([frames[-1]] * hold_frames)  # pause on the outcome
-        outcome = episode.info.get("outcome", "")
-        summary.append(
-            {"seed": seed + i, "return": sum(episode.returns.values()), "outcome": outcome}
-        )
+    try:
+        for i in range(episodes):
+            episode = play(view, act, seed + i, on_step=on_step, reset_policy=policy, on_reset=draw)
+            frames.extend([frames[-1]] * hold_frames)  # pause on the outcome
+            outcome = episode.info.get("outcome", "")
+            summary.append(
+                {"seed": seed + i, "return": sum(episode.returns.values()), "outcome": outcome}
+            )
+    finally:
+        if turn_based:
+            env.unwrapped.on_control_step = None  # the env no longer draws into these frames
     write_video(frames, path, fps=env.metadata.get("render_fps", 15))
     return {"path": str(path), "frames": len(frames), "episodes": summary}

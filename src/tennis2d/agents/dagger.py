@@ -48,13 +48,7 @@ class DAggerConfig:
     train_freq: int = 1
     gradient_steps: int = 4
     expert_episodes: int = 20  # episodes the expert plays (β = 1) before the policy does
-    # The base class's exploration fields: DAgger explores through the expert's labels only.
-    random_steps: int = 0
-    noise: str = "none"
-    noise_sigma: float = 0.0
-    noise_theta: float = 0.0
-    noise_start: float = 1.0
-    noise_end: float = 1.0
+    noise: str = "none"  # the base class's; DAgger explores through the expert's labels only
 
 
 class DAgger(OffPolicyAgent):

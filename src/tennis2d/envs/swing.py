@@ -67,6 +67,7 @@ from gymnasium import spaces
 from tennis2d.policies import (
     RallyHeuristic,
     SwingPlan,
+    free_flight_to_reach,
     own_frame_racket,
     racketless_copy,
     within_reach,
@@ -310,14 +311,11 @@ class SwingOracle:
     def _arrival(self, index: int) -> tuple[int, float] | None:
         """Control steps until the ball, flying free of both rackets, comes within racket
         ``index``'s reach, and its x then in the racket's own frame (None: not within 6 s)."""
-        court = self.env.base.court
-        world = racketless_copy(self.env.base.physics)
-        for step in range(FLIGHT_HORIZON):
-            x, y = world.ball_values()[:2]
-            if within_reach(court, index, x, y):
-                return step, (x if index == LEFT else court.width - x)
-            world.step()
-        return None
+        reached = free_flight_to_reach(self.env.base.physics, (index,), FLIGHT_HORIZON)
+        if reached is None:
+            return None
+        step, _, x = reached
+        return step, (x if index == LEFT else self.env.base.court.width - x)
 
     def __call__(self, observation: Any, proposal: Any = None) -> np.ndarray:
         """The oracle's action (``proposal``, a learner's action, is not used)."""
