@@ -16,6 +16,21 @@ def test_evaluate_table(capsys):
     assert "Average Hits" in capsys.readouterr().out
 
 
+def test_evaluate_does_not_depend_on_the_worker_count(capsys):
+    """Each episode's reference policy is seeded by the episode's seed, so two processes play
+    exactly the episodes one plays (the serve heuristic plans with its own random stream)."""
+    outputs = []
+    for workers in ("1", "2"):
+        for task, policy in (("counter", "random"), ("serve", "heuristic")):
+            argv = ["evaluate", task, "--policy", policy, "--episodes", "3", "--json"]
+            assert main([*argv, "--workers", workers]) == 0
+            outputs.append(json.loads(capsys.readouterr().out))
+    assert outputs[:2] == outputs[2:]
+    assert outputs[1]["SR"] > 50.0  # the heuristic plays in the workers too
+    assert main(["evaluate", "serve", "--episodes", "2", "--workers", "0"]) == 2
+    assert "workers must be >= 1" in capsys.readouterr().err
+
+
 def test_record_gif_and_mp4(tmp_path):
     gif, mp4 = tmp_path / "serve.gif", tmp_path / "serve.mp4"
     assert main(["record", "serve", "--policy", "random", "--out", str(gif), "--scale", "2"]) == 0

@@ -7,7 +7,13 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import tennis2d.physics as physics_module
-from tennis2d.physics import CourtConfig, PhysicalParams, Physics, free_flight
+from tennis2d.physics import (
+    CourtConfig,
+    PhysicalParams,
+    Physics,
+    free_flight,
+    free_flight_until_contact,
+)
 
 COURT = CourtConfig()
 
@@ -84,6 +90,84 @@ def test_free_flight_function_equals_the_simulator_bit_for_bit():
         world.step()
         b = world.ball_state()
         assert (b.x, b.y, b.vx, b.vy) == expected
+
+
+def _racketless_launch(params, state):
+    world = Physics(COURT, params, n_rackets=2)
+    world.detach_racket(0)
+    world.detach_racket(1)
+    world.place_ball(*state)
+    return world
+
+
+def test_flight_until_contact_equals_the_simulator_bit_for_bit():
+    """Random launches into floor, net and ceiling: every state before the first contact and
+    the contact itself (kind, control step, substep, position) are the simulator's."""
+    rng = np.random.default_rng(0)
+    kinds = []
+    for _ in range(120):
+        params = PhysicalParams(ball_mass=rng.uniform(0.03, 0.09), wind=rng.uniform(-8, 8))
+        state = (rng.uniform(20, 780), rng.uniform(30, 560), rng.uniform(-600, 600),
+                 rng.uniform(-500, 700))  # fmt: skip
+        world = _racketless_launch(params, state)
+        start = world.ball_values()[:4]
+        states, contact = free_flight_until_contact(start, params, COURT, 90)
+        simulated, first = [], None
+        for step in range(90):
+            contacts = world.step()
+            if contacts:
+                first = (step, contacts[0])
+                break
+            simulated.append(world.ball_values()[:4])
+        assert states == simulated
+        assert first is not None and contact is not None
+        step, c = first
+        assert (contact.kind, contact.step, contact.substep, contact.x, contact.y) == (
+            c.kind, step, c.substep, c.x, c.y,
+        )  # fmt: skip
+        kinds.append(c.kind)
+    assert {"floor", "net", "ceiling"} <= set(kinds)
+
+
+def test_flight_until_contact_stops_where_the_ball_enters_a_keep_out_zone():
+    params = PhysicalParams()
+    state = (100.0, 400.0, 150.0, 0.0)  # falls onto a zone around y = 90 before the floor
+    zone = (50.0, 250.0, 90.0, 94.0)
+    states, contact = free_flight_until_contact(state, params, COURT, 90, keep_out=(zone,))
+    assert contact is not None and contact.kind == "keep_out"
+    assert abs(contact.y - 90.0) <= 94.0 and 50.0 <= contact.x <= 250.0
+    assert all(abs(y - 90.0) > 94.0 for _, y, _, _ in states)  # outside at every step's end
+    # Without the zone the same flight goes on to the floor through the same states.
+    free_states, floor = free_flight_until_contact(state, params, COURT, 90)
+    assert free_states[: len(states)] == states and floor.kind == "floor"
+    assert floor.step > contact.step
+
+
+def test_a_detached_racket_touches_nothing_and_changes_nothing_else():
+    """The ball flies through a detached racket; the other racket and the ball move exactly
+    as in a world where the detached one is still there but out of the ball's way."""
+
+    def rollout(detach):
+        world = Physics(COURT, PhysicalParams(), n_rackets=2)
+        world.place_racket(0, 150.0, 0.3)
+        world.place_racket(1, 600.0, 0.0)  # flat under the ball's path
+        world.place_ball(560.0, 300.0, 0.0, -100.0)
+        if detach:
+            world.detach_racket(1)
+        out, kinds = [], []
+        for i in range(20):
+            world.set_action(0, math.sin(i), math.cos(i))
+            world.set_action(1, 0.0, 0.0)
+            kinds += [c.kind for c in world.step()]
+            out.append((*world.ball_values(), *world.racket_values(0)))
+        return out, kinds, world.racket_values(1)
+
+    attached, attached_kinds, _ = rollout(False)
+    detached, detached_kinds, frozen = rollout(True)
+    assert "racket" in attached_kinds and "racket" not in detached_kinds
+    assert detached_kinds[0] == "floor"
+    assert [s[5:] for s in detached] == [s[5:] for s in attached]  # racket 0 unaffected
+    assert frozen == (600.0, 0.0, 0.0, 0.0)  # the detached racket stays where it was
 
 
 def test_fast_accessors_give_the_same_rollout_as_the_public_api(monkeypatch):

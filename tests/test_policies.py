@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from tennis2d.envs import Tennis2DEnv
+from tennis2d.episodes import play
 from tennis2d.metrics import evaluate
 from tennis2d.physics import Physics
 from tennis2d.policies import CEMPlanner, HeuristicPolicy, RallyHeuristic, RandomPolicy, SwingPlan
@@ -132,3 +133,35 @@ def test_the_rally_heuristic_searches_once_the_ball_is_free_of_the_other_racket(
     assert any(searches[False]) and not any(searches[True])
     assert len(searches[True]) < len(searches[False])
     assert hits[True] >= hits[False] and hits[True] >= 4.0
+
+
+def test_the_rally_heuristic_plays_the_same_rally_with_its_flights_integrated_in_python(
+    monkeypatch,
+):
+    """After the hit, the planner integrates the flight out of the racket's reach with the
+    simulator's own floats: every plan, hence every step of the rally, is unchanged, and the
+    planner steps fewer worlds."""
+    env = parallel_env(max_cycles=240)
+    world = env.unwrapped
+    calls = [0]
+    step = Physics.step
+
+    def counted(self):
+        calls[0] += 1
+        return step(self)
+
+    monkeypatch.setattr(Physics, "step", counted)
+    rallies, world_steps = {}, {}
+    for predict in (False, True):
+        policy = RallyHeuristic(env, seed=3, predict_flight=predict)
+        states: list = []
+        calls[0] = 0
+        play(
+            env,
+            policy,
+            seed=3,
+            on_step=lambda _s, out=states: out.append(world.physics.ball_values()),
+        )
+        rallies[predict], world_steps[predict] = states, calls[0]
+    assert rallies[True] == rallies[False] and len(rallies[True]) == 240
+    assert world_steps[True] < 0.97 * world_steps[False]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
 import json
 import sys
 from pathlib import Path
@@ -18,7 +19,7 @@ from typing import Any
 from tennis2d import __version__
 from tennis2d.episodes import SINGLE, is_multi_agent, parallel_policy, parallel_view, play
 from tennis2d.files import write_text_atomic
-from tennis2d.metrics import SR_TOLERANCES, evaluate
+from tennis2d.metrics import SR_TOLERANCES, evaluate, evaluate_parallel
 from tennis2d.policies import HeuristicPolicy, KeyboardPolicy, RallyHeuristic, RandomPolicy
 from tennis2d.tasks import TASK_NAMES
 
@@ -115,6 +116,12 @@ def _task(name: str) -> str:
     return name
 
 
+def _checkpoint_name(checkpoint: str) -> str:
+    from tennis2d.experiments import rl
+
+    return f"{rl.read_run_config(checkpoint).algo} ({Path(checkpoint).name})"
+
+
 def _checkpoint_env_policy(
     args: argparse.Namespace, render_mode: str | None
 ) -> tuple[Any, Any, str]:
@@ -127,21 +134,38 @@ def _checkpoint_env_policy(
     if args.reward is not None and args.reward != cfg.reward:
         cfg = dataclasses.replace(cfg, reward=args.reward)
     dynamics = args.dynamics if args.dynamics is not None else "train"
-    name = f"{cfg.algo} ({Path(args.checkpoint).name})"
+    name = _checkpoint_name(args.checkpoint)
     policy, predictor = rl.load_run(args.checkpoint, cfg=cfg)
     env = stack.make_env(cfg, dynamics, render_mode, predictor=predictor)
     return env, policy, name
 
 
+def _built_reference(
+    task: str, reward: str | None, dynamics: str | None, policy: str
+) -> tuple[Any, Any]:
+    """(env, policy_for) of a reference policy: the policy of an episode seeded by its seed."""
+    env = make_env(task, reward, dynamics, None)
+    return env, functools.partial(make_policy, policy, env)
+
+
+def _built_checkpoint(args: argparse.Namespace) -> tuple[Any, Any]:
+    """(env, policy_for) of a trained agent, which plays every episode alike."""
+    env, policy, _ = _checkpoint_env_policy(args, None)
+    return env, lambda _seed: policy
+
+
 def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.checkpoint:
-        env, policy, args.policy = _checkpoint_env_policy(args, None)
+        factory = functools.partial(_built_checkpoint, args)
+        args.policy = _checkpoint_name(args.checkpoint)
     else:
-        env = make_env(args.task, args.reward, args.dynamics, None)
-        policy = make_policy(args.policy, env, args.seed)
-    m = evaluate(
-        policy, env, args.episodes, seed=args.seed, progress=not args.json and sys.stderr.isatty()
-    )
+        factory = functools.partial(
+            _built_reference, args.task, args.reward, args.dynamics, args.policy
+        )
+    m = evaluate_parallel(
+        factory, args.episodes, seed=args.seed, workers=args.workers,
+        progress=not args.json and sys.stderr.isatty(),
+    )  # fmt: skip
     m = {"task": args.task, "policy": args.policy, "seed": args.seed, **m}
     if not args.json:
         m.pop("hits", None)
@@ -407,6 +431,11 @@ def _add_evaluate(sub: Any) -> None:
     e.add_argument("--episodes", type=int, default=100)
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.add_argument("--checkpoint", help="a `tennis2d train --out` directory: its best model")
+    e.add_argument(
+        "--workers", type=int, default=1,
+        help="processes to play the episodes in (the result does not depend on it: a "
+        "reference policy is seeded anew for each episode, by the episode's seed)",
+    )  # fmt: skip
     e.set_defaults(func=cmd_evaluate)
 
 

@@ -25,8 +25,11 @@ and any two policies evaluated with the same seed face the very same episodes.
 
 from __future__ import annotations
 
+import sys
 from collections import Counter
 from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from typing import Any
 
 import numpy as np
@@ -37,9 +40,12 @@ __all__ = [
     "SR_TOLERANCES",
     "TARGET_BAND",
     "evaluate",
+    "evaluate_parallel",
     "evaluate_rally",
     "evaluate_single",
     "landing_metrics",
+    "summarize_rally",
+    "summarize_single",
     "target_bands",
 ]
 
@@ -95,45 +101,93 @@ def _progress(total: int, desc: str, enabled: bool) -> Any:
     return tqdm(total=total, desc=desc, unit="ep", disable=not enabled, leave=False)
 
 
+def _single_record(policy: Policy, env: Any, seed: int) -> dict[str, Any]:
+    """One evaluation episode of a Gymnasium env, as :func:`summarize_single` reads it."""
+    episode = play(parallel_view(env), parallel_policy(policy, env), seed, reset_policy=policy)
+    info = episode.info
+    return {
+        "hit": info["hits"] > 0,
+        "net_pass": bool(info["ever_net_pass"]),
+        "success": bool(info["success"]),
+        "target_x": float(info["target_x"]),
+        "landing_x": None if info["landing_x"] is None else float(info["landing_x"]),
+        "outcome": info["outcome"] or "time_limit",
+        "return": float(episode.returns[SINGLE]),
+        "length": episode.length,
+    }
+
+
+def _rally_record(policy: Policy, env: Any, seed: int) -> dict[str, Any]:
+    """One rally (a parallel env), as :func:`summarize_rally` reads it."""
+    episode = play(env, policy, seed)
+    return {
+        "hits": int(episode.info["hits"]),
+        "outcome": episode.info["outcome"] or "time_limit",
+        "length": episode.length,
+        "returns": {agent: float(episode.returns[agent]) for agent in env.possible_agents},
+    }
+
+
+def summarize_single(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """HR, NPR, SR, AR, landing error and episode statistics of single-agent episodes."""
+    n = float(len(records))
+    targets = [r["target_x"] for r in records]
+    landings = [r["landing_x"] for r in records]
+    flags = [r["success"] for r in records]
+    errors = [abs(x - t) for t, x in zip(targets, landings, strict=True) if x is not None]
+    return {
+        "episodes": len(records),
+        "HR": 100.0 * sum(r["hit"] for r in records) / n,
+        "NPR": 100.0 * sum(r["net_pass"] for r in records) / n,
+        "SR": 100.0 * sum(flags) / n,
+        "AR": float(np.mean([r["return"] for r in records])),
+        **landing_metrics(errors, len(records)),
+        "by_target": target_bands(targets, landings, flags),
+        "mean_length": float(np.mean([r["length"] for r in records])),
+        "outcomes": dict(sorted(Counter(r["outcome"] for r in records).items())),
+    }
+
+
+def summarize_rally(records: list[dict[str, Any]]) -> dict[str, Any]:
+    """Average / Max / Min Hits, per-agent returns and episode statistics of rallies."""
+    hits = [r["hits"] for r in records]
+    agents = list(records[0]["returns"])
+    return {
+        "episodes": len(records),
+        "average_hits": float(np.mean(hits)),
+        "max_hits": int(np.max(hits)),
+        "min_hits": int(np.min(hits)),
+        "hits": hits,
+        "AR": {a: float(np.mean([r["returns"][a] for r in records])) for a in agents},
+        "mean_length": float(np.mean([r["length"] for r in records])),
+        "outcomes": dict(sorted(Counter(r["outcome"] for r in records).items())),
+    }
+
+
+def _record_and_summary(policy: Policy, env: Any) -> tuple[Policy, Any, Callable, Callable]:
+    """How to play and summarise evaluation episodes of ``policy`` on ``env``, whichever kind
+    of env it is: ``(policy, env, record, summarize)`` as the episodes are played."""
+    if is_multi_agent(env):
+        return policy, env, _rally_record, summarize_rally
+    if getattr(env.unwrapped, "turn_based_rally", False):  # the rally, one swing per return
+        return parallel_policy(policy, env), parallel_view(env), _rally_record, summarize_rally
+    return policy, env, _single_record, summarize_single
+
+
+def _check_episodes(episodes: int) -> None:
+    if episodes < 1:
+        raise ValueError(f"episodes must be >= 1, got {episodes}")
+
+
 def evaluate_single(
     policy: Policy, env: Any, episodes: int, seed: int = 0, progress: bool = False
 ) -> dict[str, Any]:
     """HR, NPR, SR (in %), AR, the landing error and episode statistics of ``policy`` on a
     Gymnasium env."""
-    if episodes < 1:
-        raise ValueError(f"episodes must be >= 1, got {episodes}")
-    hits = passes = successes = 0
-    returns, lengths = [], []
-    targets, landings, success_flags = [], [], []
-    outcomes: Counter[str] = Counter()
-    view, act = parallel_view(env), parallel_policy(policy, env)
+    _check_episodes(episodes)
     with _progress(episodes, "evaluate", progress) as bar:
-        for i in range(episodes):
-            episode = play(view, act, seed + i, reset_policy=policy)
-            info = episode.info
-            hits += info["hits"] > 0
-            passes += bool(info["ever_net_pass"])
-            successes += bool(info["success"])
-            targets.append(float(info["target_x"]))
-            landings.append(info["landing_x"])
-            success_flags.append(bool(info["success"]))
-            outcomes[info["outcome"] or "time_limit"] += 1
-            returns.append(episode.returns[SINGLE])
-            lengths.append(episode.length)
-            bar.update()
-    n = float(episodes)
-    errors = [abs(float(x) - t) for t, x in zip(targets, landings, strict=True) if x is not None]
-    return {
-        "episodes": episodes,
-        "HR": 100.0 * hits / n,
-        "NPR": 100.0 * passes / n,
-        "SR": 100.0 * successes / n,
-        "AR": float(np.mean(returns)),
-        **landing_metrics(errors, episodes),
-        "by_target": target_bands(targets, landings, success_flags),
-        "mean_length": float(np.mean(lengths)),
-        "outcomes": dict(sorted(outcomes.items())),
-    }
+        records = [_single_record(policy, env, seed + i) for i in _iterate(range(episodes), bar)]
+    return summarize_single(records)
 
 
 def evaluate_rally(
@@ -143,39 +197,79 @@ def evaluate_rally(
 
     ``policy`` maps the observations dict to an actions dict.
     """
-    if episodes < 1:
-        raise ValueError(f"episodes must be >= 1, got {episodes}")
-    hits, lengths = [], []
-    returns = {agent: [] for agent in env.possible_agents}
-    outcomes: Counter[str] = Counter()
+    _check_episodes(episodes)
     with _progress(episodes, "evaluate", progress) as bar:
-        for i in range(episodes):
-            episode = play(env, policy, seed + i)
-            hits.append(int(episode.info["hits"]))
-            outcomes[episode.info["outcome"] or "time_limit"] += 1
-            lengths.append(episode.length)
-            for agent in env.possible_agents:
-                returns[agent].append(episode.returns[agent])
-            bar.update()
-    return {
-        "episodes": episodes,
-        "average_hits": float(np.mean(hits)),
-        "max_hits": int(np.max(hits)),
-        "min_hits": int(np.min(hits)),
-        "hits": hits,
-        "AR": {agent: float(np.mean(r)) for agent, r in returns.items()},
-        "mean_length": float(np.mean(lengths)),
-        "outcomes": dict(sorted(outcomes.items())),
-    }
+        records = [_rally_record(policy, env, seed + i) for i in _iterate(range(episodes), bar)]
+    return summarize_rally(records)
 
 
 def evaluate(
     policy: Policy, env: Any, episodes: int, seed: int = 0, progress: bool = False
 ) -> dict[str, Any]:
     """Evaluate ``policy`` on a single-agent env or on the rally, whichever ``env`` is."""
-    if is_multi_agent(env):
-        return evaluate_rally(policy, env, episodes, seed, progress)
-    if getattr(env.unwrapped, "turn_based_rally", False):  # the rally, one swing per return
-        view = parallel_view(env)
-        return evaluate_rally(parallel_policy(policy, env), view, episodes, seed, progress)
-    return evaluate_single(policy, env, episodes, seed, progress)
+    policy, env, record, summarize = _record_and_summary(policy, env)
+    _check_episodes(episodes)
+    with _progress(episodes, "evaluate", progress) as bar:
+        return summarize([record(policy, env, seed + i) for i in _iterate(range(episodes), bar)])
+
+
+# -- one policy per episode, in parallel ---------------------------------------------------
+PolicyFactory = Callable[[], tuple[Any, Callable[[int], Policy]]]
+_worker_built: Any = None  # a worker process's (env, policy_for) from its factory
+
+
+def _start_worker(factory: PolicyFactory) -> None:
+    global _worker_built
+    if "torch" in sys.modules:  # a second BLAS thread per worker only fights the others
+        sys.modules["torch"].set_num_threads(1)
+    _worker_built = factory()
+
+
+def _play_built(built: tuple[Any, Callable[[int], Policy]], seed: int) -> dict[str, Any]:
+    env, policy_for = built
+    policy, env, record, _ = _record_and_summary(policy_for(seed), env)
+    return record(policy, env, seed)
+
+
+def _play_in_worker(seed: int) -> dict[str, Any]:
+    return _play_built(_worker_built, seed)
+
+
+def evaluate_parallel(
+    factory: PolicyFactory,
+    episodes: int,
+    seed: int = 0,
+    workers: int = 1,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """:func:`evaluate` with episode ``i`` (reset seed ``seed + i``) played by its own policy,
+    ``policy_for(seed + i)``, in ``workers`` processes.
+
+    ``factory()`` (picklable: a module-level function or a ``functools.partial`` of one) builds
+    ``(env, policy_for)`` once per process. A policy seeded per episode plays the same
+    episodes whatever the number of workers, so the result does not depend on it (a seeded
+    policy evaluated with :func:`evaluate` draws one random stream through all episodes
+    instead). Workers are spawned processes of one BLAS thread each.
+    """
+    _check_episodes(episodes)
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    seeds = range(seed, seed + episodes)
+    env, _ = built = factory()
+    summarize = _record_and_summary(None, env)[3]
+    with _progress(episodes, "evaluate", progress) as bar:
+        if workers == 1:
+            records = [_play_built(built, s) for s in _iterate(seeds, bar)]
+        else:
+            context = get_context("spawn")
+            with ProcessPoolExecutor(
+                workers, mp_context=context, initializer=_start_worker, initargs=(factory,)
+            ) as pool:
+                records = list(_iterate(pool.map(_play_in_worker, seeds), bar))
+    return summarize(records)
+
+
+def _iterate(items: Any, bar: Any) -> Any:
+    for item in items:
+        yield item
+        bar.update()

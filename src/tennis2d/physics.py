@@ -60,6 +60,7 @@ __all__ = [
     "Physics",
     "RacketState",
     "free_flight",
+    "free_flight_until_contact",
 ]
 
 # Collision types and filter categories.
@@ -274,6 +275,18 @@ def ball_moment(mass: float, radius: float) -> float:
     return 2.0 / 3.0 * mass * radius * radius
 
 
+def _walls(court: CourtConfig) -> list[tuple[str, tuple[float, float], tuple[float, float], float]]:
+    """The static segments ``(kind, a, b, radius)`` the ball can touch: floor, ceiling, net.
+
+    The floor reaches a court's width past either end, so a ball rolling out is seen."""
+    wide, top, r_net = court.width, court.height, court.net_half_thickness
+    return [
+        ("floor", (-wide, -10.0), (2 * wide, -10.0), 10.0),
+        ("ceiling", (-wide, top + 10.0), (2 * wide, top + 10.0), 10.0),
+        ("net", (court.net_x, 0.0), (court.net_x, court.net_height - r_net), r_net),
+    ]
+
+
 def free_flight(
     state: tuple[float, float, float, float],
     params: PhysicalParams,
@@ -287,18 +300,85 @@ def free_flight(
     those of Chipmunk's integrator in the same order, so the result equals the simulator's
     flight bit for bit while nothing is touched (tested).
     """
+    return _integrate(state, params, court, n_control_steps, (), ())[0]
+
+
+class FlightContact(NamedTuple):
+    """Where a free flight first touches something (:func:`free_flight_until_contact`)."""
+
+    kind: str  # "floor", "net", "ceiling" or "keep_out"
+    step: int  # the control step (0-based) during which it began
+    substep: int  # and its substep
+    x: float  # ball position then
+    y: float
+
+
+def _distance_sq(x: float, y: float, a: tuple[float, float], b: tuple[float, float]) -> float:
+    """The squared distance from (x, y) to the segment a-b, as Chipmunk's circle-segment test
+    takes it (the closest point by the clamped projection)."""
+    (ax, ay), (bx, by) = a, b
+    sx, sy = bx - ax, by - ay
+    length_sq = sx * sx + sy * sy
+    t = 0.0 if length_sq == 0.0 else min(max(((x - ax) * sx + (y - ay) * sy) / length_sq, 0.0), 1.0)
+    dx, dy = x - (ax * (1.0 - t) + bx * t), y - (ay * (1.0 - t) + by * t)
+    return dx * dx + dy * dy
+
+
+def free_flight_until_contact(
+    state: tuple[float, float, float, float],
+    params: PhysicalParams,
+    court: CourtConfig,
+    n_control_steps: int,
+    keep_out: tuple[tuple[float, float, float, float], ...] = (),
+) -> tuple[list[tuple[float, float, float, float]], FlightContact | None]:
+    """The ball's flight as :class:`Physics` integrates it with no racket in the world, up to
+    its first contact with the floor, the net or the ceiling.
+
+    ``state`` is ``(x, y, vx, vy)`` at a control-step boundary as read from the simulator.
+    Returns the states at the boundaries of the control steps completed before the contact
+    and the contact (None if the ball touches nothing within ``n_control_steps`` steps: then
+    every step's state). The floats are those of :func:`free_flight`, and a contact is
+    detected as Chipmunk does, after each substep's position update, so the contact and
+    every state equal the simulator's (tested; a ball grazing a wall to the last bit may
+    differ). ``keep_out``: regions ``(x0, x1, y, radius)``, the points within ``radius`` of
+    the horizontal segment from ``(x0, y)`` to ``(x1, y)``; the flight also stops, with kind
+    ``"keep_out"``, where the ball's centre enters one (say, wherever a racket could reach it).
+    """
+    r = court.ball_radius
+    # Each wall's bounding box grown by the ball's radius: only a ball centre inside one can
+    # touch that wall (Chipmunk's broad phase), and the exact test follows.
+    walls = []
+    for kind, a, b, radius in _walls(court):
+        reach = r + radius
+        box = (min(a[0], b[0]) - reach, max(a[0], b[0]) + reach,
+               min(a[1], b[1]) - reach, max(a[1], b[1]) + reach)  # fmt: skip
+        walls.append((kind, box, a, b, reach * reach))
+    zones = [((x0, y0), (x1, y0), radius * radius) for x0, x1, y0, radius in keep_out]
+    return _integrate(state, params, court, n_control_steps, tuple(walls), tuple(zones))
+
+
+def _integrate(
+    state: tuple[float, float, float, float],
+    params: PhysicalParams,
+    court: CourtConfig,
+    n_control_steps: int,
+    walls: tuple[Any, ...],
+    zones: tuple[Any, ...],
+) -> tuple[list[tuple[float, float, float, float]], FlightContact | None]:
+    """Physics.step's forces, then Chipmunk's position-first update, substep by substep; after
+    each position update, the contact tests of ``walls`` (``(kind, box, a, b, reach²)``) and
+    ``zones`` (``(a, b, radius²)``)."""
     x, y, vx, vy = (float(v) for v in state)
     dt = court.dt
     minv = 1.0 / params.ball_mass
     k, w, gy = params.drag, params.wind, -court.gravity
     half = 0.5 * dt
     sqrt = math.sqrt
-    out = []
-    for _ in range(n_control_steps):
-        # Physics.step's forces (see there), then Chipmunk's position-first update.
+    out: list[tuple[float, float, float, float]] = []
+    for step in range(n_control_steps):
         ks = k * sqrt(vx * vx + vy * vy)
         ax, ay = (w - ks * vx) * minv, gy - ks * vy * minv
-        for _ in range(court.substeps):
+        for sub in range(court.substeps):
             ux = vx + ax * half
             uy = vy + ay * half
             ks = k * sqrt(ux * ux + uy * uy)
@@ -306,12 +386,22 @@ def free_flight(
             fy = -ks * uy
             x = x + vx * dt
             y = y + vy * dt
+            for kind, (left, right, bottom, top), a, b, reach_sq in walls:
+                if (
+                    left <= x <= right
+                    and bottom <= y <= top
+                    and _distance_sq(x, y, a, b) < reach_sq
+                ):
+                    return out, FlightContact(kind, step, sub, x, y)
+            for a, b, radius_sq in zones:
+                if _distance_sq(x, y, a, b) <= radius_sq:  # closed, like a racket's reach
+                    return out, FlightContact("keep_out", step, sub, x, y)
             ax = fx * minv
             ay = gy + fy * minv
             vx = vx + ax * dt
             vy = vy + ay * dt
         out.append((x, y, vx, vy))
-    return out
+    return out, None
 
 
 class _Racket:
@@ -346,6 +436,8 @@ class _Racket:
         self.body, self.shape, self.motor, self.carriage, self.drive = (
             body, shape, motor, carriage, drive,
         )  # fmt: skip
+        self.groove, self.limit = groove, limit
+        self.detached = False  # taken out of the space (Physics.detach_racket)
         self.y = y
         self.h_body, self.h_motor, self.h_drive, self.h_carriage = (
             _handle(body), _handle(motor), _handle(drive), _handle(carriage),
@@ -412,21 +504,16 @@ class Physics:
     # -- construction -------------------------------------------------------------------
     def _build_walls(self) -> None:
         """Floor, ceiling and net: static segments that only the ball collides with."""
-        court, space = self.court, self.space
-        static = space.static_body
-        wide = court.width  # the floor extends past the court so a ball rolling out is seen
-        r_net = court.net_half_thickness
-        self._floor = pymunk.Segment(static, (-wide, -10.0), (2 * wide, -10.0), 10.0)
-        self._ceiling = pymunk.Segment(
-            static, (-wide, court.height + 10.0), (2 * wide, court.height + 10.0), 10.0
-        )
-        self._net = pymunk.Segment(
-            static, (court.net_x, 0.0), (court.net_x, court.net_height - r_net), r_net
-        )
-        for shape, ctype in ((self._floor, _FLOOR), (self._ceiling, _CEILING), (self._net, _NET)):
-            shape.collision_type = ctype
+        space = self.space
+        ctypes = {"floor": _FLOOR, "net": _NET, "ceiling": _CEILING}
+        shapes = {}
+        for kind, a, b, radius in _walls(self.court):
+            shape = pymunk.Segment(space.static_body, a, b, radius)
+            shape.collision_type = ctypes[kind]
             shape.filter = pymunk.ShapeFilter(categories=_CAT_STATIC, mask=_CAT_BALL)
             space.add(shape)
+            shapes[kind] = shape
+        self._floor, self._ceiling, self._net = shapes["floor"], shapes["ceiling"], shapes["net"]
 
     def _build_ball(self) -> None:
         """The ball: its mass and moment are set by :meth:`set_params`."""
@@ -574,6 +661,20 @@ class Physics:
         for i, (rx, rvx, ra, rw, action) in enumerate(state["rackets"]):
             self.rackets[i].place(rx, ra, rvx, rw)
             self.set_action(i, *action)
+
+    def detach_racket(self, index: int) -> None:
+        """Take racket ``index`` out of the world: nothing touches it any more and the solver
+        no longer spends time on its joints (a planner's copy in which one racket plays). Its
+        state stays as it was, and its servos ignore :meth:`set_action`. The rest of the world
+        moves exactly as it would beside the racket untouched, since no joint links the two."""
+        racket = self.rackets[index]
+        if racket.detached:
+            return
+        self.space.remove(
+            racket.body, racket.shape, racket.groove, racket.limit, racket.motor,
+            racket.carriage, racket.drive,
+        )  # fmt: skip
+        racket.detached = True
 
     def racket_segment(self, index: int) -> tuple[tuple[float, float], tuple[float, float]]:
         """World coordinates of the racket's two ends (pivot first)."""

@@ -28,12 +28,10 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-import pymunk
 
-from tennis2d.physics import Physics
+from tennis2d.physics import Physics, free_flight_until_contact
 from tennis2d.tasks import LEFT, RIGHT
 
-_NO_COLLISION = pymunk.ShapeFilter(mask=0)
 PLAN_HORIZON = 90  # control steps a candidate swing is simulated for (6 s)
 _NO_TOUCH = 2000.0  # a rally candidate's cost when its swing never touches the ball
 
@@ -47,6 +45,7 @@ __all__ = [
     "free_flight_to_reach",
     "own_frame_racket",
     "racketless_copy",
+    "reach_zone",
     "within_reach",
 ]
 
@@ -125,14 +124,20 @@ def own_frame_racket(physics: Physics, index: int) -> tuple[float, float, float,
     return x, vx, angle, w
 
 
-def within_reach(court: Any, index: int, x: float, y: float) -> bool:
-    """Whether a ball centred at (x, y) can touch racket ``index`` of ``court`` wherever the
-    racket stands: within a racket length, plus its half-thickness and the ball's radius, of
-    the line its pivot slides on."""
+def reach_zone(court: Any, index: int) -> tuple[float, float, float, float]:
+    """Where a ball centre can touch racket ``index`` of ``court`` wherever the racket stands,
+    as ``(x0, x1, y, radius)``: within a racket length, plus its half-thickness and the ball's
+    radius, of the line ``y`` its pivot slides on from ``x0`` to ``x1``."""
     lo, hi = court.left_range if index == LEFT else court.right_range
     reach = court.racket_length + court.racket_half_thickness + court.ball_radius
+    return lo, hi, court.racket_line_y, reach
+
+
+def within_reach(court: Any, index: int, x: float, y: float) -> bool:
+    """Whether a ball centred at (x, y) lies in racket ``index``'s :func:`reach_zone`."""
+    lo, hi, line_y, reach = reach_zone(court, index)
     dx = lo - x if x < lo else (x - hi if x > hi else 0.0)
-    return dx * dx + (y - court.racket_line_y) ** 2 <= reach * reach
+    return dx * dx + (y - line_y) ** 2 <= reach * reach
 
 
 def racketless_copy(physics: Physics) -> Physics:
@@ -140,8 +145,8 @@ def racketless_copy(physics: Physics) -> Physics:
     the ball's free flight, which is its flight wherever no racket can reach it."""
     world = Physics(physics.court, physics.params, n_rackets=len(physics.rackets))
     world.restore(physics.snapshot())
-    for racket in world.rackets:
-        racket.shape.filter = _NO_COLLISION
+    for index in range(len(world.rackets)):
+        world.detach_racket(index)
     return world
 
 
@@ -369,8 +374,10 @@ class RallyHeuristic:
         wait_for_reach: bool = True,
         reach_lead: int = 30,
         warm_start: bool = True,
+        predict_flight: bool = True,
     ) -> None:
         self.env = env.unwrapped if hasattr(env, "unwrapped") else env
+        self.predict_flight = predict_flight
         self.tolerance = tolerance
         self.min_apex = 250.0  # px: returns below this apex are penalised
         self.give_up = give_up
@@ -416,10 +423,19 @@ class RallyHeuristic:
         aim = self._aim(index)
         other = 1 - index
 
+        court, zone = env.court, reach_zone(env.court, index)
+
+        def landing_cost(x: float, apex: float) -> float:
+            if (LEFT if x < court.net_x else RIGHT) != other:
+                return 1000.0
+            # Cooperative play: land near the aim from a high, soft arc.
+            return abs(x - aim) + 2.0 * max(0.0, self.min_apex - apex)
+
         def score(world: Physics, plan: SwingPlan) -> float:
+            predict = self.predict_flight
             # The other racket is taken out of the planner's world: a plan is judged by where
             # the ball lands, not by a lucky touch of a racket that is not being planned for.
-            world.rackets[other].shape.filter = _NO_COLLISION
+            world.detach_racket(other)
             task = copy.copy(env.task)
             task.bounce_counts = list(task.bounce_counts)
             hit, apex = False, 0.0
@@ -432,17 +448,35 @@ class RallyHeuristic:
                     if c.kind == "racket" and c.racket == index:
                         hit = True
                     elif c.kind == "floor" and hit:
-                        side = LEFT if c.x < env.court.net_x else RIGHT
-                        if side != other:
-                            return 1000.0
-                        # Cooperative play: land near the aim from a high, soft arc.
-                        return abs(c.x - aim) + 2.0 * max(0.0, self.min_apex - apex)
+                        return landing_cost(c.x, apex)
                 ball = world.ball_values()
                 if hit:
                     apex = max(apex, ball[1])
                 ev = task.update(world, contacts, ball)
                 if ev.terminated:
                     return 1000.0 if hit else _NO_TOUCH
+                if (
+                    hit
+                    and predict
+                    and not world.ball_in_contact
+                    and not within_reach(court, index, ball[0], ball[1])
+                ):
+                    # Out of the hitter's reach (and the other racket is out of this world):
+                    # the rest is free flight, integrated in Python to the same floats at a
+                    # fraction of a world step's cost, unless it meets the net, the ceiling
+                    # or the hitter's reach again, which the world then plays out.
+                    predict = False
+                    states, contact = free_flight_until_contact(
+                        ball[:4], world.params, court, PLAN_HORIZON - step - 1, (zone,)
+                    )
+                    if contact is None or contact.kind == "floor":
+                        for state in states:  # the rules' checks of each step's end
+                            apex = max(apex, state[1])
+                            if task.update(world, [], (*state, 0.0)).terminated:
+                                return 1000.0
+                        if contact is None:
+                            return 3000.0
+                        return landing_cost(contact.x, apex)
             return 3000.0  # still in flight at the horizon: never touched, or a hit held on
 
         return score
