@@ -162,12 +162,17 @@ TABLE_4_2: dict[str, Any] = {
              # One swing per return (tennis2d.envs.swing): the reward is the swing env's own
              # (a return that lands over the net), so the rally reward is unused.
              "swing-self-play-sac": SWING_SAC,
+             # Its two 20,000-rally seeds were still improving at the end (periodic
+             # evaluations of 10-12 returns): the same learner, twice as long.
+             "swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20},
              "swing-dagger": SWING_DAGGER},
     "labels": {"drop": "Drop", "counter_hit": "Counter-hit", "rally": "Multi-agent",
                "counter_hit-sac": "Counter-hit, independent SAC (beyond the thesis)",
                "counter_hit-self-play-sac": "Counter-hit, SAC self-play (beyond the thesis)",
                "drop-self-play-sac": "Drop, SAC self-play (beyond the thesis)",
                "swing-self-play-sac": "One swing per return, SAC self-play (beyond the thesis)",
+               "swing-self-play-sac-long": "One swing per return, SAC self-play, 40,000 "
+                                           "rallies (beyond the thesis)",
                "swing-dagger": "One swing per return, DAgger from the swing oracle "
                                "(imitation; beyond the thesis)"},
     "evaluations": ["in"],
