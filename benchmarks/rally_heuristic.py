@@ -5,13 +5,13 @@ baseline: every search runs all its CEM iterations unless a plan lands within 10
 aim, and a search follows every step that found no return), then with each saving added in
 turn (see ``RallyHeuristic``): a search in which no swing touches the ball stops after one
 iteration; no search until the ball's predicted free flight nearly reaches the racket; a
-search stops at a plan within 60 px; a search starts from the last returning plan (the
-last returning plan; after the hit, the ball's flight out of the racket's reach is integrated
-in Python instead of stepping a world (the default; it changes no plan, so the last two
-variants play the very same rallies). For each it prints the returns (hits) per rally, the
-searches and simulated candidate swings per return, seconds per return, and the speed-up in
-seconds per return against the baseline measured in this same run. A saving that made the
-planner worse would show as fewer returns per rally.
+search stops at a plan of cost at most 60; a search starts from the last returning plan;
+after the hit, the ball's flight out of the racket's reach is integrated in Python instead of
+stepping a world (this changes no plan: the rallies of "+ warm" and "+ flight" are the very
+same); a search stops at cost 200 (the default). For each it prints the returns (hits) per
+rally, the searches and simulated candidate swings per return, seconds per return, and the
+speed-up in seconds per return against the baseline measured in this same run. A saving that
+made the planner worse would show as fewer returns per rally.
 
     .venv/bin/python benchmarks/rally_heuristic.py [--rallies 5] [--reward counter_hit]
         [--max-cycles 3000] [--only NAME ...]
@@ -34,14 +34,15 @@ _OFF = {
     "give_up": False, "wait_for_reach": False, "warm_start": False, "tolerance": 10.0,
     "predict_flight": False,
 }  # fmt: skip
-_SAVINGS = {"give_up": True, "wait_for_reach": True, "tolerance": 60.0, "warm_start": True}
+_WAIT = {**_OFF, "give_up": True, "wait_for_reach": True}
 VARIANTS = {
     "baseline": _OFF,
     "give up": {**_OFF, "give_up": True},
-    "+ wait": {**_OFF, "give_up": True, "wait_for_reach": True},
-    "+ tolerance 60": {**_OFF, "give_up": True, "wait_for_reach": True, "tolerance": 60.0},
-    "+ warm": {**_OFF, **_SAVINGS},
-    "+ flight (default)": {},
+    "+ wait": _WAIT,
+    "+ tolerance 60": {**_WAIT, "tolerance": 60.0},
+    "+ warm": {**_WAIT, "tolerance": 60.0, "warm_start": True},
+    "+ flight": {**_WAIT, "tolerance": 60.0, "warm_start": True, "predict_flight": True},
+    "+ tolerance 200 (default)": {},
 }
 
 
@@ -95,12 +96,12 @@ def main() -> None:
     base_per_return = base["seconds"] / max(base["hits"], 1)
     print(f"{args.rallies} rallies ({args.reward}, at most {args.max_cycles} control steps), "
           f"seeds 0..{args.rallies - 1}")  # fmt: skip
-    print(f"{'variant':<18} {'returns/rally':>13} {'searches/ret':>12} {'swings/ret':>10} "
+    print(f"{'variant':<26} {'returns/rally':>13} {'searches/ret':>12} {'swings/ret':>10} "
           f"{'s/return':>9} {'speed-up':>9}")  # fmt: skip
     for name, r in results.items():
         n = max(r["hits"], 1)
         per_return = r["seconds"] / n
-        print(f"{name:<18} {r['hits'] / args.rallies:>13.1f} {r['searches'] / n:>12.2f} "
+        print(f"{name:<26} {r['hits'] / args.rallies:>13.1f} {r['searches'] / n:>12.2f} "
               f"{r['candidates'] / n:>10.0f} {per_return:>9.3f} "
               f"{base_per_return / per_return:>8.1f}x")  # fmt: skip
 

@@ -338,10 +338,12 @@ class RallyHeuristic:
     side it goes back to a ready pose.
 
     A search stops at the first plan whose cost (px from the aim, plus twice every px the
-    arc's apex stays under 250 px) is at most ``tolerance``: the other racket reaches any
-    landing in its range, so a return within 60 px of the aim is as good as a perfect one.
-    Three savings, each on by default (``benchmarks/rally_heuristic.py`` measures them
-    against the search without them):
+    arc's apex stays under 250 px) is at most ``tolerance``: the other racket reaches
+    landings well beyond its range, so a return that is good enough is as good as a perfect
+    one, and stopping early saves the rest of the search. At 200 (the default) four full
+    rallies all lasted to the time limit with half the simulated swings per return of 60;
+    300 needed more again (harder returns come back). Four savings, each on by default
+    (``benchmarks/rally_heuristic.py`` measures them against the search without them):
 
     * ``wait_for_reach``: no search while the ball is within the other racket's reach (a
       racket length, plus the racket's half-thickness and the ball's radius, of the line its
@@ -360,6 +362,9 @@ class RallyHeuristic:
       it needs that); if nothing near it returns the ball, a search of the whole box follows.
       A rally's returns resemble each other, so most such searches stop within a few dozen
       candidates.
+    * ``predict_flight``: once a candidate's ball has left the hitter's reach, its flight to
+      the floor is integrated in Python (:func:`tennis2d.physics.free_flight_until_contact`,
+      the simulator's own floats) instead of stepping the world; this changes no plan.
     """
 
     def __init__(
@@ -368,7 +373,7 @@ class RallyHeuristic:
         n_samples: int = 48,
         n_elite: int = 8,
         iterations: int = 4,
-        tolerance: float = 60.0,
+        tolerance: float = 200.0,
         seed: int = 0,
         give_up: bool = True,
         wait_for_reach: bool = True,
