@@ -412,6 +412,25 @@ def failures_section(failures: dict[str, str]) -> list[str]:
     ]
 
 
+def _own_budgets(runs: list[Any], episodes: int) -> list[str]:
+    """A line naming the rows that train another number of episodes than the profile's (a
+    spec row's ``episodes_factor``), if any."""
+    own = sorted({(run_tags(r.id)[1], r.config["episodes"]) for r in runs
+                  if r.config.get("episodes", episodes) != episodes})  # fmt: skip
+    if not own:
+        return []
+    rows = ", ".join(f"`{row}` {n:,}" for row, n in own)
+    return ["", f"Rows with their own training budget (the spec's `episodes_factor`): {rows}."]
+
+
+def run_tags(run_id: str) -> tuple[str, str]:
+    """``(group, row)`` of a run id ``{group}-{row}-seed{n}`` (rows may contain dashes,
+    groups may not)."""
+    stem = run_id.rsplit("-", 1)[0]
+    group, row = stem.split("-", 1)
+    return group, row
+
+
 def write_rl_report(
     spec: dict[str, Any],
     out_dir: Path,
@@ -432,6 +451,7 @@ def write_rl_report(
         f"episodes, best model (by {profile['eval_episodes']}-episode evaluations every "
         f"{profile['eval_every']} episodes) evaluated on {profile['final_eval_episodes']} "
         f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
+        *_own_budgets(runs, profile["episodes"]),
         "",
         "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*.",
         *_summary_tables(spec, results),

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from tennis2d.experiments import rl
-from tennis2d.experiments.reports import write_rl_report
+from tennis2d.experiments.reports import run_tags, write_rl_report
 from tennis2d.experiments.runner import Run, load_result, run_all
 from tennis2d.experiments.specs import RL_PROFILES, SPECS
 
@@ -53,14 +53,6 @@ def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
                 rl.resolve(config)  # a bad spec fails here, before anything runs
                 runs.append(Run(f"{group}-{row}-seed{seed}", config))
     return runs
-
-
-def run_tags(run_id: str) -> tuple[str, str]:
-    """``(group, row)`` of a run id ``{group}-{row}-seed{n}`` (rows may contain dashes,
-    groups may not)."""
-    stem = run_id.rsplit("-", 1)[0]
-    group, row = stem.split("-", 1)
-    return group, row
 
 
 def execute(run: Run, run_dir: Path) -> dict[str, Any]:
