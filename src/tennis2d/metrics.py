@@ -220,9 +220,9 @@ _worker_built: Any = None  # a worker process's (env, policy_for) from its facto
 
 def _start_worker(factory: PolicyFactory) -> None:
     global _worker_built
-    if "torch" in sys.modules:  # a second BLAS thread per worker only fights the others
-        sys.modules["torch"].set_num_threads(1)
     _worker_built = factory()
+    if "torch" in sys.modules:  # (a trained policy) a second thread per worker only fights
+        sys.modules["torch"].set_num_threads(1)
 
 
 def _play_built(built: tuple[Any, Callable[[int], Policy]], seed: int) -> dict[str, Any]:

@@ -141,8 +141,8 @@ def within_reach(court: Any, index: int, x: float, y: float) -> bool:
 
 
 def racketless_copy(physics: Physics) -> Physics:
-    """A fresh world placed exactly like ``physics``, its rackets taken out of every collision:
-    the ball's free flight, which is its flight wherever no racket can reach it."""
+    """A fresh world placed exactly like ``physics``, its rackets detached from it: the ball's
+    free flight, which is its flight wherever no racket can reach it."""
     world = Physics(physics.court, physics.params, n_rackets=len(physics.rackets))
     world.restore(physics.snapshot())
     for index in range(len(world.rackets)):
@@ -341,9 +341,10 @@ class RallyHeuristic:
     arc's apex stays under 250 px) is at most ``tolerance``: the other racket reaches
     landings well beyond its range, so a return that is good enough is as good as a perfect
     one, and stopping early saves the rest of the search. At 200 (the default) four full
-    rallies all lasted to the time limit with half the simulated swings per return of 60;
-    300 needed more again (harder returns come back). Four savings, each on by default
-    (``benchmarks/rally_heuristic.py`` measures them against the search without them):
+    rallies all lasted to the time limit with half the simulated swings per return of 60, and
+    90 of 100 did (99 at 60); 300 needed more swings again (harder returns come back). Four
+    savings, each on by default (``benchmarks/rally_heuristic.py`` measures them against the
+    search without them):
 
     * ``wait_for_reach``: no search while the ball is within the other racket's reach (a
       racket length, plus the racket's half-thickness and the ball's radius, of the line its
