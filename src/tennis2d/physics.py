@@ -56,6 +56,7 @@ __all__ = [
     "BallState",
     "Contact",
     "CourtConfig",
+    "FlightContact",
     "PhysicalParams",
     "Physics",
     "RacketState",
