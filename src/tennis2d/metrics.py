@@ -179,15 +179,22 @@ def _check_episodes(episodes: int) -> None:
         raise ValueError(f"episodes must be >= 1, got {episodes}")
 
 
+def _evaluate(
+    record: Callable, summarize: Callable, policy: Policy, env: Any, episodes: int, seed: int,
+    progress: bool,
+) -> dict[str, Any]:  # fmt: skip
+    """``summarize`` of ``record``'s episodes ``seed``, ``seed + 1``, ... of one policy."""
+    _check_episodes(episodes)
+    with _progress(episodes, "evaluate", progress) as bar:
+        return summarize([record(policy, env, seed + i) for i in _iterate(range(episodes), bar)])
+
+
 def evaluate_single(
     policy: Policy, env: Any, episodes: int, seed: int = 0, progress: bool = False
 ) -> dict[str, Any]:
     """HR, NPR, SR (in %), AR, the landing error and episode statistics of ``policy`` on a
     Gymnasium env."""
-    _check_episodes(episodes)
-    with _progress(episodes, "evaluate", progress) as bar:
-        records = [_single_record(policy, env, seed + i) for i in _iterate(range(episodes), bar)]
-    return summarize_single(records)
+    return _evaluate(_single_record, summarize_single, policy, env, episodes, seed, progress)
 
 
 def evaluate_rally(
@@ -197,10 +204,7 @@ def evaluate_rally(
 
     ``policy`` maps the observations dict to an actions dict.
     """
-    _check_episodes(episodes)
-    with _progress(episodes, "evaluate", progress) as bar:
-        records = [_rally_record(policy, env, seed + i) for i in _iterate(range(episodes), bar)]
-    return summarize_rally(records)
+    return _evaluate(_rally_record, summarize_rally, policy, env, episodes, seed, progress)
 
 
 def evaluate(
@@ -208,9 +212,7 @@ def evaluate(
 ) -> dict[str, Any]:
     """Evaluate ``policy`` on a single-agent env or on the rally, whichever ``env`` is."""
     policy, env, record, summarize = _record_and_summary(policy, env)
-    _check_episodes(episodes)
-    with _progress(episodes, "evaluate", progress) as bar:
-        return summarize([record(policy, env, seed + i) for i in _iterate(range(episodes), bar)])
+    return _evaluate(record, summarize, policy, env, episodes, seed, progress)
 
 
 # -- one policy per episode, in parallel ---------------------------------------------------

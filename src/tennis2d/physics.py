@@ -375,6 +375,7 @@ def _integrate(
     k, w, gy = params.drag, params.wind, -court.gravity
     half = 0.5 * dt
     sqrt = math.sqrt
+    checks = bool(walls or zones)
     out: list[tuple[float, float, float, float]] = []
     for step in range(n_control_steps):
         ks = k * sqrt(vx * vx + vy * vy)
@@ -387,16 +388,17 @@ def _integrate(
             fy = -ks * uy
             x = x + vx * dt
             y = y + vy * dt
-            for kind, (left, right, bottom, top), a, b, reach_sq in walls:
-                if (
-                    left <= x <= right
-                    and bottom <= y <= top
-                    and _distance_sq(x, y, a, b) < reach_sq
-                ):
-                    return out, FlightContact(kind, step, sub, x, y)
-            for a, b, radius_sq in zones:
-                if _distance_sq(x, y, a, b) <= radius_sq:  # closed, like a racket's reach
-                    return out, FlightContact("keep_out", step, sub, x, y)
+            if checks:  # (free_flight has none: DynARL's true predictor, a hot path)
+                for kind, (left, right, bottom, top), a, b, reach_sq in walls:
+                    if (
+                        left <= x <= right
+                        and bottom <= y <= top
+                        and _distance_sq(x, y, a, b) < reach_sq
+                    ):
+                        return out, FlightContact(kind, step, sub, x, y)
+                for a, b, radius_sq in zones:
+                    if _distance_sq(x, y, a, b) <= radius_sq:  # closed, like a racket's reach
+                        return out, FlightContact("keep_out", step, sub, x, y)
             ax = fx * minv
             ay = gy + fy * minv
             vx = vx + ax * dt
