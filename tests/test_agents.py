@@ -149,6 +149,49 @@ def test_state_round_trips_through_a_safe_load(algo, tmp_path):
         make_agent(other, 6, 2, SMALL).load_state_dict(a.state_dict())
 
 
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_policy_average_is_the_moving_average_of_the_actor_and_is_what_acts(algo, tmp_path):
+    cfg = {**SMALL, "policy_average": 0.05}
+    a = make_agent(algo, 6, 2, cfg, seed=3, device="cpu")
+    expected = {k: v.clone() for k, v in a.actor.state_dict().items()}
+    rng = np.random.default_rng(0)
+    for _ in range(60):  # the same EMA, computed by hand after each update
+        before = a.updates
+        obs = rng.standard_normal(6)
+        a.observe(obs, rng.uniform(-1, 1, 2), float(rng.random()), rng.standard_normal(6), False)
+        if a.updates > before:
+            for k, v in a.actor.state_dict().items():
+                expected[k] = expected[k] + 0.05 * (v - expected[k])
+    assert a.updates > 30
+    for k, v in a.actor_average.state_dict().items():
+        assert torch.allclose(v, expected[k], atol=1e-6), k
+    obs = np.ones(6, dtype=np.float32)
+
+    def live_action(agent):
+        with torch.no_grad():
+            return agent.actor(torch.as_tensor(obs)[None])[0].numpy()
+
+    live = live_action(a)
+    assert not np.allclose(live, a.act(obs, explore=False))  # the average acts, not the actor
+    # The shipped policy is the average; loaded to act, it acts as the average did.
+    b = make_agent(algo, 6, 2, cfg, seed=9, device="cpu")
+    b.load_policy_state(a.policy_state())
+    assert np.array_equal(a.act(obs, explore=False), b.act(obs, explore=False))
+    # A training checkpoint restores the live actor and the average each as they were.
+    torch.save(a.state_dict(), tmp_path / "s.pt")
+    c = make_agent(algo, 6, 2, cfg, seed=9, device="cpu")
+    c.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
+    assert np.array_equal(live_action(c), live)
+    _fill(a, 20, seed=1)
+    _fill(c, 20, seed=1)
+    assert np.array_equal(a.act(obs, explore=False), c.act(obs, explore=False))
+    # Averaging off: the checkpoint has no average to restore, and refuses one that has.
+    with pytest.raises(ValueError, match="checkpoint modules"):
+        make_agent(algo, 6, 2, SMALL).load_state_dict(a.state_dict())
+    with pytest.raises(ValueError, match="policy_average must be in"):
+        make_agent(algo, 6, 2, {**SMALL, "policy_average": 1.5})
+
+
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path):
     path = tmp_path / "checkpoint.pt"
     path.write_bytes(b"not a checkpoint at all")

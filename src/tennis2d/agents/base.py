@@ -5,10 +5,15 @@ terminated)`` (which stores the transition and runs the updates it is due), ``st
 (which resets and decays the exploration noise) and ``state_dict`` / ``load_state_dict`` (the
 whole training state, tensors and plain values only, so ``torch.load(weights_only=True)`` can
 read it back). Subclasses build their networks and implement ``update(batch)``.
+
+With ``config.policy_average`` > 0 the agent keeps an exponential moving average of its
+actor's weights: that average is its deterministic policy (``act(explore=False)``,
+``policy_state``), while exploration and learning use the live actor.
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import json
 from collections.abc import Callable
@@ -83,6 +88,14 @@ class OffPolicyAgent:
         with torch.random.fork_rng(devices=[]):
             torch.manual_seed(seed)
             self._build()
+        average = float(getattr(config, "policy_average", 0.0))  # DAgger's config has none
+        if not 0.0 <= average <= 1.0:
+            raise ValueError(f"policy_average must be in [0, 1], got {average}")
+        self.policy_average = average
+        # The evaluated policy: the actor itself, or a moving average of its weights.
+        self.actor_average = (
+            copy.deepcopy(self.actor).requires_grad_(False) if average > 0.0 else None
+        )
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator(self.device).manual_seed(seed + 1)
         self.buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim, seed + 2, str(self.device))
@@ -113,10 +126,15 @@ class OffPolicyAgent:
             return None
         raise ValueError(f"unknown noise {c.noise!r}; known: ou, gaussian, none")
 
+    @property
+    def policy_network(self) -> nn.Module:
+        """The network of the deterministic policy: the weight average if one is kept."""
+        return self.actor if self.actor_average is None else self.actor_average
+
     @torch.inference_mode()
-    def _policy_action(self, obs: np.ndarray) -> np.ndarray:
+    def _policy_action(self, obs: np.ndarray, network: nn.Module | None = None) -> np.ndarray:
         x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device).unsqueeze(0)
-        return self.actor(x)[0].cpu().numpy()
+        return (network or self.policy_network)(x)[0].cpu().numpy()
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """An action in [-1, 1]^act_dim: the policy's, plus exploration noise if ``explore``."""
@@ -126,7 +144,7 @@ class OffPolicyAgent:
     def _explore_action(self, obs: np.ndarray) -> np.ndarray:
         if self.steps < self.config.random_steps:  # warm-up: uniform actions fill the buffer
             return self.rng.uniform(-1.0, 1.0, self.act_dim)
-        action = self._policy_action(obs)
+        action = self._policy_action(obs, self.actor)  # the live actor explores
         if self.noise is not None:
             action = action + self.noise()
         return action
@@ -161,6 +179,8 @@ class OffPolicyAgent:
             for _ in range(c.gradient_steps):
                 losses = self.update(self.buffer.sample(c.batch_size))
                 self.updates += 1
+                if self.actor_average is not None:
+                    soft_update(self.actor_average, self.actor, self.policy_average)
                 for k, v in losses.items():
                     self._losses.setdefault(k, []).append(v)
 
@@ -184,13 +204,14 @@ class OffPolicyAgent:
 
     # -- state ----------------------------------------------------------------------------
     def policy_state(self) -> dict[str, Any]:
-        """What it takes to act: the actor's weights and the shapes and config."""
+        """What it takes to act: the policy's weights (the average, if kept), shapes and config."""
+        weights = self.policy_network.state_dict()
         return {
             "algo": self.algo,
             "obs_dim": self.obs_dim,
             "act_dim": self.act_dim,
             "config": json.dumps(dataclasses.asdict(self.config)),
-            "actor": {k: v.detach().cpu() for k, v in self.actor.state_dict().items()},
+            "actor": {k: v.detach().cpu() for k, v in weights.items()},
         }
 
     def load_policy_state(self, state: dict[str, Any]) -> None:
@@ -199,13 +220,23 @@ class OffPolicyAgent:
                 f"policy is for obs {state['obs_dim']} / act {state['act_dim']}, "
                 f"this agent has {self.obs_dim} / {self.act_dim}"
             )
+        # A policy loaded to act: the live actor and the average both hold it. A training
+        # checkpoint then restores each of them separately (``load_state_dict``).
         self.actor.load_state_dict(state["actor"])
+        if self.actor_average is not None:
+            self.actor_average.load_state_dict(state["actor"])
+
+    def _all_modules(self) -> dict[str, Any]:
+        modules = self._modules()
+        if self.actor_average is not None:
+            modules["actor_average"] = self.actor_average
+        return modules
 
     def state_dict(self) -> dict[str, Any]:
         noise_x = getattr(self.noise, "x", None)
         return {
             **self.policy_state(),
-            "modules": {k: m.state_dict() for k, m in self._modules().items()},
+            "modules": {k: m.state_dict() for k, m in self._all_modules().items()},
             "buffer": self.buffer.state_dict(),
             "rng": json.dumps(self.rng.bit_generator.state),
             "generator": self.generator.get_state(),
@@ -218,7 +249,7 @@ class OffPolicyAgent:
         if state.get("algo") != self.algo:
             raise ValueError(f"checkpoint is for {state.get('algo')!r}, not {self.algo!r}")
         self.load_policy_state(state)
-        modules = self._modules()
+        modules = self._all_modules()
         if set(state["modules"]) != set(modules):
             raise ValueError(f"checkpoint modules {sorted(state['modules'])} != {sorted(modules)}")
         for k, m in modules.items():

@@ -50,6 +50,13 @@ class DDPGConfig:
     # Serve/Counter episodes (|u| up to 11), and seeds that saturated early never scored. The
     # thesis is silent on it, as on the noise and the warm-up; see docs/design.md.
     preactivation_penalty: float = 0.01
+    # Rate of an exponential moving average of the actor's weights, updated after every
+    # gradient step (0: off). When on, the average is the policy that is evaluated, kept as
+    # best and shipped; the live actor still explores and learns. Averaging the weights along
+    # the training trajectory smooths the swings of a policy that does not settle (Nikishin
+    # et al., 2018, "Improving stability in deep RL with weight averaging"); 0.001 averages
+    # over about the last 1,000 updates.
+    policy_average: float = 0.0
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:

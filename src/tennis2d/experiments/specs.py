@@ -409,6 +409,12 @@ CALIBRATION: dict[str, Any] = {
                                        "agent": {**OURS["agent"], "init_alpha": 0.01}},
         # Two of five Serve seeds are still rising at 1,000 episodes: is it the budget?
         "sac-ours-relabel-2000ep": {**OURS_RELABEL, "algo": "sac", "episodes": 2000},
+        # Nor the budget: its periodic SR still swings between 27 and 87 % over the last 1,000
+        # episodes, and the five agents' seeds by up to 60 points between two evaluations. The
+        # policy does not settle: evaluate (and keep) a moving average of the actor's weights
+        # over about its last 1,000 updates (~25 Serve episodes) instead of the actor itself.
+        "sac-ours-relabel-avg": {**OURS_RELABEL, "algo": "sac",
+                                 "agent": {**OURS["agent"], "policy_average": 0.001}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -430,6 +436,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-sharp-relabel": "SAC, all four changes, d = error / 40, relabeling",
         "sac-ours-relabel-alpha0.01": "SAC, all four + relabeling, initial α 0.01",
         "sac-ours-relabel-2000ep": "SAC, all four + relabeling, 2,000 episodes",
+        "sac-ours-relabel-avg": "SAC, all four + relabeling, policy = weight average (0.001)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
