@@ -192,6 +192,47 @@ def test_policy_average_is_the_moving_average_of_the_actor_and_is_what_acts(algo
         make_agent(algo, 6, 2, {**SMALL, "policy_average": 1.5})
 
 
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_hindsight_bc_regresses_the_actor_on_its_demonstrations(algo, tmp_path):
+    # The reward is the same for every action, so the critic says nothing about which action
+    # to take: what the actor learns of the demonstrated map obs -> action, it learns from them.
+    def target(obs):
+        return np.tanh(obs[:2])
+
+    def trained(weight):
+        cfg = {**SMALL, "actor_lr": 1e-3, "hindsight_bc": weight}
+        agent = make_agent(algo, 4, 2, cfg, seed=1, device="cpu")
+        rng = np.random.default_rng(0)
+        for _ in range(400):
+            obs = rng.standard_normal(4).astype(np.float32)
+            if weight > 0:
+                agent.store_demonstration(obs, target(obs))
+            agent.observe(obs, rng.uniform(-1, 1, 2), 1.0, rng.standard_normal(4), True)
+        test = rng.standard_normal((200, 4)).astype(np.float32)
+        err = np.mean([np.sum((agent.act(o, explore=False) - target(o)) ** 2) for o in test])
+        return agent, float(err)
+
+    agent, with_bc = trained(1.0)
+    _, without = trained(0.0)
+    assert with_bc < 0.05 and with_bc < without / 5
+    assert "imitation_loss" in agent.pop_losses()
+    # The demonstrations are training state: a resumed agent goes on exactly as the original.
+    torch.save(agent.state_dict(), tmp_path / "s.pt")
+    other = make_agent(algo, 4, 2, {**SMALL, "actor_lr": 1e-3, "hindsight_bc": 1.0}, seed=5)
+    other.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
+    assert len(other.demonstrations) == len(agent.demonstrations) == 400
+    _fill(agent, 10, seed=2)
+    _fill(other, 10, seed=2)
+    obs = np.ones(4, dtype=np.float32)
+    assert np.array_equal(agent.act(obs, explore=False), other.act(obs, explore=False))
+    with pytest.raises(ValueError, match="hindsight demonstrations"):
+        make_agent(algo, 4, 2, SMALL).load_state_dict(agent.state_dict())
+    with pytest.raises(RuntimeError, match="no demonstrations"):
+        make_agent(algo, 4, 2, SMALL).store_demonstration(obs, obs[:2])
+    with pytest.raises(ValueError, match="hindsight_bc must be"):
+        make_agent(algo, 4, 2, {**SMALL, "hindsight_bc": float("nan")})
+
+
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path):
     path = tmp_path / "checkpoint.pt"
     path.write_bytes(b"not a checkpoint at all")

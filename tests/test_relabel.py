@@ -2,7 +2,9 @@
 
 import numpy as np
 import pytest
+import torch
 
+from tennis2d.agents.agent_training import store_relabeled
 from tennis2d.agents.relabel import GoalRelabeler, GoalSpec, parse_strategy
 from tennis2d.envs.single import TARGET_INDEX
 from tennis2d.experiments import rl
@@ -67,3 +69,29 @@ def test_relabeler_state_round_trips():
     obs = np.zeros(2, dtype=np.float32)
     ep = [(obs, obs, 0.0, obs, True)]
     assert [t[0][0] for t in a.relabel(ep, {})] == [t[0][0] for t in b.relabel(ep, {})]
+
+
+def test_hindsight_demonstrations_are_the_achieved_goal_copies():
+    cfg = rl.resolve({"task": "serve", "relabel": "future:2", "distance_scale": 100.0,
+                      "agent": {"hindsight_bc": 1.0}})  # fmt: skip
+    env = rl.make_env(cfg)
+    relabeler = rl.make_relabelers(cfg, env)["agent"]
+    agent = rl.make_agents(cfg, env, device="cpu")["agent"]
+    episode, info = _play(env, HeuristicPolicy(env, seed=0), seed=4)
+    assert info["landing_x"] is not None
+    assert store_relabeled(agent, relabeler, episode, info) == 3 * len(episode)
+    # Stored: the copies with the landing and 2 drawn targets as goals; demonstrated: the
+    # landing's copy alone, each step's observation (the landing as the goal) and action.
+    assert len(agent.buffer) == 3 * len(episode) and len(agent.demonstrations) == len(episode)
+    goal = relabeler.spec.achieved(info)
+    frames = list(relabeler.spec.indices)
+    for i, (obs, action, *_) in enumerate(episode):
+        assert torch.all(agent.demonstrations.obs[i, frames] == torch.tensor(goal))
+        others = np.setdiff1d(np.arange(obs.size), frames)
+        assert np.array_equal(agent.demonstrations.obs[i].numpy()[others], obs[others])
+        assert np.array_equal(agent.demonstrations.actions[i].numpy(), action)
+    # An episode that achieved nothing demonstrates nothing.
+    assert store_relabeled(agent, relabeler, episode, {"landing_x": None}) == 0
+    assert len(agent.demonstrations) == len(episode)
+    with pytest.raises(ValueError, match="set relabel too"):
+        rl.resolve({"task": "serve", "agent": {"hindsight_bc": 1.0}})

@@ -38,7 +38,13 @@ from tennis2d.agents.relabel import GoalRelabeler
 from tennis2d.episodes import SINGLE, Step, is_multi_agent, parallel_view, play
 from tennis2d.files import load_checkpoint, save_atomic, write_text_atomic
 
-__all__ = ["AgentTraining", "AgentTrainingConfig", "joint_policy", "train_agents"]
+__all__ = [
+    "AgentTraining",
+    "AgentTrainingConfig",
+    "joint_policy",
+    "store_relabeled",
+    "train_agents",
+]
 
 
 @dataclass
@@ -80,6 +86,21 @@ def joint_policy(agents: dict[str, OffPolicyAgent]) -> Callable[[Any], Any]:
         return agents[SINGLE].policy()
     policies = {name: a.policy() for name, a in agents.items()}
     return lambda observations: {name: policies[name](o) for name, o in observations.items()}
+
+
+def store_relabeled(
+    agent: OffPolicyAgent, relabeler: GoalRelabeler, episode: list, last_info: dict[str, Any]
+) -> int:
+    """Store the relabeled copies of a finished ``episode`` (its transitions in order) in
+    ``agent``'s buffer, and, if it keeps demonstrations, the copy with the achieved goal as
+    demonstrations too. Returns the number of copies stored."""
+    extra = relabeler.relabel(episode, last_info)
+    for transition in extra:
+        agent.store(*transition)
+    if agent.demonstrations is not None and extra:  # the achieved goal's copy comes first
+        for obs, action, *_ in extra[: len(episode)]:
+            agent.store_demonstration(obs, action)
+    return len(extra)
 
 
 def _episode_seed(seed: int, episode: int) -> int:
@@ -191,8 +212,7 @@ class AgentTraining:
 
         result = play(self.env, act, _episode_seed(self.config.seed, episode), on_step=observe)
         for name, relabeler in self.relabelers.items():
-            for transition in relabeler.relabel(played[name], result.infos.get(name, {})):
-                agents[name].store(*transition)
+            store_relabeled(agents[name], relabeler, played[name], result.infos.get(name, {}))
         return result.length, result.returns
 
     def log_episode(self, episode: int, length: int, returns: dict[str, float]) -> None:

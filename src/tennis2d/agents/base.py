@@ -8,7 +8,9 @@ read it back). Subclasses build their networks and implement ``update(batch)``.
 
 With ``config.policy_average`` > 0 the agent keeps an exponential moving average of its
 actor's weights: that average is its deterministic policy (``act(explore=False)``,
-``policy_state``), while exploration and learning use the live actor.
+``policy_state``), while exploration and learning use the live actor. With
+``config.hindsight_bc`` > 0 it keeps a second buffer of demonstrations (``store_demonstration``)
+and adds ``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of them to its actor's loss.
 """
 
 from __future__ import annotations
@@ -16,12 +18,14 @@ from __future__ import annotations
 import copy
 import dataclasses
 import json
+import math
 from collections.abc import Callable
 from typing import Any, ClassVar
 
 import numpy as np
 import torch
 from torch import nn
+from torch.nn.functional import mse_loss
 
 from tennis2d.agents.buffer import Batch, ReplayBuffer
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
@@ -95,6 +99,15 @@ class OffPolicyAgent:
         # The evaluated policy: the actor itself, or a moving average of its weights.
         self.actor_average = (
             copy.deepcopy(self.actor).requires_grad_(False) if average > 0.0 else None
+        )
+        imitation = float(getattr(config, "hindsight_bc", 0.0))
+        if not (math.isfinite(imitation) and imitation >= 0.0):
+            raise ValueError(f"hindsight_bc must be a finite number >= 0, got {imitation}")
+        self.hindsight_bc = imitation
+        self.demonstrations = (
+            ReplayBuffer(config.buffer_size, obs_dim, act_dim, seed + 3, str(self.device))
+            if imitation > 0.0
+            else None
         )
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator(self.device).manual_seed(seed + 1)
@@ -196,6 +209,24 @@ class OffPolicyAgent:
         counted and no update is run for it."""
         self.buffer.add(obs, action, reward, next_obs, terminated)
 
+    def store_demonstration(self, obs: np.ndarray, action: np.ndarray) -> None:
+        """Store an action known to reach the goal written in ``obs`` (the achieved-goal copy
+        of a relabeled episode), for the actor's imitation term; nothing else learns from it."""
+        if self.demonstrations is None:
+            raise RuntimeError("this agent keeps no demonstrations: set hindsight_bc > 0")
+        self.demonstrations.add(obs, action, 0.0, obs, True)
+
+    def imitation_loss(self) -> torch.Tensor | None:
+        """``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of demonstrations (logged as
+        ``imitation_loss``), or None while there is none or fewer than a batch."""
+        demos, c = self.demonstrations, self.config
+        if demos is None or len(demos) < c.batch_size:
+            return None
+        batch = demos.sample(c.batch_size)
+        loss = mse_loss(self.actor(batch.obs), batch.actions)
+        self._losses.setdefault("imitation_loss", []).append(float(loss.detach()))
+        return self.hindsight_bc * loss
+
     def pop_losses(self) -> dict[str, float]:
         """Mean of each loss since the last call (for the per-episode log)."""
         out = {k: float(np.mean(v)) for k, v in self._losses.items() if v}
@@ -238,6 +269,11 @@ class OffPolicyAgent:
             **self.policy_state(),
             "modules": {k: m.state_dict() for k, m in self._all_modules().items()},
             "buffer": self.buffer.state_dict(),
+            **(
+                {}
+                if self.demonstrations is None
+                else {"demonstrations": self.demonstrations.state_dict()}
+            ),
             "rng": json.dumps(self.rng.bit_generator.state),
             "generator": self.generator.get_state(),
             "noise_x": None if noise_x is None else torch.from_numpy(noise_x.copy()),
@@ -255,6 +291,12 @@ class OffPolicyAgent:
         for k, m in modules.items():
             m.load_state_dict(state["modules"][k])
         self.buffer.load_state_dict(state["buffer"])
+        if (self.demonstrations is None) != ("demonstrations" not in state):
+            raise ValueError(
+                "checkpoint and agent disagree on hindsight demonstrations (hindsight_bc)"
+            )
+        if self.demonstrations is not None:
+            self.demonstrations.load_state_dict(state["demonstrations"])
         self.rng.bit_generator.state = json.loads(state["rng"])
         self.generator.set_state(state["generator"])
         if state["noise_x"] is not None and self.noise is not None:

@@ -57,6 +57,12 @@ class DDPGConfig:
     # et al., 2018, "Improving stability in deep RL with weight averaging"); 0.001 averages
     # over about the last 1,000 updates.
     policy_average: float = 0.0
+    # Weight of a regression of the actor on hindsight demonstrations (0: off): the (obs,
+    # action) pairs of episodes relabeled with the goal they achieved, which reached that goal
+    # exactly. The critic's gradient near the goal is flat (a 25-px miss earns nearly what a
+    # hit does); the regression says which action lands where ("goal-conditioned supervised
+    # learning", Ghosh et al., 2021). Needs a relabeler to supply the demonstrations.
+    hindsight_bc: float = 0.0
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:
@@ -106,6 +112,8 @@ class DDPG(OffPolicyAgent):
 
         freeze(self.critic, True)
         actor_loss = actor_objective(self.actor, self.critic, obs, c.preactivation_penalty)
+        if (imitation := self.imitation_loss()) is not None:
+            actor_loss = actor_loss + imitation
         descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 

@@ -67,7 +67,8 @@ class GoalRelabeler:
 
     def relabel(self, episode: list[Transition], last_info: dict[str, Any]) -> list[Transition]:
         """The extra transitions of ``episode`` (its transitions in order, the last one the
-        episode's end), or none when it achieved no goal."""
+        episode's end), or none when it achieved no goal. The copy relabeled with the achieved
+        goal comes first (``len(episode)`` transitions), then one per drawn goal."""
         achieved = self.spec.achieved(last_info)
         if achieved is None or not episode or not episode[-1][4]:
             return []

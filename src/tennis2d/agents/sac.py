@@ -82,6 +82,8 @@ class SAC(OffPolicyAgent):
         freeze(self.critic, True)
         new_a, logp = self.actor.sample(obs, self.generator)
         actor_loss = (alpha * logp - self.critic.min(obs, new_a)).mean()
+        if (imitation := self.imitation_loss()) is not None:  # on the mean action
+            actor_loss = actor_loss + imitation
         descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 

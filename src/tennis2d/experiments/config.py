@@ -239,6 +239,8 @@ class RunConfig:
         if ev.select_by not in SELECT_BY or (self.rally != (ev.select_by == "average_hits")):
             known = ["average_hits"] if self.rally else ["AR", "SR"]
             raise ValueError(f"unknown select_by {ev.select_by!r} for this task; known: {known}")
+        if float(self.agent.get("hindsight_bc", 0.0)) > 0.0 and self.relabel is None:
+            raise ValueError("hindsight_bc learns from relabeled episodes: set relabel too")
         if self.relabel is not None:
             if self.rally:
                 raise ValueError("relabel is for the single-agent tasks (the rally has no target)")

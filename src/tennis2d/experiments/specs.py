@@ -415,6 +415,12 @@ CALIBRATION: dict[str, Any] = {
         # over about its last 1,000 updates (~25 Serve episodes) instead of the actor itself.
         "sac-ours-relabel-avg": {**OURS_RELABEL, "algo": "sac",
                                  "agent": {**OURS["agent"], "policy_average": 0.001}},
+        # Seed 0: 83.9 % against 82.3 %, its periodic SR smoother but no higher. What is left is
+        # precision: the critic's gradient is flat near the target (a 25-px miss earns 0.94 of
+        # a hit). Every relabeled landing is an exact demonstration of where its actions land:
+        # the actor also regresses on them (weight 1; "goal-conditioned supervised learning").
+        "sac-ours-relabel-hbc": {**OURS_RELABEL, "algo": "sac",
+                                 "agent": {**OURS["agent"], "hindsight_bc": 1.0}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -437,6 +443,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-alpha0.01": "SAC, all four + relabeling, initial α 0.01",
         "sac-ours-relabel-2000ep": "SAC, all four + relabeling, 2,000 episodes",
         "sac-ours-relabel-avg": "SAC, all four + relabeling, policy = weight average (0.001)",
+        "sac-ours-relabel-hbc": "SAC, all four + relabeling, regression on hindsight demos (1.0)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
