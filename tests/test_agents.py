@@ -221,6 +221,10 @@ def test_hindsight_bc_regresses_the_actor_on_its_demonstrations(algo, tmp_path):
     other = make_agent(algo, 4, 2, {**SMALL, "actor_lr": 1e-3, "hindsight_bc": 1.0}, seed=5)
     other.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
     assert len(other.demonstrations) == len(agent.demonstrations) == 400
+    small = make_agent(algo, 4, 2, {**SMALL, "hindsight_bc": 1.0, "demonstrations_size": 50})
+    for _ in range(60):
+        small.store_demonstration(np.zeros(4), np.zeros(2))
+    assert len(small.demonstrations) == 50  # the oldest dropped
     _fill(agent, 10, seed=2)
     _fill(other, 10, seed=2)
     obs = np.ones(4, dtype=np.float32)

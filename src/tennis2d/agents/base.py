@@ -104,8 +104,9 @@ class OffPolicyAgent:
         if not (math.isfinite(imitation) and imitation >= 0.0):
             raise ValueError(f"hindsight_bc must be a finite number >= 0, got {imitation}")
         self.hindsight_bc = imitation
+        demos = int(getattr(config, "demonstrations_size", 0)) or config.buffer_size
         self.demonstrations = (
-            ReplayBuffer(config.buffer_size, obs_dim, act_dim, seed + 3, str(self.device))
+            ReplayBuffer(demos, obs_dim, act_dim, seed + 3, str(self.device))
             if imitation > 0.0
             else None
         )

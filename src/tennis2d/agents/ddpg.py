@@ -63,6 +63,9 @@ class DDPGConfig:
     # hit does); the regression says which action lands where ("goal-conditioned supervised
     # learning", Ghosh et al., 2021). Needs a relabeler to supply the demonstrations.
     hindsight_bc: float = 0.0
+    # How many demonstrations are kept, the oldest dropped first (0: buffer_size). A small
+    # store keeps the recent ones: those of a policy whose exploration has mostly decayed.
+    demonstrations_size: int = 0
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:

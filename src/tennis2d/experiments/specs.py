@@ -421,6 +421,13 @@ CALIBRATION: dict[str, Any] = {
         # the actor also regresses on them (weight 1; "goal-conditioned supervised learning").
         "sac-ours-relabel-hbc": {**OURS_RELABEL, "algo": "sac",
                                  "agent": {**OURS["agent"], "hindsight_bc": 1.0}},
+        # Seed 0: 48.1 %, far below. Its demonstrations hold every landing since the start,
+        # most of them of a policy still exploring widely (α 0.1 at first), and at weight 1
+        # they outweigh the critic. A tenth of the weight, and only the last 10,000
+        # demonstrations (about 260 Serve episodes).
+        "sac-ours-relabel-hbc-recent": {**OURS_RELABEL, "algo": "sac",
+                                        "agent": {**OURS["agent"], "hindsight_bc": 0.1,
+                                                  "demonstrations_size": 10_000}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -444,6 +451,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-2000ep": "SAC, all four + relabeling, 2,000 episodes",
         "sac-ours-relabel-avg": "SAC, all four + relabeling, policy = weight average (0.001)",
         "sac-ours-relabel-hbc": "SAC, all four + relabeling, regression on hindsight demos (1.0)",
+        "sac-ours-relabel-hbc-recent": "SAC, all four + relabeling, regression on the last "
+                                       "10,000 hindsight demos (0.1)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
