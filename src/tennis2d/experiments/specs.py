@@ -226,7 +226,11 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
     ours: dict[str, dict[str, Any]] = (
         {"dynarl-true-self-play-sac": {"algo": "sac", "self_play": True,
                                        "augment": {"predictor": "true"}},
-         "dynarl-true-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "true"}}}
+         "dynarl-true-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "true"}},
+         # The plain swing learner went from 8.42 returns per rally at 20,000 rallies to 46.2
+         # at 40,000 (Table 4.2, seed 0): DynARL's, twice as long.
+         "dynarl-true-swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20,
+                                                  "augment": {"predictor": "true"}}}
         if rally
         else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"}}
     )  # fmt: skip
@@ -256,6 +260,8 @@ DYNARL_LABELS = {
     "dynarl-true-self-play-sac": "DynARL + True Dynamics, one SAC in self-play (beyond the thesis)",
     "dynarl-true-swing-self-play-sac": "DynARL + True Dynamics, one swing per return, SAC "
     "self-play (beyond the thesis)",
+    "dynarl-true-swing-self-play-sac-long": "DynARL + True Dynamics, one swing per return, SAC "
+    "self-play, 40,000 rallies (beyond the thesis)",
 }
 
 
