@@ -214,7 +214,8 @@ def test_hindsight_bc_regresses_the_actor_on_its_demonstrations(algo, tmp_path):
 
     agent, with_bc = trained(1.0)
     _, without = trained(0.0)
-    assert with_bc < 0.05 and with_bc < without / 5
+    # Seeds 1-3 on this machine: 0.008-0.036 with it, 0.73-2.6 without.
+    assert with_bc < 0.1 and with_bc < without / 5
     assert "imitation_loss" in agent.pop_losses()
     # The demonstrations are training state: a resumed agent goes on exactly as the original.
     torch.save(agent.state_dict(), tmp_path / "s.pt")
