@@ -148,7 +148,8 @@ class OffPolicyAgent:
     @torch.inference_mode()
     def _policy_action(self, obs: np.ndarray, network: nn.Module | None = None) -> np.ndarray:
         x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device).unsqueeze(0)
-        return (network or self.policy_network)(x)[0].cpu().numpy()
+        network = self.policy_network if network is None else network
+        return network(x)[0].cpu().numpy()
 
     def act(self, obs: np.ndarray, explore: bool = True) -> np.ndarray:
         """An action in [-1, 1]^act_dim: the policy's, plus exploration noise if ``explore``."""
@@ -216,6 +217,11 @@ class OffPolicyAgent:
         if self.demonstrations is None:
             raise RuntimeError("this agent keeps no demonstrations: set hindsight_bc > 0")
         self.demonstrations.add(obs, action, 0.0, obs, True)
+
+    def with_imitation(self, actor_loss: torch.Tensor) -> torch.Tensor:
+        """``actor_loss`` plus :meth:`imitation_loss` when there is one (``hindsight_bc``)."""
+        imitation = self.imitation_loss()
+        return actor_loss if imitation is None else actor_loss + imitation
 
     def imitation_loss(self) -> torch.Tensor | None:
         """``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of demonstrations (logged as

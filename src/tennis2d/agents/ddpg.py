@@ -114,9 +114,9 @@ class DDPG(OffPolicyAgent):
         descend(self.critic_opt, critic_loss)
 
         freeze(self.critic, True)
-        actor_loss = actor_objective(self.actor, self.critic, obs, c.preactivation_penalty)
-        if (imitation := self.imitation_loss()) is not None:
-            actor_loss = actor_loss + imitation
+        actor_loss = self.with_imitation(
+            actor_objective(self.actor, self.critic, obs, c.preactivation_penalty)
+        )
         descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 

@@ -81,9 +81,8 @@ class SAC(OffPolicyAgent):
 
         freeze(self.critic, True)
         new_a, logp = self.actor.sample(obs, self.generator)
-        actor_loss = (alpha * logp - self.critic.min(obs, new_a)).mean()
-        if (imitation := self.imitation_loss()) is not None:  # on the mean action
-            actor_loss = actor_loss + imitation
+        # The imitation term (hindsight_bc) is on the mean action.
+        actor_loss = self.with_imitation((alpha * logp - self.critic.min(obs, new_a)).mean())
         descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 
