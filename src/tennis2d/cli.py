@@ -446,7 +446,8 @@ def _add_train(sub: Any) -> None:
     t.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
     t.add_argument(
         "--style", choices=["fe", "he", "sfe", "she", "swing"], default="fe",
-        help="planning style (chapter 5); the rally's: fe, or swing (one swing per return)",
+        help="planning style (chapter 5), or swing: one swing per episode (per return in the "
+        "rally); the rally's: fe or swing",
     )  # fmt: skip
     t.add_argument("--dynamics", help="training dynamics (as for evaluate)")
     t.add_argument("--episodes", type=int, default=1000)

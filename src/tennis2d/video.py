@@ -33,6 +33,17 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: int = 15) -> Pa
     return path
 
 
+def _swing_layer(env: Any) -> Any:
+    """The layer of ``env``'s wrapper stack that plays one swing per step (it calls its
+    ``on_control_step`` after every control step), or None."""
+    layer = env
+    while layer is not None:
+        if "on_control_step" in vars(layer):
+            return layer
+        layer = getattr(layer, "env", None)
+    return None
+
+
 def record_episode(
     env: Any,
     policy: Any,
@@ -54,10 +65,11 @@ def record_episode(
         frames.append(env.render()[::scale, ::scale])
 
     on_step: Any = draw
-    turn_based = hasattr(env.unwrapped, "on_control_step")
+    # One step of a swing env (the rally's, a task's) is many control steps: draw each.
+    swings = _swing_layer(env)
+    turn_based = swings is not None
     if turn_based:
-        # One step of a turn-based env (the rally's swings) is many control steps: draw each.
-        env.unwrapped.on_control_step, on_step = draw, None
+        swings.on_control_step, on_step = draw, None
     try:
         for i in range(episodes):
             episode = play(view, act, seed + i, on_step=on_step, reset_policy=policy, on_reset=draw)
@@ -68,6 +80,6 @@ def record_episode(
             )
     finally:
         if turn_based:
-            env.unwrapped.on_control_step = None  # the env no longer draws into these frames
+            swings.on_control_step = None  # the env no longer draws into these frames
     write_video(frames, path, fps=env.metadata.get("render_fps", 15))
     return {"path": str(path), "frames": len(frames), "episodes": summary}

@@ -1,4 +1,5 @@
-"""The rally played one swing per return: a turn-based, cooperative view of self-play.
+"""One swing per return: the rally as a turn-based, cooperative view of self-play, and the
+single-agent tasks as a bandit over swings.
 
 ::
 
@@ -51,6 +52,9 @@ observations are unchanged; only the decisions are fewer.
   (``hits``, ``outcome``, ...) plus ``mover`` and ``control_steps`` (steps this turn took).
   The episode ends when the rally does (``terminated``) or at its ``max_cycles``
   (``truncated``).
+
+:class:`TaskSwing` gives a single-agent task (Serve, Counter, Smash) the same decision: one
+swing per episode, from the first observation, with the task's own reward (a bandit).
 """
 
 from __future__ import annotations
@@ -74,7 +78,7 @@ from tennis2d.policies import (
 )
 from tennis2d.tasks import LEFT, RIGHT
 
-__all__ = ["LATEST_SWING", "RallySwings", "SwingOracle"]
+__all__ = ["LATEST_SWING", "RallySwings", "SwingOracle", "TaskSwing", "swing_action", "swing_plan"]
 
 LATEST_SWING = 30  # control steps: the oracle's returns come 17-25 steps after the other's
 FLIGHT_HORIZON = 90  # control steps a return's free flight is followed for (6 s)
@@ -82,6 +86,47 @@ _AGENTS = ("player_0", "player_1")
 # The swing oracle's searches around its shifted anchor, nearest first (fractions of each
 # parameter's range), before a search of the whole box.
 NEAR_SPREADS = (0.02, 0.05, 0.1, 0.2, 0.4)
+
+
+def swing_plan(action: Any, court: Any, latest_swing: int = LATEST_SWING) -> SwingPlan:
+    """The :class:`SwingPlan` an action in ``[-1, 1]^6`` stands for on ``court``: each entry
+    mapped linearly onto the oracle's search box (see the module doc), entries beyond ±1
+    clipped. ``ValueError`` for a wrong shape or a non-finite entry."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != (6,):
+        raise ValueError(f"action must have shape (6,), got shape {a.shape}: {action!r}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"action must be finite, got {action!r}")
+    a = np.clip(a, -1.0, 1.0)
+    lo, hi = court.left_range
+
+    def between(v: float, low: float, high: float) -> float:
+        return low + 0.5 * (v + 1.0) * (high - low)
+
+    return SwingPlan(
+        x_ready=between(a[0], lo, hi),
+        angle_ready=between(a[1], -court.angle_limit, court.angle_limit),
+        t_swing=round(between(a[2], 0.0, latest_swing)),
+        direction=1 if a[3] >= 0.0 else -1,
+        torque=between(a[4], 0.3, 1.0),
+        force=float(a[5]),
+    )
+
+
+def swing_action(plan: SwingPlan, court: Any, latest_swing: int = LATEST_SWING) -> np.ndarray:
+    """The action that stands for ``plan`` on ``court``: the inverse of :func:`swing_plan`,
+    its swing step clipped to 0..``latest_swing``, its direction as ±0.5."""
+    lo, hi = court.left_range
+    lim = court.angle_limit
+
+    def unit(v: float, low: float, high: float) -> float:
+        return min(max(2.0 * (v - low) / (high - low) - 1.0, -1.0), 1.0)
+
+    return np.array((
+        unit(plan.x_ready, lo, hi), unit(plan.angle_ready, -lim, lim),
+        unit(plan.t_swing, 0.0, latest_swing), 0.5 * plan.direction,
+        unit(plan.torque, 0.3, 1.0), min(max(plan.force, -1.0), 1.0),
+    ), dtype=np.float32)  # fmt: skip
 
 
 class RallySwings(gym.Env):
@@ -112,42 +157,11 @@ class RallySwings(gym.Env):
     # -- the swing -------------------------------------------------------------------------
     def swing(self, action: Any) -> SwingPlan:
         """The :class:`SwingPlan` an action in ``[-1, 1]^6`` stands for (see the module doc)."""
-        a = np.asarray(action, dtype=np.float64)
-        if a.shape != (6,):
-            raise ValueError(f"action must have shape (6,), got shape {a.shape}: {action!r}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action must be finite, got {action!r}")
-        a = np.clip(a, -1.0, 1.0)
-        court = self.base.court
-        lo, hi = court.left_range
-
-        def between(v: float, low: float, high: float) -> float:
-            return low + 0.5 * (v + 1.0) * (high - low)
-
-        return SwingPlan(
-            x_ready=between(a[0], lo, hi),
-            angle_ready=between(a[1], -court.angle_limit, court.angle_limit),
-            t_swing=round(between(a[2], 0.0, self.latest_swing)),
-            direction=1 if a[3] >= 0.0 else -1,
-            torque=between(a[4], 0.3, 1.0),
-            force=float(a[5]),
-        )
+        return swing_plan(action, self.base.court, self.latest_swing)
 
     def action_of(self, plan: SwingPlan) -> np.ndarray:
-        """The action that stands for ``plan`` (the inverse of :meth:`swing`, its swing step
-        clipped to 0..``latest_swing``; direction as ±0.5)."""
-        court = self.base.court
-        lo, hi = court.left_range
-        lim = court.angle_limit
-
-        def unit(v: float, low: float, high: float) -> float:
-            return min(max(2.0 * (v - low) / (high - low) - 1.0, -1.0), 1.0)
-
-        return np.array((
-            unit(plan.x_ready, lo, hi), unit(plan.angle_ready, -lim, lim),
-            unit(plan.t_swing, 0.0, self.latest_swing), 0.5 * plan.direction,
-            unit(plan.torque, 0.3, 1.0), min(max(plan.force, -1.0), 1.0),
-        ), dtype=np.float32)  # fmt: skip
+        """The action that stands for ``plan`` (see :func:`swing_action`)."""
+        return swing_action(plan, self.base.court, self.latest_swing)
 
     @property
     def mover(self) -> int:
@@ -248,6 +262,64 @@ class RallySwings(gym.Env):
 
     def close(self) -> None:
         self.rally.close()
+
+
+class TaskSwing(gym.Wrapper):
+    """A single-agent task (Serve, Counter, Smash) played as one swing per episode.
+
+    Beyond the thesis, like :class:`RallySwings`: the agent's one decision, from the first
+    observation, is a swing in ``[-1, 1]^6`` (:func:`swing_plan`: the heuristic oracle's
+    controller and search box), and the wrapper plays it out control step by control step
+    until the episode ends. The episode is a bandit, one step long for the agent (as in the
+    thesis's single-step styles, whose one action is a torque and a force held to the end):
+    its reward is the sum of the task's rewards over the control steps (the terminal reward),
+    and it always ends ``terminated``. ``info`` is the task's last step's, plus
+    ``control_steps``. Wrap the task env with its time limit: the swing is played until the
+    inner env ends. ``on_control_step``, if set, is called after every inner step (e.g. to
+    record frames).
+    """
+
+    def __init__(self, env: gym.Env, latest_swing: int = LATEST_SWING) -> None:
+        if int(latest_swing) != latest_swing or latest_swing < 1:
+            raise ValueError(f"latest_swing must be a positive integer, got {latest_swing!r}")
+        super().__init__(env)
+        self.latest_swing = int(latest_swing)
+        self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
+        self.on_control_step: Any = None
+        self._obs: np.ndarray | None = None
+
+    def swing(self, action: Any) -> SwingPlan:
+        """The :class:`SwingPlan` an action stands for (see :func:`swing_plan`)."""
+        return swing_plan(action, self.env.unwrapped.court, self.latest_swing)
+
+    def action_of(self, plan: SwingPlan) -> np.ndarray:
+        """The action that stands for ``plan`` (see :func:`swing_action`)."""
+        return swing_action(plan, self.env.unwrapped.court, self.latest_swing)
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._obs is None:
+            raise RuntimeError("step() called on a finished episode; call reset() first")
+        plan = self.swing(action)
+        physics = self.env.unwrapped.physics
+        total, steps = 0.0, 0
+        while True:
+            torque, force = plan.action(steps, *physics.racket_values(0))
+            obs, reward, terminated, truncated, info = self.env.step(
+                np.array((torque, force), dtype=np.float32)
+            )
+            total += float(reward)
+            steps += 1
+            if self.on_control_step is not None:
+                self.on_control_step()
+            if terminated or truncated:
+                break
+        self._obs = None
+        return obs, total, True, False, {**info, "control_steps": steps}
 
 
 class SwingOracle:

@@ -112,6 +112,8 @@ _OMITTED_WHEN_FALSE = ("mirror", "self_play")
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
 RALLY_STYLES = {"fe": "Full-Episode", "swing": "One swing per return"}
+# The single-agent tasks' styles: the thesis's four, and one swing per episode (beyond it).
+TASK_STYLES = {**STYLES, "swing": "One swing per episode"}
 
 
 @dataclass(frozen=True)
@@ -215,7 +217,8 @@ class RunConfig:
         has = field_names(ALGOS[self.algo].config_class) if self.algo in ALGOS else set()
         if self.rally and "tau" not in agent and "tau" in has:
             agent["tau"] = 0.001  # the thesis's rally setting
-        if self.style in ("sfe", "she") and "random_steps" not in agent:
+        single_step = self.style in ("sfe", "she", "swing") and not self.rally
+        if single_step and "random_steps" not in agent and "random_steps" in has:
             # One agent step per episode: warm up for 40 episodes, as 1,000 steps are in FE play.
             agent["random_steps"] = 40
         return agent
@@ -225,7 +228,7 @@ class RunConfig:
         if self.algo not in ALGOS:
             raise ValueError(f"unknown algo {self.algo!r}; known: {sorted(ALGOS)}")
         config_from_dict(ALGOS[self.algo].config_class, self.agent)  # unknown agent keys, now
-        styles = RALLY_STYLES if self.rally else STYLES
+        styles = RALLY_STYLES if self.rally else TASK_STYLES
         if self.style not in styles:
             raise ValueError(
                 f"unknown style {self.style!r} for task {self.task!r}; known: {sorted(styles)}"
@@ -257,9 +260,9 @@ class RunConfig:
             )
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
-        if self.style == "swing" and not self.self_play:
+        if self.rally and self.style == "swing" and not self.self_play:
             raise ValueError("the swing style plays both rackets with one policy: set self_play")
-        if self.algo == "dagger" and self.style != "swing":
+        if self.algo == "dagger" and not (self.rally and self.style == "swing"):
             raise ValueError(
                 "dagger imitates the swing oracle: it needs task 'rally', style 'swing'"
             )

@@ -5,7 +5,9 @@ reports all build their environments with :func:`make_env`, from the run's
 :class:`~tennis2d.experiments.config.RunConfig`:
 
 * single tasks: :class:`~tennis2d.envs.single.Tennis2DEnv` (its dynamics schedule inside) →
-  time limit → planning style → frame stack (→ DynARL augmentation);
+  time limit → planning style (or one swing per episode,
+  :class:`~tennis2d.envs.swing.TaskSwing`, for style ``swing``) → frame stack (→ DynARL
+  augmentation);
 * the rally: :class:`~tennis2d.envs.rally.RallyEnv` → frame stack (→ augmentation) (→ one
   swing per return, :class:`~tennis2d.envs.swing.RallySwings`, for style ``swing``).
 
@@ -26,7 +28,7 @@ import gymnasium as gym
 
 from tennis2d.envs.rally import RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
-from tennis2d.envs.swing import RallySwings, SwingOracle
+from tennis2d.envs.swing import RallySwings, SwingOracle, TaskSwing
 from tennis2d.envs.wrappers import (
     DynamicsAugment,
     FrameStack,
@@ -106,7 +108,8 @@ def make_env(
     if cfg.rally:
         env = _augment(RallyFrameStack(env, cfg.frame_stack), cfg, predictor, learn)
         return RallySwings(env) if cfg.style == "swing" else env
-    env = PlanningStyle(gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS), cfg.style)
+    env = gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS)
+    env = TaskSwing(env) if cfg.style == "swing" else PlanningStyle(env, cfg.style)
     return _augment(FrameStack(env, cfg.frame_stack), cfg, predictor, learn)
 
 
