@@ -434,6 +434,14 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-hbc-recent": {**OURS_RELABEL, "algo": "sac",
                                         "agent": {**OURS["agent"], "hindsight_bc": 0.1,
                                                   "demonstrations_size": 10_000}},
+        # None of these lifts the precision of the step-by-step learner. The heuristic's
+        # swings land every Serve target: give the learner that decision instead, one swing
+        # per episode from the first observation (tennis2d.envs.swing.TaskSwing, a bandit).
+        # One agent step per episode, so 3× the episodes at about the same number of updates
+        # (4 per swing), 500 random swings first.
+        "sac-swing-relabel": {**OURS_RELABEL, "algo": "sac", "style": "swing", "episodes": 3000,
+                              "agent": {**OURS["agent"], "gradient_steps": 4,
+                                        "random_steps": 500}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -459,6 +467,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-hbc": "SAC, all four + relabeling, regression on hindsight demos (1.0)",
         "sac-ours-relabel-hbc-recent": "SAC, all four + relabeling, regression on the last "
                                        "10,000 hindsight demos (0.1)",
+        "sac-swing-relabel": "SAC, one swing per episode + relabeling, 3,000 episodes",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
