@@ -238,6 +238,46 @@ def test_hindsight_bc_regresses_the_actor_on_its_demonstrations(algo, tmp_path):
         make_agent(algo, 4, 2, {**SMALL, "hindsight_bc": float("nan")})
 
 
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_start_fraction_draws_that_share_of_each_batch_from_episode_starts(algo, tmp_path):
+    cfg = {**SMALL, "batch_size": 8, "start_fraction": 0.25, "starts_size": 3}
+    a = make_agent(algo, 3, 2, cfg, seed=3, device="cpu")
+    rng = np.random.default_rng(0)
+    firsts = []
+    for episode in range(5):  # episodes of 10 steps; the first observation is marked 100 + ep
+        a.start_episode(episode, 5)
+        for step in range(10):
+            obs = np.array([100.0 + episode if step == 0 else rng.random(), 0, 0], np.float32)
+            a.observe(obs, rng.uniform(-1, 1, 2), 0.0, obs, step == 9)
+            if step == 0:
+                firsts.append(obs[0])
+    # The store holds the last 3 episodes' first transitions, and nothing else.
+    held = sorted(a.starts.obs[: len(a.starts), 0].tolist())
+    assert held == firsts[-3:] == [102.0, 103.0, 104.0]
+    batch = a.sample_batch()
+    assert batch.obs.shape == (8, 3)
+    assert set(batch.obs[-2:, 0].tolist()) <= set(held)  # 2 of 8 (0.25) from the starts
+    # The starts are training state: a resumed agent draws the very same batches.
+    torch.save(a.state_dict(), tmp_path / "s.pt")
+    b = make_agent(algo, 3, 2, cfg, seed=9, device="cpu")
+    b.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
+    for _ in range(3):
+        pairs = zip(a.sample_batch(), b.sample_batch(), strict=True)
+        assert all(torch.equal(x, y) for x, y in pairs)
+    with pytest.raises(ValueError, match="episode starts"):
+        make_agent(algo, 3, 2, SMALL).load_state_dict(a.state_dict())
+    for bad in (1.0, -0.1, float("nan")):
+        with pytest.raises(ValueError, match="start_fraction must be"):
+            make_agent(algo, 3, 2, {**SMALL, "start_fraction": bad})
+    # Off (the default), a batch is the buffer's sample, as it always was.
+    c, d = (make_agent(algo, 3, 2, SMALL, seed=3, device="cpu") for _ in range(2))
+    _fill(c, 40)
+    _fill(d, 40)
+    assert all(
+        torch.equal(x, y) for x, y in zip(c.sample_batch(), d.buffer.sample(16), strict=True)
+    )
+
+
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path):
     path = tmp_path / "checkpoint.pt"
     path.write_bytes(b"not a checkpoint at all")

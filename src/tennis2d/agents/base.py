@@ -10,7 +10,10 @@ With ``config.policy_average`` > 0 the agent keeps an exponential moving average
 actor's weights: that average is its deterministic policy (``act(explore=False)``,
 ``policy_state``), while exploration and learning use the live actor. With
 ``config.hindsight_bc`` > 0 it keeps a second buffer of demonstrations (``store_demonstration``)
-and adds ``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of them to its actor's loss.
+and adds ``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of them to its actor's loss. With
+``config.start_fraction`` > 0 it also keeps the first transition it observes in each episode
+(after ``start_episode``) in a buffer of their own, and that fraction of every batch comes
+from there.
 """
 
 from __future__ import annotations
@@ -110,6 +113,17 @@ class OffPolicyAgent:
             if imitation > 0.0
             else None
         )
+        start_fraction = float(getattr(config, "start_fraction", 0.0))
+        if not 0.0 <= start_fraction < 1.0:
+            raise ValueError(f"start_fraction must be in [0, 1), got {start_fraction}")
+        self.start_fraction = start_fraction
+        starts = int(getattr(config, "starts_size", 0)) or config.buffer_size
+        self.starts = (
+            ReplayBuffer(starts, obs_dim, act_dim, seed + 4, str(self.device))
+            if start_fraction > 0.0
+            else None
+        )
+        self._episode_start = False  # the next observed transition is an episode's first
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator(self.device).manual_seed(seed + 1)
         self.buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim, seed + 2, str(self.device))
@@ -169,6 +183,7 @@ class OffPolicyAgent:
         return lambda obs: self.act(obs, explore=False)
 
     def start_episode(self, episode: int, episodes: int) -> None:
+        self._episode_start = True
         if self.noise is not None:
             c = self.config
             self.noise.scale = linear_decay(episode, episodes, c.noise_start, c.noise_end)
@@ -185,6 +200,9 @@ class OffPolicyAgent:
     ) -> None:
         """Store one transition and run the updates that are due."""
         self.store(obs, action, reward, next_obs, terminated)
+        if self._episode_start and self.starts is not None:
+            self.starts.add(obs, action, reward, next_obs, terminated)
+        self._episode_start = False
         self.steps += 1
         c = self.config
         if (
@@ -192,12 +210,23 @@ class OffPolicyAgent:
             and self.steps % c.train_freq == 0
         ):
             for _ in range(c.gradient_steps):
-                losses = self.update(self.buffer.sample(c.batch_size))
+                losses = self.update(self.sample_batch())
                 self.updates += 1
                 if self.actor_average is not None:
                     soft_update(self.actor_average, self.actor, self.policy_average)
                 for k, v in losses.items():
                     self._losses.setdefault(k, []).append(v)
+
+    def sample_batch(self) -> Batch:
+        """An update's batch: ``batch_size`` transitions from the buffer, of which the fraction
+        ``start_fraction`` (rounded) from the episodes' first transitions once there are any."""
+        c = self.config
+        first = round(self.start_fraction * c.batch_size)
+        if self.starts is None or len(self.starts) == 0 or first == 0:
+            return self.buffer.sample(c.batch_size)
+        rest = self.buffer.sample(c.batch_size - first)
+        starts = self.starts.sample(first)
+        return Batch(*(torch.cat(pair) for pair in zip(rest, starts, strict=True)))
 
     def store(
         self,
@@ -281,6 +310,7 @@ class OffPolicyAgent:
                 if self.demonstrations is None
                 else {"demonstrations": self.demonstrations.state_dict()}
             ),
+            **({} if self.starts is None else {"starts": self.starts.state_dict()}),
             "rng": json.dumps(self.rng.bit_generator.state),
             "generator": self.generator.get_state(),
             "noise_x": None if noise_x is None else torch.from_numpy(noise_x.copy()),
@@ -304,6 +334,10 @@ class OffPolicyAgent:
             )
         if self.demonstrations is not None:
             self.demonstrations.load_state_dict(state["demonstrations"])
+        if (self.starts is None) != ("starts" not in state):
+            raise ValueError("checkpoint and agent disagree on episode starts (start_fraction)")
+        if self.starts is not None:
+            self.starts.load_state_dict(state["starts"])
         self.rng.bit_generator.state = json.loads(state["rng"])
         self.generator.set_state(state["generator"])
         if state["noise_x"] is not None and self.noise is not None:

@@ -66,6 +66,13 @@ class DDPGConfig:
     # How many demonstrations are kept, the oldest dropped first (0: buffer_size). A small
     # store keeps the recent ones: those of a policy whose exploration has mostly decayed.
     demonstrations_size: int = 0
+    # Fraction of every update's batch drawn from the episodes' first transitions (0: off),
+    # kept in a buffer of their own of ``starts_size`` (0: buffer_size). An episode's first
+    # decision can be both rare in the buffer and decisive: the rally's serve return is one
+    # transition per rally, beside up to ~200 exchanges once the policy rallies, and most of a
+    # rallying learner's failures (docs/design.md).
+    start_fraction: float = 0.0
+    starts_size: int = 0
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:

@@ -165,6 +165,12 @@ TABLE_4_2: dict[str, Any] = {
              # Its two 20,000-rally seeds were still improving at the end (periodic
              # evaluations of 10-12 returns): the same learner, twice as long.
              "swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20},
+             # Its seed 0 returns 46.2 balls per rally, but 56 of its 100 rallies end on the
+             # first swing, the serve's return: one transition per rally in its buffer, beside
+             # up to ~200 exchanges. A quarter of every batch from the rallies' first swings.
+             "swing-self-play-sac-starts": {**SWING_SAC, "episodes_factor": 20,
+                                            "agent": {**SWING_SAC["agent"],
+                                                      "start_fraction": 0.25}},
              "swing-dagger": SWING_DAGGER},
     "labels": {"drop": "Drop", "counter_hit": "Counter-hit", "rally": "Multi-agent",
                "counter_hit-sac": "Counter-hit, independent SAC (beyond the thesis)",
@@ -173,6 +179,9 @@ TABLE_4_2: dict[str, Any] = {
                "swing-self-play-sac": "One swing per return, SAC self-play (beyond the thesis)",
                "swing-self-play-sac-long": "One swing per return, SAC self-play, 40,000 "
                                            "rallies (beyond the thesis)",
+               "swing-self-play-sac-starts": "One swing per return, SAC self-play, a quarter "
+                                             "of each batch from serve returns, 40,000 "
+                                             "rallies (beyond the thesis)",
                "swing-dagger": "One swing per return, DAgger from the swing oracle "
                                "(imitation; beyond the thesis)"},
     "evaluations": ["in"],
