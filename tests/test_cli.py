@@ -31,6 +31,20 @@ def test_evaluate_does_not_depend_on_the_worker_count(capsys):
     assert "workers must be >= 1" in capsys.readouterr().err
 
 
+def test_evaluate_rally_with_a_longer_or_shorter_time_limit(capsys):
+    """--max-cycles replaces the rally's time limit for a trained agent: the shipped one keeps
+    rally seed 1 going past 150 control steps (196 returns in the default 3,000)."""
+    from tennis2d.experiments.config import PRETRAINED
+
+    agent = str(PRETRAINED / "agents" / "rally")
+    argv = ["evaluate", "rally", "--checkpoint", agent, "--seed", "1", "--episodes", "1", "--json"]
+    assert main([*argv, "--max-cycles", "150"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["outcomes"] == {"time_limit": 1} and 1 <= out["hits"][0] <= 150 // 10
+    assert main(["evaluate", "serve", "--max-cycles", "100"]) == 2
+    assert "rally's time limit" in capsys.readouterr().err
+
+
 def test_record_gif_and_mp4(tmp_path):
     gif, mp4 = tmp_path / "serve.gif", tmp_path / "serve.mp4"
     assert main(["record", "serve", "--policy", "random", "--out", str(gif), "--scale", "2"]) == 0

@@ -133,6 +133,9 @@ def _checkpoint_env_policy(
         raise ValueError(f"{args.checkpoint} holds a {cfg.task} agent, not a {args.task} one")
     if args.reward is not None and args.reward != cfg.reward:
         cfg = dataclasses.replace(cfg, reward=args.reward)
+    max_cycles = getattr(args, "max_cycles", None)
+    if max_cycles is not None:
+        cfg = dataclasses.replace(cfg, max_cycles=max_cycles)
     dynamics = args.dynamics if args.dynamics is not None else "train"
     name = _checkpoint_name(args.checkpoint)
     policy, predictor = rl.load_run(args.checkpoint, cfg=cfg)
@@ -141,10 +144,11 @@ def _checkpoint_env_policy(
 
 
 def _built_reference(
-    task: str, reward: str | None, dynamics: str | None, policy: str
-) -> tuple[Any, Any]:
+    task: str, reward: str | None, dynamics: str | None, policy: str,
+    max_cycles: int | None = None,
+) -> tuple[Any, Any]:  # fmt: skip
     """(env, policy_for) of a reference policy: the policy of an episode seeded by its seed."""
-    env = make_env(task, reward, dynamics, None)
+    env = make_env(task, reward, dynamics, None, max_cycles=max_cycles)
     return env, functools.partial(make_policy, policy, env)
 
 
@@ -155,13 +159,17 @@ def _built_checkpoint(args: argparse.Namespace) -> tuple[Any, Any]:
 
 
 def cmd_evaluate(args: argparse.Namespace) -> int:
+    if args.max_cycles is not None and (args.task != "rally" or args.max_cycles < 1):
+        print("tennis2d: error: --max-cycles is the rally's time limit, >= 1", file=sys.stderr)
+        return 2
     if args.checkpoint:
         factory = functools.partial(_built_checkpoint, args)
         args.policy = _checkpoint_name(args.checkpoint)
     else:
         factory = functools.partial(
-            _built_reference, args.task, args.reward, args.dynamics, args.policy
-        )
+            _built_reference, args.task, args.reward, args.dynamics, args.policy,
+            args.max_cycles,
+        )  # fmt: skip
     m = evaluate_parallel(
         factory, args.episodes, seed=args.seed, workers=args.workers,
         progress=not args.json and sys.stderr.isatty(),
@@ -431,6 +439,11 @@ def _add_evaluate(sub: Any) -> None:
     e.add_argument("--episodes", type=int, default=100)
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.add_argument("--checkpoint", help="a `tennis2d train --out` directory: its best model")
+    e.add_argument(
+        "--max-cycles", type=int,
+        help="rally: its time limit in control steps (default: the run's, 3000 = 200 s); "
+        "longer lets a rally that goes on count its returns past 200 s",
+    )  # fmt: skip
     e.add_argument(
         "--workers", type=int, default=1,
         help="processes to play the episodes in (the result does not depend on it: a "
