@@ -107,22 +107,12 @@ class OffPolicyAgent:
         if not (math.isfinite(imitation) and imitation >= 0.0):
             raise ValueError(f"hindsight_bc must be a finite number >= 0, got {imitation}")
         self.hindsight_bc = imitation
-        demos = int(getattr(config, "demonstrations_size", 0)) or config.buffer_size
-        self.demonstrations = (
-            ReplayBuffer(demos, obs_dim, act_dim, seed + 3, str(self.device))
-            if imitation > 0.0
-            else None
-        )
+        self.demonstrations = self._side_buffer(imitation > 0.0, "demonstrations_size", seed + 3)
         start_fraction = float(getattr(config, "start_fraction", 0.0))
         if not 0.0 <= start_fraction < 1.0:
             raise ValueError(f"start_fraction must be in [0, 1), got {start_fraction}")
         self.start_fraction = start_fraction
-        starts = int(getattr(config, "starts_size", 0)) or config.buffer_size
-        self.starts = (
-            ReplayBuffer(starts, obs_dim, act_dim, seed + 4, str(self.device))
-            if start_fraction > 0.0
-            else None
-        )
+        self.starts = self._side_buffer(start_fraction > 0.0, "starts_size", seed + 4)
         self._episode_start = False  # the next observed transition is an episode's first
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator(self.device).manual_seed(seed + 1)
@@ -131,6 +121,14 @@ class OffPolicyAgent:
         self.steps = 0
         self.updates = 0
         self._losses: dict[str, list[float]] = {}
+
+    def _side_buffer(self, on: bool, size_key: str, seed: int) -> ReplayBuffer | None:
+        """A buffer besides the replay buffer, of ``config.<size_key>`` transitions (0: as many
+        as the replay buffer), or None when ``on`` is false."""
+        if not on:
+            return None
+        size = int(getattr(self.config, size_key, 0)) or self.config.buffer_size
+        return ReplayBuffer(size, self.obs_dim, self.act_dim, seed, str(self.device))
 
     # -- to implement ---------------------------------------------------------------------
     def _build(self) -> None:
