@@ -223,14 +223,18 @@ def test_task_swing_plays_the_heuristic_plan_as_one_step(task, seed):
         total += reward
         if terminated or truncated:
             break
-    plan, landing, steps = heuristic._plan, info["landing_x"], plain.unwrapped.elapsed_steps
-    assert landing is not None and info["success"]
+    plan, steps = heuristic._plan, plain.unwrapped.elapsed_steps
+    landing, success = info["landing_x"], info["success"]
     obs, _ = env.reset(seed=seed)
     obs, reward, terminated, truncated, info = env.step(env.action_of(plan))
     assert (terminated, truncated) == (True, False)
-    assert info["control_steps"] == steps and info["success"]
+    assert info["control_steps"] == steps and info["success"] == success
     # The action is float32: the plan's x and angle differ by ~1e-5, the landing by < 0.01 px.
-    assert info["landing_x"] == pytest.approx(landing, abs=0.01)
+    # (Whether the heuristic's search lands this serve may differ between CPUs; that the swing
+    # replays its episode does not.)
+    assert (info["landing_x"] is None) == (landing is None)
+    if landing is not None:
+        assert info["landing_x"] == pytest.approx(landing, abs=0.01)
     assert reward == pytest.approx(total, abs=1e-4)
 
 
