@@ -33,14 +33,14 @@ def test_evaluate_does_not_depend_on_the_worker_count(capsys):
 
 def test_evaluate_rally_with_a_longer_or_shorter_time_limit(capsys):
     """--max-cycles replaces the rally's time limit for a trained agent: the shipped one keeps
-    rally seed 1 going past 150 control steps (196 returns in the default 3,000)."""
+    rally seed 1 going far past 60 control steps (196 returns in the default 3,000)."""
     from tennis2d.experiments.config import PRETRAINED
 
     agent = str(PRETRAINED / "agents" / "rally")
     argv = ["evaluate", "rally", "--checkpoint", agent, "--seed", "1", "--episodes", "1", "--json"]
-    assert main([*argv, "--max-cycles", "150"]) == 0
+    assert main([*argv, "--max-cycles", "60"]) == 0  # 4 s: its first few returns
     out = json.loads(capsys.readouterr().out)
-    assert out["outcomes"] == {"time_limit": 1} and 1 <= out["hits"][0] <= 150 // 10
+    assert out["outcomes"] == {"time_limit": 1} and 1 <= out["hits"][0] <= 6
     assert main(["evaluate", "serve", "--max-cycles", "100"]) == 2
     assert "rally's time limit" in capsys.readouterr().err
 
