@@ -286,7 +286,7 @@ class TaskSwing(gym.Wrapper):
         self.latest_swing = int(latest_swing)
         self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
         self.on_control_step: Any = None
-        self._obs: np.ndarray | None = None
+        self._playing = False  # between a reset and the one step that ends the episode
 
     def swing(self, action: Any) -> SwingPlan:
         """The :class:`SwingPlan` an action stands for (see :func:`swing_plan`)."""
@@ -298,11 +298,11 @@ class TaskSwing(gym.Wrapper):
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
-        self._obs = obs
+        self._playing = True
         return obs, info
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if self._obs is None:
+        if not self._playing:
             raise RuntimeError("step() called on a finished episode; call reset() first")
         plan = self.swing(action)
         physics = self.env.unwrapped.physics
@@ -318,7 +318,7 @@ class TaskSwing(gym.Wrapper):
                 self.on_control_step()
             if terminated or truncated:
                 break
-        self._obs = None
+        self._playing = False
         return obs, total, True, False, {**info, "control_steps": steps}
 
 
