@@ -239,7 +239,16 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
          # The plain swing learner went from 8.42 returns per rally at 20,000 rallies to 46.2
          # at 40,000 (Table 4.2, seed 0): DynARL's, twice as long.
          "dynarl-true-swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20,
-                                                  "augment": {"predictor": "true"}}}
+                                                  "augment": {"predictor": "true"}},
+         # The thesis's best rally row is DynARL with a learnt model (L2CDM, 76.3): the same
+         # swing learner with each learnt predictor, at the swing rows' 20,000 rallies.
+         "dynarl-dm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "dm"}},
+         "dynarl-l2cdm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "l2cdm"}},
+         # Table 4.2's serve-return mix (start_fraction; its seed 0 was 2.2x the plain row's
+         # periodic returns at 12,000 rallies), with DynARL.
+         "dynarl-true-swing-self-play-sac-starts": {
+             **SWING_SAC, "episodes_factor": 20, "augment": {"predictor": "true"},
+             "agent": {**SWING_SAC["agent"], "start_fraction": 0.25}}}
         if rally
         else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"}}
     )  # fmt: skip
@@ -271,6 +280,12 @@ DYNARL_LABELS = {
     "self-play (beyond the thesis)",
     "dynarl-true-swing-self-play-sac-long": "DynARL + True Dynamics, one swing per return, SAC "
     "self-play, 40,000 rallies (beyond the thesis)",
+    "dynarl-dm-swing-self-play-sac": "DynARL + DM, one swing per return, SAC self-play "
+    "(beyond the thesis)",
+    "dynarl-l2cdm-swing-self-play-sac": "DynARL + L2CDM, one swing per return, SAC self-play "
+    "(beyond the thesis)",
+    "dynarl-true-swing-self-play-sac-starts": "DynARL + True Dynamics, one swing per return, SAC "
+    "self-play, a quarter of each batch from serve returns, 40,000 rallies (beyond the thesis)",
 }
 
 
