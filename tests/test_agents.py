@@ -278,6 +278,34 @@ def test_start_fraction_draws_that_share_of_each_batch_from_episode_starts(algo,
     )
 
 
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_lr_end_anneals_every_optimiser_linearly_over_the_episodes(algo):
+    a = make_agent(algo, 3, 2, {**SMALL, "lr_end": 0.1}, seed=0, device="cpu")
+    names = ["actor_opt", "critic_opt"] + (["alpha_opt"] if algo == "sac" else [])
+    optimisers = {n: getattr(a, n) for n in names}
+    base = {n: o.param_groups[0]["lr"] for n, o in optimisers.items()}
+    for episode, scale in ((0, 1.0), (5, 0.55), (10, 0.1), (3, 0.73)):
+        a.start_episode(episode, 11)
+        for n, o in optimisers.items():
+            assert o.param_groups[0]["lr"] == pytest.approx(base[n] * scale)
+    # At lr_end 0 the last episode's updates leave the networks as they were.
+    frozen = make_agent(algo, 3, 2, {**SMALL, "lr_end": 0.0}, seed=0, device="cpu")
+    frozen.start_episode(9, 10)
+    _fill(frozen, 40)
+    networks = [*frozen.actor.parameters(), *frozen.critic.parameters()]
+    before = [p.clone() for p in networks]
+    for _ in range(3):
+        frozen.update(frozen.sample_batch())
+    assert all(torch.equal(x, y) for x, y in zip(before, networks, strict=True))
+    # The default (1) never touches them.
+    plain = make_agent(algo, 3, 2, SMALL, seed=0, device="cpu")
+    plain.start_episode(9, 10)
+    assert plain.actor_opt.param_groups[0]["lr"] == SMALL.get("actor_lr", 1e-4)
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="lr_end must be"):
+            make_agent(algo, 3, 2, {**SMALL, "lr_end": bad})
+
+
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path):
     path = tmp_path / "checkpoint.pt"
     path.write_bytes(b"not a checkpoint at all")

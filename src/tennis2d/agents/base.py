@@ -13,7 +13,8 @@ actor's weights: that average is its deterministic policy (``act(explore=False)`
 and adds ``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of them to its actor's loss. With
 ``config.start_fraction`` > 0 it also keeps the first transition it observes in each episode
 (after ``start_episode``) in a buffer of their own, and that fraction of every batch comes
-from there.
+from there. With ``config.lr_end`` < 1 every optimiser's learning rate falls linearly over the
+episodes to that fraction of its configured value (set at each ``start_episode``).
 """
 
 from __future__ import annotations
@@ -113,6 +114,16 @@ class OffPolicyAgent:
             raise ValueError(f"start_fraction must be in [0, 1), got {start_fraction}")
         self.start_fraction = start_fraction
         self.starts = self._side_buffer(start_fraction > 0.0, "starts_size", seed + 4)
+        lr_end = float(getattr(config, "lr_end", 1.0))
+        if not 0.0 <= lr_end <= 1.0:
+            raise ValueError(f"lr_end must be in [0, 1], got {lr_end}")
+        self.lr_end = lr_end
+        # Each optimiser's configured learning rates, which lr_end's schedule scales.
+        self._base_lrs = {
+            name: [group["lr"] for group in opt.param_groups]
+            for name, opt in self._modules().items()
+            if isinstance(opt, torch.optim.Optimizer)
+        }
         self._episode_start = False  # the next observed transition is an episode's first
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator(self.device).manual_seed(seed + 1)
@@ -182,6 +193,12 @@ class OffPolicyAgent:
 
     def start_episode(self, episode: int, episodes: int) -> None:
         self._episode_start = True
+        if self.lr_end != 1.0:
+            scale = linear_decay(episode, episodes, 1.0, self.lr_end)
+            modules = self._modules()
+            for name, lrs in self._base_lrs.items():
+                for group, lr in zip(modules[name].param_groups, lrs, strict=True):
+                    group["lr"] = lr * scale
         if self.noise is not None:
             c = self.config
             self.noise.scale = linear_decay(episode, episodes, c.noise_start, c.noise_end)

@@ -73,6 +73,11 @@ class DDPGConfig:
     # rallying learner's failures (docs/design.md).
     start_fraction: float = 0.0
     starts_size: int = 0
+    # Every optimiser's learning rate at the last episode, as a fraction of its configured one
+    # (1: constant), falling linearly over the episodes. A policy that does not settle (its
+    # periodic SR swinging by tens of points late in training) keeps taking full steps; annealed
+    # steps let it settle where it has got to.
+    lr_end: float = 1.0
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:

@@ -466,6 +466,11 @@ CALIBRATION: dict[str, Any] = {
         "sac-swing-relabel": {**OURS_RELABEL, "algo": "sac", "style": "swing", "episodes": 3000,
                               "agent": {**OURS["agent"], "gradient_steps": 4,
                                         "random_steps": 500}},
+        # It fails (9.3 %): the toss-to-swing map is sharp. Back to the step-by-step learner,
+        # whose policy still swings by tens of SR points between evaluations late in training:
+        # anneal every learning rate linearly to a tenth by the last episode.
+        "sac-ours-relabel-lr-anneal": {**OURS_RELABEL, "algo": "sac",
+                                       "agent": {**OURS["agent"], "lr_end": 0.1}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -492,6 +497,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-hbc-recent": "SAC, all four + relabeling, regression on the last "
                                        "10,000 hindsight demos (0.1)",
         "sac-swing-relabel": "SAC, one swing per episode + relabeling, 3,000 episodes",
+        "sac-ours-relabel-lr-anneal": "SAC, all four + relabeling, learning rates annealed "
+                                      "to a tenth",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
