@@ -112,9 +112,14 @@ def _fill(agent, n=64, seed=0):
 
 
 @pytest.mark.parametrize("algo", RL_ALGOS)
-def test_each_algorithm_fits_a_constant_reward(algo):
+@pytest.mark.parametrize("layer_norm", [False, True])
+def test_each_algorithm_fits_a_constant_reward(algo, layer_norm):
     # One-step episodes with reward 1 everywhere: Q(s, a) must learn 1 for every s, a.
-    agent = make_agent(algo, 4, 2, {**SMALL, "critic_lr": 3e-3, "actor_lr": 1e-3}, device="cpu")
+    cfg = {**SMALL, "critic_lr": 3e-3, "actor_lr": 1e-3, "critic_layer_norm": layer_norm}
+    agent = make_agent(algo, 4, 2, cfg, device="cpu")
+    norms = [m for m in agent.critic.modules() if isinstance(m, torch.nn.LayerNorm)]
+    critics = 2 if isinstance(agent.critic, TwinQ) else 1
+    assert len(norms) == (critics * len(SMALL["hidden"]) if layer_norm else 0)
     rng = np.random.default_rng(0)
     for _ in range(600):
         obs = rng.standard_normal(4)

@@ -78,6 +78,10 @@ class DDPGConfig:
     # periodic SR swinging by tens of points late in training) keeps taking full steps; annealed
     # steps let it settle where it has got to.
     lr_end: float = 1.0
+    # LayerNorm after each hidden layer of the critic(s) (beyond the thesis). It bounds the
+    # features a critic extrapolates from, which keeps its values and gradients in scale
+    # (Ball et al., 2023, RLPD; Hiraoka et al., 2022, DroQ).
+    critic_layer_norm: bool = False
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:
@@ -103,7 +107,7 @@ class DDPG(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic = QNetwork(self.obs_dim, self.act_dim, c.hidden).to(dev)
+        self.critic = QNetwork(self.obs_dim, self.act_dim, c.hidden, c.critic_layer_norm).to(dev)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)

@@ -14,9 +14,14 @@ LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
 def mlp(
-    in_dim: int, hidden: Sequence[int], out_dim: int, final_scale: float | None = None
+    in_dim: int,
+    hidden: Sequence[int],
+    out_dim: int,
+    final_scale: float | None = None,
+    layer_norm: bool = False,
 ) -> nn.Sequential:
-    """Linear → ReLU blocks, then a linear output layer.
+    """Linear → ReLU blocks (Linear → LayerNorm → ReLU with ``layer_norm``), then a linear
+    output layer.
 
     ``final_scale`` draws the output layer from U(−s, s) (DDPG's 3e-3) so that the first
     actions and Q values are near zero rather than saturated.
@@ -24,7 +29,7 @@ def mlp(
     layers: list[nn.Module] = []
     last = in_dim
     for h in hidden:
-        layers += [nn.Linear(last, h), nn.ReLU()]
+        layers += [nn.Linear(last, h), *([nn.LayerNorm(h)] if layer_norm else []), nn.ReLU()]
         last = h
     out = nn.Linear(last, out_dim)
     if final_scale is not None:
@@ -51,11 +56,14 @@ class DeterministicActor(nn.Module):
 
 
 class QNetwork(nn.Module):
-    """``Q(s, a)``; the action joins the state at the input (the thesis's critic)."""
+    """``Q(s, a)``; the action joins the state at the input (the thesis's critic).
+    ``layer_norm`` normalises each hidden layer (beyond the thesis; see ``DDPGConfig``)."""
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, hidden: Sequence[int], layer_norm: bool = False
+    ) -> None:
         super().__init__()
-        self.net = mlp(obs_dim + act_dim, hidden, 1, final_scale=3e-3)
+        self.net = mlp(obs_dim + act_dim, hidden, 1, final_scale=3e-3, layer_norm=layer_norm)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self.net(torch.cat((obs, action), dim=-1)).squeeze(-1)
@@ -68,10 +76,12 @@ class TwinQ(nn.Module):
     pair is the target pair.
     """
 
-    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
+    def __init__(
+        self, obs_dim: int, act_dim: int, hidden: Sequence[int], layer_norm: bool = False
+    ) -> None:
         super().__init__()
-        self.q1 = QNetwork(obs_dim, act_dim, hidden)
-        self.q2 = QNetwork(obs_dim, act_dim, hidden)
+        self.q1 = QNetwork(obs_dim, act_dim, hidden, layer_norm)
+        self.q2 = QNetwork(obs_dim, act_dim, hidden, layer_norm)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.q1(obs, action), self.q2(obs, action)

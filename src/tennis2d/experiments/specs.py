@@ -471,6 +471,10 @@ CALIBRATION: dict[str, Any] = {
         # anneal every learning rate linearly to a tenth by the last episode.
         "sac-ours-relabel-lr-anneal": {**OURS_RELABEL, "algo": "sac",
                                        "agent": {**OURS["agent"], "lr_end": 0.1}},
+        # Seeds 0-1: 85.0 and 75.0 % (baseline 82.3, 79.4); seed 1 settled, lower. The critic:
+        # LayerNorm on its hidden layers, which keeps its features and values in scale.
+        "sac-ours-relabel-layernorm": {**OURS_RELABEL, "algo": "sac",
+                                       "agent": {**OURS["agent"], "critic_layer_norm": True}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -499,6 +503,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-swing-relabel": "SAC, one swing per episode + relabeling, 3,000 episodes",
         "sac-ours-relabel-lr-anneal": "SAC, all four + relabeling, learning rates annealed "
                                       "to a tenth",
+        "sac-ours-relabel-layernorm": "SAC, all four + relabeling, LayerNorm in the critics",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
