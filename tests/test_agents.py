@@ -305,7 +305,7 @@ def test_lr_end_anneals_every_optimiser_linearly_over_the_episodes(algo):
     # The default (1) never touches them.
     plain = make_agent(algo, 3, 2, SMALL, seed=0, device="cpu")
     plain.start_episode(9, 10)
-    assert plain.actor_opt.param_groups[0]["lr"] == SMALL.get("actor_lr", 1e-4)
+    assert plain.actor_opt.param_groups[0]["lr"] == plain.config.actor_lr
     for bad in (-0.1, 1.5, float("nan")):
         with pytest.raises(ValueError, match="lr_end must be"):
             make_agent(algo, 3, 2, {**SMALL, "lr_end": bad})
