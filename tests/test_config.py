@@ -74,6 +74,8 @@ def test_the_evaluation_keys_map_to_their_part():
         ({"task": "counter", "style": "swing", "algo": "dagger"}, "dagger imitates"),
         ({"task": "rally", "style": "swing"}, "set self_play"),
         ({"task": "rally", "algo": "dagger", "self_play": True}, "dagger imitates"),
+        ({"task": "rally", "self_play": True, "agent": {"n_step": 3}}, "not with self_play"),
+        ({"task": "serve", "agent": {"n_step": 0}}, "n_step must be an integer"),
         ({"select_by": "HR"}, "unknown select_by"),
         ({"env_version": 0}, "env_version"),
         ({"evaluations": {}}, "non-empty"),

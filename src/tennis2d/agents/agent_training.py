@@ -95,8 +95,9 @@ def store_relabeled(
     ``agent``'s buffer, and, if it keeps demonstrations, the copy with the achieved goal as
     demonstrations too. Returns the number of copies stored."""
     extra = relabeler.relabel(episode, last_info)
-    for transition in extra:
-        agent.store(*transition)
+    copy_length = max(len(episode), 1)  # (an empty episode has no copies)
+    for start in range(0, len(extra), copy_length):  # one copy of the episode at a time
+        agent.store_episode(extra[start : start + copy_length])
     if agent.demonstrations is not None and extra:  # the achieved goal's copy comes first
         for obs, action, *_ in extra[: len(episode)]:
             agent.store_demonstration(obs, action)
@@ -148,6 +149,12 @@ class AgentTraining:
         for name, agent in self.agents.items():
             if all(agent is not a for a in self.unique.values()):
                 self.unique[name] = agent
+            elif getattr(agent, "n_step", 1) != 1:
+                # Its one queue would chain one player's steps onto the other's.
+                raise ValueError(
+                    "n_step > 1 needs one stream of transitions per agent: not for self-play, "
+                    "where one agent plays several players"
+                )
         self.config, self.evaluate_fn, self.score_key = config, evaluate_fn, score_key
         self.identity = json.dumps(
             {"config": dataclasses.asdict(config) | {"progress": None}, "meta": meta or {}},
@@ -211,6 +218,8 @@ class AgentTraining:
                     played[name].append(transition)
 
         result = play(self.env, act, _episode_seed(self.config.seed, episode), on_step=observe)
+        for agent in self.unique.values():
+            agent.end_episode()
         for name, relabeler in self.relabelers.items():
             store_relabeled(agents[name], relabeler, played[name], result.infos.get(name, {}))
         return result.length, result.returns

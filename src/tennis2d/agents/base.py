@@ -14,7 +14,11 @@ and adds ``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of them to it
 ``config.start_fraction`` > 0 it also keeps the first transition it observes in each episode
 (after ``start_episode``) in a buffer of their own, and that fraction of every batch comes
 from there. With ``config.lr_end`` < 1 every optimiser's learning rate falls linearly over the
-episodes to that fraction of its configured value (set at each ``start_episode``).
+episodes to that fraction of its configured value (set at each ``start_episode``). With
+``config.n_step`` > 1 the replay buffer holds n-step transitions (``tennis2d.agents.nstep``):
+``observe`` releases each one once its successors are known, ``end_episode`` the rest, and
+``store_episode`` turns a whole unexperienced episode (a relabeled copy) into them; the critic
+targets bootstrap with ``bootstrap_discount(batch)``, γ to the power of each one's horizon.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ from torch.nn.functional import mse_loss
 
 from tennis2d.agents.buffer import Batch, ReplayBuffer
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
+from tennis2d.agents.nstep import NStepQueue, n_step_transitions
 from tennis2d.validation import field_names, refuse_unknown
 
 __all__ = ["OffPolicyAgent", "adam", "config_from_dict", "descend", "resolve_device", "soft_update"]
@@ -125,6 +130,11 @@ class OffPolicyAgent:
             if isinstance(opt, torch.optim.Optimizer)
         }
         self._episode_start = False  # the next observed transition is an episode's first
+        self.n_step = getattr(config, "n_step", 1)  # DAgger's config has none
+        # The observed transitions still waiting for their successors (n-step returns).
+        self.n_step_queue = (
+            NStepQueue(self.n_step, float(config.gamma)) if self.n_step != 1 else None
+        )
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator(self.device).manual_seed(seed + 1)
         self.buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim, seed + 2, str(self.device))
@@ -213,8 +223,13 @@ class OffPolicyAgent:
         next_obs: np.ndarray,
         terminated: bool,
     ) -> None:
-        """Store one transition and run the updates that are due."""
-        self.store(obs, action, reward, next_obs, terminated)
+        """Store one transition (with ``n_step`` > 1: the n-step transitions it completes) and
+        run the updates that are due."""
+        if self.n_step_queue is None:
+            self.store(obs, action, reward, next_obs, terminated)
+        else:
+            for transition in self.n_step_queue.push((obs, action, reward, next_obs, terminated)):
+                self.buffer.add(*transition)
         if self._episode_start and self.starts is not None:
             self.starts.add(obs, action, reward, next_obs, terminated)
         self._episode_start = False
@@ -254,6 +269,33 @@ class OffPolicyAgent:
         """Store a transition that was not experienced (e.g. a relabeled copy): no step is
         counted and no update is run for it."""
         self.buffer.add(obs, action, reward, next_obs, terminated)
+
+    def store_episode(
+        self, episode: list[tuple[np.ndarray, np.ndarray, float, np.ndarray, bool]]
+    ) -> None:
+        """Store a whole episode that was not experienced (a relabeled copy), its transitions
+        in order: each as it is (``n_step`` 1) or as its n-step transition."""
+        if self.n_step_queue is None:
+            for transition in episode:
+                self.store(*transition)
+            return
+        for transition in n_step_transitions(episode, self.n_step, float(self.config.gamma)):
+            self.buffer.add(*transition)
+
+    def end_episode(self) -> None:
+        """The episode observed since ``start_episode`` is over: store what ``observe`` still
+        holds back (the last steps of an episode cut by its time limit, with ``n_step`` > 1).
+        The training loop calls it after every episode, before any checkpoint."""
+        if self.n_step_queue is not None:
+            for transition in self.n_step_queue.flush():
+                self.buffer.add(*transition)
+
+    def bootstrap_discount(self, batch: Batch) -> float | torch.Tensor:
+        """The discount of each transition's bootstrapped value: γ, or γ^k for an n-step
+        transition of horizon k. (With ``n_step`` 1 the float γ, so the one-step targets are
+        computed exactly as they always were.)"""
+        gamma = float(self.config.gamma)
+        return gamma if self.n_step_queue is None else gamma**batch.horizons
 
     def store_demonstration(self, obs: np.ndarray, action: np.ndarray) -> None:
         """Store an action known to reach the goal written in ``obs`` (the achieved-goal copy
@@ -315,6 +357,11 @@ class OffPolicyAgent:
         return modules
 
     def state_dict(self) -> dict[str, Any]:
+        if self.n_step_queue is not None and len(self.n_step_queue):
+            raise RuntimeError(
+                "an episode's n-step transitions are still pending: call end_episode() before "
+                "taking a checkpoint"
+            )
         noise_x = getattr(self.noise, "x", None)
         return {
             **self.policy_state(),

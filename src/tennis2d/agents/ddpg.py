@@ -20,6 +20,7 @@ from torch.nn.functional import mse_loss
 from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.networks import DeterministicActor, QNetwork
+from tennis2d.agents.nstep import check_n_step
 
 __all__ = ["DDPG", "DDPGConfig", "actor_objective"]
 
@@ -82,6 +83,15 @@ class DDPGConfig:
     # features a critic extrapolates from, which keeps its values and gradients in scale
     # (Ball et al., 2023, RLPD; Hiraoka et al., 2022, DroQ).
     critic_layer_norm: bool = False
+    # Steps each stored transition sums rewards over before its target bootstraps (1: the
+    # usual one-step target; tennis2d.agents.nstep). Our single-agent tasks pay once, at the
+    # landing, 20-40 steps after the first action, and at γ = 1 a one-step target carries that
+    # reward back one step per round of updates. One stream of transitions per agent: not for
+    # self-play, where one agent observes both players in turn.
+    n_step: int = 1
+
+    def __post_init__(self) -> None:
+        check_n_step(self.n_step, self.gamma)
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:
@@ -122,10 +132,10 @@ class DDPG(OffPolicyAgent):
 
     def update(self, batch: Batch) -> dict[str, float]:
         c = self.config
-        obs, actions, rewards, next_obs, dones = batch
+        obs, actions, rewards, next_obs, dones, _ = batch
         with torch.no_grad():
             next_q = self.critic_target(next_obs, self.actor_target(next_obs))
-            target = rewards + c.gamma * (1.0 - dones) * next_q
+            target = rewards + self.bootstrap_discount(batch) * (1.0 - dones) * next_q
         critic_loss = mse_loss(self.critic(obs, actions), target)
         descend(self.critic_opt, critic_loss)
 

@@ -70,12 +70,13 @@ class SAC(OffPolicyAgent):
 
     def update(self, batch: Batch) -> dict[str, float]:
         c = self.config
-        obs, actions, rewards, next_obs, dones = batch
+        obs, actions, rewards, next_obs, dones, _ = batch
         alpha = self.log_alpha.detach().exp()
         with torch.no_grad():
             next_a, next_logp = self.actor.sample(next_obs, self.generator)
             next_q = self.critic_target.min(next_obs, next_a)
-            target = rewards + c.gamma * (1.0 - dones) * (next_q - alpha * next_logp)
+            discount = self.bootstrap_discount(batch)
+            target = rewards + discount * (1.0 - dones) * (next_q - alpha * next_logp)
         critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
 

@@ -53,13 +53,13 @@ class TD3(OffPolicyAgent):
 
     def update(self, batch: Batch) -> dict[str, float]:
         c = self.config
-        obs, actions, rewards, next_obs, dones = batch
+        obs, actions, rewards, next_obs, dones, _ = batch
         with torch.no_grad():
             noise = torch.randn(actions.shape, generator=self.generator, device=actions.device)
             noise = (noise * c.target_noise).clamp(-c.target_noise_clip, c.target_noise_clip)
             next_a = (self.actor_target(next_obs) + noise).clamp(-1.0, 1.0)
             next_q = self.critic_target.min(next_obs, next_a)
-            target = rewards + c.gamma * (1.0 - dones) * next_q
+            target = rewards + self.bootstrap_discount(batch) * (1.0 - dones) * next_q
         critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
         losses = {"critic_loss": critic_loss.item()}

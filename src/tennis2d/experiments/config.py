@@ -260,6 +260,10 @@ class RunConfig:
             )
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
+        if self.self_play and self.agent.get("n_step", 1) != 1:
+            raise ValueError(
+                "n_step > 1 needs one stream of transitions per agent: not with self_play"
+            )
         if self.rally and self.style == "swing" and not self.self_play:
             raise ValueError("the swing style plays both rackets with one policy: set self_play")
         if self.algo == "dagger" and not (self.rally and self.style == "swing"):

@@ -475,6 +475,11 @@ CALIBRATION: dict[str, Any] = {
         # LayerNorm on its hidden layers, which keeps its features and values in scale.
         "sac-ours-relabel-layernorm": {**OURS_RELABEL, "algo": "sac",
                                        "agent": {**OURS["agent"], "critic_layer_norm": True}},
+        # Seeds 0-1: 68.5 and 76.9 %: earlier, lower. The target: the landing's reward comes
+        # 20-40 steps after the first action, at γ = 1, and a one-step target carries it back
+        # one step per round of updates. 5-step returns (tennis2d.agents.nstep).
+        "sac-ours-relabel-nstep5": {**OURS_RELABEL, "algo": "sac",
+                                    "agent": {**OURS["agent"], "n_step": 5}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -504,6 +509,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-lr-anneal": "SAC, all four + relabeling, learning rates annealed "
                                       "to a tenth",
         "sac-ours-relabel-layernorm": "SAC, all four + relabeling, LayerNorm in the critics",
+        "sac-ours-relabel-nstep5": "SAC, all four + relabeling, 5-step returns",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
