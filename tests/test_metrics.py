@@ -136,3 +136,38 @@ def test_the_report_averages_sr_by_target_band_over_the_seeds_that_have_it(tmp_p
     text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
     assert "| method | n | 400-500 | 700-800 |" in text
     assert "| SAC | 2 | 50.0 | 90.0 |" in text
+
+
+def test_the_report_reads_when_a_treated_row_first_reaches_its_baselines_final_sr(tmp_path):
+    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
+            "rows": {"plain": {}, "relabel": {}}, "labels": {"plain": "P", "relabel": "R"},
+            "evaluations": ["in"], "metrics": ["SR"],
+            "sample_efficiency": {"relabel": "plain"}}  # fmt: skip
+
+    def run(row: str, seed: int, final_sr: float, best: int, curve: list[float]) -> dict:
+        periodic = [{"episode": 50.0 * i, "SR": sr} for i, sr in enumerate(curve)]
+        return {"id": f"serve-{row}-seed{seed}", "group": "serve", "row": row, "seed": seed,
+                "train": {"best_episode": best}, "periodic": periodic,
+                "evaluations": {"in": {"SR": final_sr}}}  # fmt: skip
+
+    results = {r["id"]: r for r in [
+        run("plain", 0, 40.0, 400, [0, 10, 20, 30, 35, 38, 41, 39, 40]),
+        run("relabel", 0, 60.0, 300, [0, 20, 45, 50, 60, 55, 58, 60, 61]),  # 40 at 100
+        run("plain", 1, 50.0, 200, [0, 30, 50, 45, 50]),
+        run("relabel", 1, 55.0, 150, [0, 10, 30, 52, 55]),  # 50 at 150: more than half of 200
+        run("plain", 2, 70.0, 100, [0, 70]),
+        run("relabel", 2, 65.0, 100, [0, 60, 65]),  # never reaches 70
+        run("relabel", 3, 65.0, 100, [0, 60, 65]),  # no baseline of seed 3: left out
+    ]}  # fmt: skip
+    profile = {"seeds": 4, "episodes": 400, "eval_every": 50, "eval_episodes": 10,
+               "final_eval_episodes": 10}  # fmt: skip
+    text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
+    rows = [line for line in text.splitlines() if line.startswith("| serve | R / P |")]
+    assert rows == [
+        "| serve | R / P | 0 | 40.0 | 400 | 100 | ✓ | 60.0 |",
+        "| serve | R / P | 1 | 50.0 | 200 | 150 | ✗ | 55.0 |",
+        "| serve | R / P | 2 | 70.0 | 100 | never | – | 65.0 |",
+    ]
+    with pytest.raises(ValueError, match="sample_efficiency names row 'relabled'"):
+        write_rl_report({**spec, "sample_efficiency": {"relabled": "plain"}}, tmp_path, "full",
+                        profile, [], results, {}, "cmd")  # fmt: skip

@@ -325,6 +325,63 @@ def _by_target(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
     return lines
 
 
+def first_reaching(run: dict, level: float) -> int | None:
+    """The first training episode whose periodic evaluation has SR ≥ ``level``, or None."""
+    for row in sorted(run.get("periodic") or [], key=lambda r: r["episode"]):
+        if row.get("SR") is not None and row["SR"] >= level:
+            return int(row["episode"])
+    return None
+
+
+def _sample_efficiency(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
+    """For each (treated row → its baseline row) of ``spec["sample_efficiency"]``, seed by
+    seed: the baseline's final SR, the episode its kept model comes from (by definition the
+    one that scored it), and the first periodic evaluation of the treated run at that SR or
+    above; the treated run's final SR beside it. A treated run that reaches the baseline's
+    final SR in at most half the episodes is marked ✓ (issue 10's goal for relabeling)."""
+    labels, evaluation = spec["labels"], spec["evaluations"][0]
+    for row in (r for pair in spec["sample_efficiency"].items() for r in pair):
+        if row not in spec["rows"]:
+            raise ValueError(f"sample_efficiency names row {row!r}, not in {sorted(spec['rows'])}")
+    lines = [
+        "",
+        "## Episodes to the baseline's final SR",
+        "",
+        "Seed by seed: the baseline's final SR, the training episode of its kept model (the "
+        "one that scored it), and the first periodic evaluation of the treated run with an SR "
+        "at least that (periodic evaluations are smaller samples than the final one, so this is "
+        "a noisy reading). ✓: in at most half the baseline's episodes.",
+        "",
+        "| task | treated / baseline | seed | baseline final SR | at episode "
+        "| treated reaches it at | ≤ half | treated final SR |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    rows = 0
+    for group in spec["groups"]:
+        for treated, baseline in spec["sample_efficiency"].items():
+            by_seed = {
+                row: {r["seed"]: r for r in results.values()
+                      if r.get("group") == group and r.get("row") == row}
+                for row in (treated, baseline)
+            }  # fmt: skip
+            for seed in sorted(set(by_seed[treated]) & set(by_seed[baseline])):
+                base, mine = by_seed[baseline][seed], by_seed[treated][seed]
+                base_sr = run_metric("SR", base, evaluation)
+                mine_sr = run_metric("SR", mine, evaluation)
+                at = (base.get("train") or {}).get("best_episode")
+                if base_sr is None or mine_sr is None or at is None:
+                    continue
+                reached = first_reaching(mine, base_sr)
+                half = "–" if reached is None else ("✓" if reached <= at / 2 else "✗")
+                pair = f"{labels.get(treated, treated)} / {labels.get(baseline, baseline)}"
+                lines.append(
+                    f"| {labels.get(group, group)} | {pair} | {seed} | {base_sr:.1f} | {at} | "
+                    f"{'never' if reached is None else reached} | {half} | {mine_sr:.1f} |"
+                )
+                rows += 1
+    return lines if rows else []
+
+
 def _span(values: list[float]) -> str:
     return f"{min(values):.2f} – {max(values):.2f}" if values else "–"
 
@@ -460,6 +517,8 @@ def write_rl_report(
         lines += _per_seed(spec, results)
     if spec.get("collapse_check"):
         lines += _collapse_check(spec, results, out_dir)
+    if spec.get("sample_efficiency"):
+        lines += _sample_efficiency(spec, results)
     if spec["protocol"] == "single":
         lines += _by_target(spec, results)
     lines += _figures(spec, results, out_dir)

@@ -108,6 +108,8 @@ TABLE_4_1: dict[str, Any] = {
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR"],
+    # Issue 10's goal for relabeling: the plain row's final SR in at most half its episodes.
+    "sample_efficiency": {"rbf-relabel": "rbf", "rbf-sac-relabel": "rbf-sac"},
     "figures": {"learning_curves": True, "flights": ["counter", "smash"]},
     "thesis": {
         "serve": {"linear": _m(100.0, 0, 100.0, 0, 84.1, 7.6),
@@ -310,6 +312,7 @@ TABLE_7_1: dict[str, Any] = {
     "labels": {**DYNARL_LABELS, "counter": "Counter"},
     "evaluations": ["in", "out"],
     "metrics": ["HR", "NPR", "SR", "AR"],
+    "sample_efficiency": {"dynarl-true-relabel": "dynarl-true"},
     "figures": {"learning_curves": True, "flights": ["counter"]},
     "thesis": {"counter": _t7({
         "vanilla": ((99.9, 0.1, 93.6, 4.6, 40.2, 15.3, 0.74, 0.04),
@@ -522,6 +525,8 @@ CALIBRATION: dict[str, Any] = {
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
     "per_seed": True,
     "curve": "SR",  # the learning curves show the periodic evaluations' SR
+    "sample_efficiency": {"ddpg-ours-relabel": "ddpg-ours", "sac-ours-relabel": "sac-ours",
+                          "sac-ours-relabel-nstep5": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
