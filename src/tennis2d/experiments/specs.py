@@ -394,8 +394,8 @@ OURS: dict[str, Any] = {
     "agent": {"buffer_size": 100_000, "critic_lr": 1e-3, "tau": 0.005},
 }
 
-# Our agents: the combination plus target relabeling (on Serve, seed 0: +17 SR points for DDPG,
-# +7 for SAC; the algorithm, SAC, is the larger lever).
+# Our agents: the combination plus target relabeling (on Serve, seeds 0-1: +18 SR points for
+# DDPG, +6 for SAC; the algorithm, SAC, is the larger lever).
 OURS_RELABEL: dict[str, Any] = {**OURS, "relabel": "future:4"}
 
 CALIBRATION: dict[str, Any] = {
