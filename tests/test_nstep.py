@@ -158,3 +158,15 @@ def test_relabeled_copies_are_stored_as_n_step_episodes():
     assert agent.buffer.rewards[:6].tolist() == [0.0, 1.0, 1.0, 0.0, 0.0, 0.0]
     assert agent.buffer.horizons[:6].tolist() == [2.0, 2.0, 1.0, 2.0, 2.0, 1.0]
     assert agent.buffer.obs[:3, 1].tolist() == [0.5] * 3  # the goal entry replaced
+
+
+def test_the_trainer_refuses_one_n_step_agent_for_two_players(tmp_path):
+    from tennis2d.agents.agent_training import AgentTrainingConfig, train_agents
+    from tennis2d.experiments import rl
+
+    env = rl.make_env(rl.resolve({"task": "rally", "max_cycles": 60}))
+    shared = make_agent("sac", env.observation_space("player_0").shape[0], 2,
+                        {**SMALL, "n_step": 2}, device="cpu")  # fmt: skip
+    config = AgentTrainingConfig(episodes=1, eval_every=0, tensorboard=False, progress=False)
+    with pytest.raises(ValueError, match="one stream of transitions per agent"):
+        train_agents(env, {"player_0": shared, "player_1": shared}, config, tmp_path)
