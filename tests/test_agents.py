@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -309,6 +311,30 @@ def test_lr_end_anneals_every_optimiser_linearly_over_the_episodes(algo):
     for bad in (-0.1, 1.5, float("nan")):
         with pytest.raises(ValueError, match="lr_end must be"):
             make_agent(algo, 3, 2, {**SMALL, "lr_end": bad})
+
+
+def test_sac_std_max_end_narrows_the_policy_log_linearly_over_the_episodes():
+    a = make_agent("sac", 3, 2, {**SMALL, "std_max_end": 0.05}, seed=0, device="cpu")
+    with torch.no_grad():  # a policy as wide as the usual bound allows: std e^2 everywhere
+        a.actor.log_std.weight.zero_()
+        a.actor.log_std.bias.fill_(5.0)
+    obs = torch.zeros(4000, 3)
+    for episode, bound in ((0, math.exp(2.0)), (5, math.sqrt(math.exp(2.0) * 0.05)), (10, 0.05)):
+        a.start_episode(episode, 11)
+        _, log_std = a.actor.distribution(obs)
+        assert torch.allclose(log_std.exp(), torch.full_like(log_std, bound), rtol=1e-5)
+    # What the policy samples (and so what it explores with) has that spread before its tanh.
+    actions, _ = a.actor.sample(obs, torch.Generator().manual_seed(0))
+    mean, _ = a.actor.distribution(obs)
+    pre_tanh = torch.atanh(actions.double().clamp(-1 + 1e-9, 1 - 1e-9))
+    assert (pre_tanh - mean.double()).std().item() == pytest.approx(0.05, rel=0.05)
+    # Off by default: the bound stays the usual one.
+    plain = make_agent("sac", 3, 2, SMALL, seed=0, device="cpu")
+    plain.start_episode(10, 11)
+    assert plain.actor.log_std_max == 2.0
+    for bad in (-0.1, 1e-4, 10.0, float("nan")):
+        with pytest.raises(ValueError, match="std_max_end must be"):
+            make_agent("sac", 3, 2, {**SMALL, "std_max_end": bad})
 
 
 def test_corrupt_checkpoint_is_a_clear_error(tmp_path):

@@ -97,27 +97,32 @@ class TwinQ(nn.Module):
 
 
 class GaussianActor(nn.Module):
-    """A tanh-squashed Gaussian policy (SAC); ``sample`` returns the action and its log-density."""
+    """A tanh-squashed Gaussian policy (SAC); ``sample`` returns the action and its log-density.
+
+    ``log_std_max`` (a plain attribute, not a weight) bounds the log of the pre-tanh standard
+    deviation from above; SAC may lower it as training goes on (``SACConfig.std_max_end``)."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
         super().__init__()
         self.trunk = mlp(obs_dim, hidden[:-1], hidden[-1])
         self.mean = nn.Linear(hidden[-1], act_dim)
         self.log_std = nn.Linear(hidden[-1], act_dim)
+        self.log_std_max = LOG_STD_MAX
 
-    def _dist(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The pre-tanh Gaussian's mean and log standard deviation at ``obs``."""
         h = torch.relu(self.trunk(obs))
-        log_std = self.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
+        log_std = self.log_std(h).clamp(LOG_STD_MIN, self.log_std_max)
         return self.mean(h), log_std
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """The deterministic (mean) action, for evaluation."""
-        return torch.tanh(self._dist(obs)[0])
+        return torch.tanh(self.distribution(obs)[0])
 
     def sample(
         self, obs: torch.Tensor, generator: torch.Generator | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        mean, log_std = self._dist(obs)
+        mean, log_std = self.distribution(obs)
         std = log_std.exp()
         eps = torch.randn(mean.shape, generator=generator, device=mean.device, dtype=mean.dtype)
         u = mean + std * eps

@@ -7,6 +7,7 @@ defaults are the thesis's, exploration comes from the stochastic policy itself (
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -16,7 +17,8 @@ import torch
 from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.ddpg import DDPGConfig, freeze
-from tennis2d.agents.networks import GaussianActor, TwinQ
+from tennis2d.agents.networks import LOG_STD_MAX, LOG_STD_MIN, GaussianActor, TwinQ
+from tennis2d.agents.noise import linear_decay
 
 __all__ = ["SAC", "SACConfig"]
 
@@ -32,6 +34,22 @@ class SACConfig(DDPGConfig):
     noise_sigma: float = 0.0
     noise_theta: float = 0.0
     noise_end: float = 1.0
+    # Upper bound on the policy's pre-tanh standard deviation at the last episode (0: no bound
+    # beyond the usual e^2). When > 0 the bound falls log-linearly from e^2 at the first
+    # episode to this at the last, as DDPG's noise decays. Our learnt Serve policy keeps a
+    # std of about 0.6 at 1,000 episodes although its temperature has fallen to ~0.002: the
+    # critic is too flat in one step's action to pull it in, so the learner trains on, and its
+    # critic values, a far noisier policy than the deterministic one it is evaluated as (80 %
+    # SR for the mean action, 67 % sampled; docs/design.md).
+    std_max_end: float = 0.0
+
+    def __post_init__(self) -> None:
+        super().__post_init__()
+        low, high = math.exp(LOG_STD_MIN), math.exp(LOG_STD_MAX)
+        if self.std_max_end != 0.0 and not low <= self.std_max_end <= high:
+            raise ValueError(
+                f"std_max_end must be 0 (off) or in [{low:.4g}, {high:.4g}], got {self.std_max_end}"
+            )
 
 
 class SAC(OffPolicyAgent):
@@ -60,6 +78,13 @@ class SAC(OffPolicyAgent):
             "actor_opt": self.actor_opt, "critic_opt": self.critic_opt,
             "alpha_opt": self.alpha_opt,
         }  # fmt: skip
+
+    def start_episode(self, episode: int, episodes: int) -> None:
+        super().start_episode(episode, episodes)
+        if self.config.std_max_end > 0.0:
+            self.actor.log_std_max = linear_decay(
+                episode, episodes, LOG_STD_MAX, math.log(self.config.std_max_end)
+            )
 
     @torch.inference_mode()
     def _explore_action(self, obs: np.ndarray) -> np.ndarray:

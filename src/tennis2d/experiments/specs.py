@@ -483,6 +483,14 @@ CALIBRATION: dict[str, Any] = {
         # one step per round of updates. 5-step returns (tennis2d.agents.nstep).
         "sac-ours-relabel-nstep5": {**OURS_RELABEL, "algo": "sac",
                                     "agent": {**OURS["agent"], "n_step": 5}},
+        # Seeds 0-1: 75.0 and 54.7 %: earlier, lower. The exploration: the shipped Serve policy
+        # (seed 0 of sac-ours-relabel) still has a pre-tanh std of ~0.6 at episode 1,000 while
+        # α has fallen to 0.002, and sampled it lands 67 % against its mean action's 80 % (200
+        # episodes): it learns from, and its critic values, a far noisier policy than the one
+        # evaluated. Narrow it as DDPG's noise decays: the std's bound falls log-linearly from
+        # e^2 to 0.05 by the last episode.
+        "sac-ours-relabel-std-anneal": {**OURS_RELABEL, "algo": "sac",
+                                        "agent": {**OURS["agent"], "std_max_end": 0.05}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -513,6 +521,8 @@ CALIBRATION: dict[str, Any] = {
                                       "to a tenth",
         "sac-ours-relabel-layernorm": "SAC, all four + relabeling, LayerNorm in the critics",
         "sac-ours-relabel-nstep5": "SAC, all four + relabeling, 5-step returns",
+        "sac-ours-relabel-std-anneal": "SAC, all four + relabeling, policy std bound annealed "
+                                       "to 0.05",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -526,7 +536,8 @@ CALIBRATION: dict[str, Any] = {
     "per_seed": True,
     "curve": "SR",  # the learning curves show the periodic evaluations' SR
     "sample_efficiency": {"ddpg-ours-relabel": "ddpg-ours", "sac-ours-relabel": "sac-ours",
-                          "sac-ours-relabel-nstep5": "sac-ours-relabel"},
+                          "sac-ours-relabel-nstep5": "sac-ours-relabel",
+                          "sac-ours-relabel-std-anneal": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
