@@ -491,6 +491,8 @@ CALIBRATION: dict[str, Any] = {
         # e^2 to 0.05 by the last episode.
         "sac-ours-relabel-std-anneal": {**OURS_RELABEL, "algo": "sac",
                                         "agent": {**OURS["agent"], "std_max_end": 0.05}},
+        # Seeds 0-1: 73.2 and 73.5 %: earlier, lower, and less steady; the noise is what gives
+        # this critic its action gradient.
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
