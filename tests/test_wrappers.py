@@ -10,7 +10,15 @@ from pettingzoo.test import parallel_api_test
 
 from tennis2d.envs.rally import RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
-from tennis2d.envs.wrappers import STYLES, FrameStack, PlanningStyle, RallyFrameStack
+from tennis2d.envs.wrappers import (
+    STYLES,
+    ActionRepeat,
+    FrameStack,
+    PlanningStyle,
+    RallyFrameStack,
+)
+from tennis2d.experiments.config import RunConfig
+from tennis2d.experiments.stack import make_env
 
 
 def _stack(task="counter", style="fe", n=4):
@@ -103,3 +111,56 @@ def test_rally_frame_stack_passes_pettingzoos_api_test():
     obs, _ = env.reset(seed=0)
     assert all(o.shape == (52,) for o in obs.values())
     assert env.observation_space("player_0").shape == (52,)
+
+
+def test_action_repeat_holds_each_action_for_k_control_steps():
+    """An episode played through ActionRepeat(k) is the plain episode with each action given k
+    times: the same observations every k steps, the rewards summed, the same ending."""
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (MAX_EPISODE_STEPS, 2)).astype(np.float32)
+    plain = gym.wrappers.TimeLimit(Tennis2DEnv("serve"), MAX_EPISODE_STEPS)
+    held = ActionRepeat(gym.wrappers.TimeLimit(Tennis2DEnv("serve"), MAX_EPISODE_STEPS), 3)
+    plain.reset(seed=4)
+    held.reset(seed=4)
+    agent_steps, plain_steps, done = 0, 0, False
+    while not done:
+        action = actions[agent_steps]
+        obs, reward, terminated, truncated, info = held.step(action)
+        agent_steps += 1
+        rewards = 0.0
+        for _ in range(3):
+            p_obs, p_reward, p_term, p_trunc, p_info = plain.step(action)
+            plain_steps += 1
+            rewards += p_reward
+            if p_term or p_trunc:
+                break
+        assert np.array_equal(obs, p_obs) and (terminated, truncated) == (p_term, p_trunc)
+        assert reward == rewards
+        done = terminated or truncated
+    assert info["outcome"] == p_info["outcome"] and info["landing_x"] == p_info["landing_x"]
+    assert agent_steps == -(-plain_steps // 3) and agent_steps < plain_steps
+    for bad in (0, 2.0, True):
+        with pytest.raises(ValueError, match="action_repeat must be"):
+            ActionRepeat(plain, bad)
+
+
+def test_action_repeat_sums_the_rewards_and_the_run_config_builds_it():
+    cfg = RunConfig.from_dict({"task": "serve", "action_repeat": 2})
+    assert cfg.to_dict()["action_repeat"] == 2
+    assert "action_repeat" not in RunConfig.from_dict({"task": "serve"}).to_dict()  # old runs
+    env = make_env(cfg)
+    assert isinstance(env.env, ActionRepeat) and env.env.k == 2
+    # The landing's reward, paid on one control step, reaches the agent whole (this serve,
+    # full torque and force throughout, lands).
+    plain = make_env(RunConfig.from_dict({"task": "serve"}))
+    for e in (env, plain):
+        e.reset(seed=0)
+    returns = []
+    for e in (env, plain):
+        total, done = 0.0, False
+        while not done:
+            _, reward, terminated, truncated, _ = e.step(np.array([1.0, 1.0], np.float32))
+            total += reward
+            done = terminated or truncated
+        returns.append(total)
+    assert returns[0] == pytest.approx(returns[1]) and returns[1] > 0

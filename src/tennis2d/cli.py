@@ -351,7 +351,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         "seed": args.seed,
     }  # fmt: skip
     for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes",
-                "checkpoint_every", "distance_scale", "select_by", "relabel"):  # fmt: skip
+                "checkpoint_every", "distance_scale", "select_by", "relabel",
+                "action_repeat"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
     if args.self_play:
@@ -475,6 +476,10 @@ def _add_train(sub: Any) -> None:
         help="px: the reward's d = |x_target - x_drop| / SCALE (default 400)",
     )
     t.add_argument("--relabel", help="target relabeling (hindsight): final | future:K")
+    t.add_argument(
+        "--action-repeat", type=int,
+        help="control steps each action is held (single tasks, styles fe / he; default 1)",
+    )  # fmt: skip
     t.add_argument(
         "--select-by",
         choices=["AR", "SR", "average_hits"],

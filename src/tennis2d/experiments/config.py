@@ -108,7 +108,9 @@ _JSON_OF_EVALUATION = {
 }
 
 
-_OMITTED_WHEN_FALSE = ("mirror", "self_play")
+# Keys added after v1, written only when they differ from these defaults, so that the configs
+# (and checkpoints) of earlier runs still match.
+_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"mirror": False, "self_play": False, "action_repeat": 1}
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
 RALLY_STYLES = {"fe": "Full-Episode", "swing": "One swing per return"}
@@ -133,6 +135,8 @@ class RunConfig:
     max_cycles: int = MAX_CYCLES  # rally only
     checkpoint_every: int = 25
     relabel: str | None = None  # target relabeling: None, "final" or "future:K" (single tasks)
+    # Beyond the thesis, single tasks in a step-by-step style: control steps each action holds.
+    action_repeat: int = 1
     # The rally only, beyond the thesis: player_1 in its reflected frame; one shared learner.
     mirror: bool = False
     self_play: bool = False
@@ -200,8 +204,8 @@ class RunConfig:
         out: dict[str, Any] = {
             k: getattr(self, k) for k in self.__dataclass_fields__ if k != "evaluation"
         }
-        for key in _OMITTED_WHEN_FALSE:  # added after v1: written only when set, so the
-            if not out[key]:  # configs (and checkpoints) of earlier runs still match
+        for key, default in _OMITTED_WHEN_DEFAULT.items():
+            if out[key] == default:
                 del out[key]
         out["agent"] = dict(self.agent)
         out["augment"] = None if self.augment is None else self.augment.to_dict()
@@ -258,6 +262,13 @@ class RunConfig:
             raise ValueError(
                 f"run config 'distance_scale' must be a positive number, got {scale!r}"
             )
+        if self.action_repeat != 1:
+            _positive_int(self.action_repeat, "action_repeat")
+            if self.rally or self.style not in ("fe", "he"):
+                raise ValueError(
+                    "action_repeat is for the single-agent tasks in a step-by-step style "
+                    f"(fe, he), not {self.task!r} in {self.style!r}"
+                )
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
         if self.self_play and self.agent.get("n_step", 1) != 1:

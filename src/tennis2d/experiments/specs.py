@@ -493,6 +493,12 @@ CALIBRATION: dict[str, Any] = {
                                         "agent": {**OURS["agent"], "std_max_end": 0.05}},
         # Seeds 0-1: 73.2 and 73.5 %: earlier, lower, and less steady; the noise is what gives
         # this critic its action gradient.
+        # So give each action more weight instead: hold it for 2 control steps (half the
+        # decisions per serve, each moving the outcome twice as much), with 2 updates per
+        # decision and a 500-decision warm-up, so updates and warm-up match the baseline's.
+        "sac-ours-relabel-repeat2": {**OURS_RELABEL, "algo": "sac", "action_repeat": 2,
+                                     "agent": {**OURS["agent"], "gradient_steps": 2,
+                                               "random_steps": 500}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -525,6 +531,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-nstep5": "SAC, all four + relabeling, 5-step returns",
         "sac-ours-relabel-std-anneal": "SAC, all four + relabeling, policy std bound annealed "
                                        "to 0.05",
+        "sac-ours-relabel-repeat2": "SAC, all four + relabeling, each action held 2 steps",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -539,7 +546,8 @@ CALIBRATION: dict[str, Any] = {
     "curve": "SR",  # the learning curves show the periodic evaluations' SR
     "sample_efficiency": {"ddpg-ours-relabel": "ddpg-ours", "sac-ours-relabel": "sac-ours",
                           "sac-ours-relabel-nstep5": "sac-ours-relabel",
-                          "sac-ours-relabel-std-anneal": "sac-ours-relabel"},
+                          "sac-ours-relabel-std-anneal": "sac-ours-relabel",
+                          "sac-ours-relabel-repeat2": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip

@@ -30,6 +30,7 @@ from tennis2d.envs.rally import RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
 from tennis2d.envs.swing import RallySwings, SwingOracle, TaskSwing
 from tennis2d.envs.wrappers import (
+    ActionRepeat,
     DynamicsAugment,
     FrameStack,
     PlanningStyle,
@@ -110,6 +111,8 @@ def make_env(
         return RallySwings(env) if cfg.style == "swing" else env
     env = gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS)
     env = TaskSwing(env) if cfg.style == "swing" else PlanningStyle(env, cfg.style)
+    if cfg.action_repeat > 1:
+        env = ActionRepeat(env, int(cfg.action_repeat))
     return _augment(FrameStack(env, cfg.frame_stack), cfg, predictor, learn)
 
 
