@@ -81,6 +81,7 @@ def test_the_evaluation_keys_map_to_their_part():
         ({"task": "serve", "style": "sfe", "action_repeat": 2}, "step-by-step style"),
         ({"task": "serve", "style": "swing", "action_repeat": 2}, "step-by-step style"),
         ({"task": "rally", "action_repeat": 2}, "step-by-step style"),
+        ({"action_repeat": 2, "augment": {"predictor": "l2cdm"}}, "true dynamics only"),
         ({"select_by": "HR"}, "unknown select_by"),
         ({"env_version": 0}, "env_version"),
         ({"evaluations": {}}, "non-empty"),

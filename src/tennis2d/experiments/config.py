@@ -269,6 +269,13 @@ class RunConfig:
                     "action_repeat is for the single-agent tasks in a step-by-step style "
                     f"(fe, he), not {self.task!r} in {self.style!r}"
                 )
+            if self.augment is not None and self.augment.predictor != "true":
+                # A learnt predictor reads the previous control step's ball state (and fine-
+                # tunes on one-step transitions); the augmentation sees every k-th one.
+                raise ValueError(
+                    "action_repeat > 1 works with the true dynamics only, not a "
+                    f"learnt predictor ({self.augment.predictor!r})"
+                )
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
         if self.self_play and self.agent.get("n_step", 1) != 1:
