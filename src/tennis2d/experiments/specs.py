@@ -499,6 +499,11 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-repeat2": {**OURS_RELABEL, "algo": "sac", "action_repeat": 2,
                                      "agent": {**OURS["agent"], "gradient_steps": 2,
                                                "random_steps": 500}},
+        # Seed 0: 84.0 % (baseline 82.3). Twice as far: 4 control steps per decision (about
+        # 10 decisions per serve), 4 updates per decision, a 250-decision warm-up.
+        "sac-ours-relabel-repeat4": {**OURS_RELABEL, "algo": "sac", "action_repeat": 4,
+                                     "agent": {**OURS["agent"], "gradient_steps": 4,
+                                               "random_steps": 250}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -532,6 +537,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-std-anneal": "SAC, all four + relabeling, policy std bound annealed "
                                        "to 0.05",
         "sac-ours-relabel-repeat2": "SAC, all four + relabeling, each action held 2 steps",
+        "sac-ours-relabel-repeat4": "SAC, all four + relabeling, each action held 4 steps",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -547,7 +553,8 @@ CALIBRATION: dict[str, Any] = {
     "sample_efficiency": {"ddpg-ours-relabel": "ddpg-ours", "sac-ours-relabel": "sac-ours",
                           "sac-ours-relabel-nstep5": "sac-ours-relabel",
                           "sac-ours-relabel-std-anneal": "sac-ours-relabel",
-                          "sac-ours-relabel-repeat2": "sac-ours-relabel"},
+                          "sac-ours-relabel-repeat2": "sac-ours-relabel",
+                          "sac-ours-relabel-repeat4": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
