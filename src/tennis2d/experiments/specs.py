@@ -499,8 +499,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-repeat2": {**OURS_RELABEL, "algo": "sac", "action_repeat": 2,
                                      "agent": {**OURS["agent"], "gradient_steps": 2,
                                                "random_steps": 500}},
-        # Seed 0: 84.0 % (baseline 82.3). Twice as far: 4 control steps per decision (about
-        # 10 decisions per serve), 4 updates per decision, a 250-decision warm-up.
+        # Seeds 0-1: 84.0 and 65.0 % (baseline 82.3, 79.4). Twice as far: 4 control steps per
+        # decision (about 10 per serve), 4 updates per decision, a 250-decision warm-up.
         "sac-ours-relabel-repeat4": {**OURS_RELABEL, "algo": "sac", "action_repeat": 4,
                                      "agent": {**OURS["agent"], "gradient_steps": 4,
                                                "random_steps": 250}},
