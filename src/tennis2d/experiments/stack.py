@@ -6,8 +6,8 @@ reports all build their environments with :func:`make_env`, from the run's
 
 * single tasks: :class:`~tennis2d.envs.single.Tennis2DEnv` (its dynamics schedule inside) →
   time limit → planning style (or one swing per episode,
-  :class:`~tennis2d.envs.swing.TaskSwing`, for style ``swing``) → frame stack (→ DynARL
-  augmentation);
+  :class:`~tennis2d.envs.swing.TaskSwing`, for style ``swing``) (→ action repeat, with
+  ``action_repeat`` > 1) → frame stack (→ DynARL augmentation);
 * the rally: :class:`~tennis2d.envs.rally.RallyEnv` → frame stack (→ augmentation) (→ one
   swing per return, :class:`~tennis2d.envs.swing.RallySwings`, for style ``swing``).
 
