@@ -504,6 +504,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-repeat4": {**OURS_RELABEL, "algo": "sac", "action_repeat": 4,
                                      "agent": {**OURS["agent"], "gradient_steps": 4,
                                                "random_steps": 250}},
+        # Seeds 0-1: 54.3 and 52.1 %, still rising at 1,000: coarser control costs more than
+        # the weightier decision gains.
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
