@@ -39,8 +39,8 @@ class SACConfig(DDPGConfig):
     # episode to this at the last, as DDPG's noise decays. Our learnt Serve policy keeps a
     # std of about 0.6 at 1,000 episodes although its temperature has fallen to ~0.002: the
     # critic is too flat in one step's action to pull it in, so the learner trains on, and its
-    # critic values, a far noisier policy than the deterministic one it is evaluated as (80 %
-    # SR for the mean action, 67 % sampled; docs/design.md).
+    # critic values, a far noisier policy than the deterministic one it is evaluated as (81.5 %
+    # SR for the mean action, 69.0 % sampled: scripts/policy_spread.py, docs/design.md).
     std_max_end: float = 0.0
 
     def __post_init__(self) -> None:
