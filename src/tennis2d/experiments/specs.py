@@ -485,7 +485,7 @@ CALIBRATION: dict[str, Any] = {
                                     "agent": {**OURS["agent"], "n_step": 5}},
         # Seeds 0-1: 75.0 and 54.7 %: earlier, lower. The exploration: the shipped Serve policy
         # (seed 0 of sac-ours-relabel) still has a pre-tanh std of ~0.6 at episode 1,000 while
-        # α has fallen to 0.002, and sampled it lands 67 % against its mean action's 80 % (200
+        # α has fallen to 0.002, and sampled it lands 69.0 % against its mean action's 81.5 % (200
         # episodes): it learns from, and its critic values, a far noisier policy than the one
         # evaluated. Narrow it as DDPG's noise decays: the std's bound falls log-linearly from
         # e^2 to 0.05 by the last episode.
