@@ -18,8 +18,7 @@ import json
 import numpy as np
 import torch
 
-from tennis2d.agents import make_agent
-from tennis2d.experiments.rl import read_run_config
+from tennis2d.experiments.rl import agents_of, read_run_config
 from tennis2d.experiments.stack import make_env
 from tennis2d.files import load_checkpoint
 
@@ -32,12 +31,7 @@ def main() -> None:
     cfg = read_run_config(args.run)
     if cfg.algo != "sac" or cfg.rally:
         parser.error(f"{args.run} is a {cfg.algo} {cfg.task} run; this reads single-task SAC runs")
-    blob = load_checkpoint(f"{args.run}/best.pt")
-    (state,) = blob.get("agents", blob).values()
-    agent = make_agent(
-        state["algo"], state["obs_dim"], state["act_dim"], json.loads(state["config"]), device="cpu"
-    )
-    agent.load_policy_state(state)
+    (agent,) = agents_of(load_checkpoint(f"{args.run}/best.pt")).values()
     actor = agent.policy_network
     env = make_env(cfg, "train")
     results = {}

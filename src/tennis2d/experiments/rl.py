@@ -33,6 +33,7 @@ from tennis2d.metrics import evaluate
 __all__ = [
     "ENV_VERSION",
     "PRETRAINED",
+    "agents_of",
     "execute",
     "final_evaluation",
     "load_run",
@@ -133,6 +134,12 @@ def load_run(
     predictor = make_predictor(cfg or read_run_config(run_dir))
     if predictor is not None and "predictor" in blob.get("extras", {}):
         predictor.load_state_dict(blob["extras"]["predictor"])
+    return joint_policy(agents_of(blob, device)), predictor
+
+
+def agents_of(blob: dict[str, Any], device: str = "cpu") -> dict[str, Any]:
+    """The trained agents of a loaded checkpoint (``best`` or ``checkpoint``), by player, their
+    policies restored (for analyses that need the agent, not only its policy)."""
     agents = {}
     # best.pt written before predictors were saved with it is the bare {player: policy} dict.
     policies = blob.get("agents", blob)
@@ -142,7 +149,7 @@ def load_run(
         )
         agent.load_policy_state(s)
         agents[name] = agent
-    return joint_policy(agents), predictor
+    return agents
 
 
 def final_evaluation(
