@@ -137,6 +137,37 @@ def test_each_algorithm_fits_a_constant_reward(algo, layer_norm):
     assert act.shape == (2,) and act.dtype == np.float32 and np.all(np.abs(act) <= 1)
 
 
+def _linear_widths(module: torch.nn.Module) -> list[int]:
+    return [m.out_features for m in module.modules() if isinstance(m, torch.nn.Linear)]
+
+
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_critic_hidden_widens_only_the_critics(algo):
+    # From JSON the sizes come as a list; the actor keeps ``hidden``, every critic (and its
+    # target) gets ``critic_hidden``, and the agent still fits the constant reward it did.
+    agent = make_agent(algo, 4, 2, {**SMALL, "critic_hidden": [48, 40, 24]}, device="cpu")
+    assert agent.config.critic_hidden == (48, 40, 24)
+    actor_widths = _linear_widths(agent.actor)
+    assert actor_widths[:2] == [32, 32]
+    critics = (
+        [agent.critic.q1, agent.critic.q2] if isinstance(agent.critic, TwinQ) else [agent.critic]
+    )
+    targets = (
+        list(agent.critic_target.children())
+        if isinstance(agent.critic, TwinQ)
+        else [agent.critic_target]
+    )
+    for critic in critics + targets:
+        assert _linear_widths(critic) == [48, 40, 24, 1]
+    # Empty (the default): the critic has the actor's layers, as before the field existed.
+    plain = make_agent(algo, 4, 2, SMALL, device="cpu")
+    first = plain.critic.q1 if isinstance(plain.critic, TwinQ) else plain.critic
+    assert _linear_widths(first) == [32, 32, 1]
+    for bad in ([0, 8], [-4]):
+        with pytest.raises(ValueError, match="critic_hidden must be positive"):
+            make_agent(algo, 4, 2, {**SMALL, "critic_hidden": bad}, device="cpu")
+
+
 @pytest.mark.parametrize("algo", RL_ALGOS)
 def test_state_round_trips_through_a_safe_load(algo, tmp_path):
     a = make_agent(algo, 6, 2, SMALL, seed=3, device="cpu")

@@ -54,7 +54,7 @@ def config_from_dict(cls: type, values: dict[str, Any] | None) -> Any:
     """Build a config dataclass, refusing keys it does not have (a typo must not pass silently)."""
     values = dict(values or {})
     refuse_unknown(values, field_names(cls), f"{cls.__name__} key(s)")
-    for key in ("hidden",):
+    for key in ("hidden", "critic_hidden"):
         if key in values:
             values[key] = tuple(int(h) for h in values[key])
     return cls(**values)

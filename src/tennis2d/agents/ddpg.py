@@ -30,6 +30,10 @@ class DDPGConfig:
     """Hyperparameters; the defaults are the thesis's (single-agent tasks)."""
 
     hidden: tuple[int, ...] = (512, 256, 128)
+    # The critic's hidden layers, when they differ from the actor's (empty: ``hidden``). A
+    # wider critic (beyond the thesis) can resolve finer differences in value between nearby
+    # actions; the actor keeps ``hidden``.
+    critic_hidden: tuple[int, ...] = ()
     gamma: float = 1.0  # episodes are short and end on landing: no discount
     tau: float = 0.01  # 0.001 in the rally
     buffer_size: int = 10_000
@@ -92,6 +96,15 @@ class DDPGConfig:
 
     def __post_init__(self) -> None:
         check_n_step(self.n_step, self.gamma)
+        for name in ("hidden", "critic_hidden"):
+            sizes = getattr(self, name)
+            if any(int(h) < 1 for h in sizes) or (name == "hidden" and not sizes):
+                raise ValueError(f"{name} must be positive layer sizes, got {sizes!r}")
+
+    @property
+    def critic_layers(self) -> tuple[int, ...]:
+        """The critic's hidden layer sizes: ``critic_hidden``, or ``hidden`` when it is empty."""
+        return self.critic_hidden or self.hidden
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:
@@ -117,7 +130,8 @@ class DDPG(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic = QNetwork(self.obs_dim, self.act_dim, c.hidden, c.critic_layer_norm).to(dev)
+        layers = c.critic_layers
+        self.critic = QNetwork(self.obs_dim, self.act_dim, layers, c.critic_layer_norm).to(dev)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)

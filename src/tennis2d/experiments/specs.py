@@ -506,6 +506,12 @@ CALIBRATION: dict[str, Any] = {
                                                "random_steps": 250}},
         # Seeds 0-1: 54.3 and 52.1 %, still rising at 1,000: coarser control costs more than
         # the weightier decision gains.
+        # The critic, then: the policy keeps a pre-tanh std of ~0.6 because the critic barely
+        # tells nearby actions apart. Twice as wide in every layer (1024, 512, 256: about 4x
+        # its weights); the actor unchanged.
+        "sac-ours-relabel-wide-critic": {**OURS_RELABEL, "algo": "sac",
+                                         "agent": {**OURS["agent"],
+                                                   "critic_hidden": [1024, 512, 256]}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -540,6 +546,7 @@ CALIBRATION: dict[str, Any] = {
                                        "to 0.05",
         "sac-ours-relabel-repeat2": "SAC, all four + relabeling, each action held 2 steps",
         "sac-ours-relabel-repeat4": "SAC, all four + relabeling, each action held 4 steps",
+        "sac-ours-relabel-wide-critic": "SAC, all four + relabeling, critics twice as wide",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -556,7 +563,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-nstep5": "sac-ours-relabel",
                           "sac-ours-relabel-std-anneal": "sac-ours-relabel",
                           "sac-ours-relabel-repeat2": "sac-ours-relabel",
-                          "sac-ours-relabel-repeat4": "sac-ours-relabel"},
+                          "sac-ours-relabel-repeat4": "sac-ours-relabel",
+                          "sac-ours-relabel-wide-critic": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
