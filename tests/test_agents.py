@@ -115,9 +115,11 @@ def _fill(agent, n=64, seed=0):
 
 @pytest.mark.parametrize("algo", RL_ALGOS)
 @pytest.mark.parametrize("layer_norm", [False, True])
-def test_each_algorithm_fits_a_constant_reward(algo, layer_norm):
+@pytest.mark.parametrize("dense", [False, True])
+def test_each_algorithm_fits_a_constant_reward(algo, layer_norm, dense):
     # One-step episodes with reward 1 everywhere: Q(s, a) must learn 1 for every s, a.
-    cfg = {**SMALL, "critic_lr": 3e-3, "actor_lr": 1e-3, "critic_layer_norm": layer_norm}
+    cfg = {**SMALL, "critic_lr": 3e-3, "actor_lr": 1e-3, "critic_layer_norm": layer_norm,
+           "critic_dense": dense}  # fmt: skip
     agent = make_agent(algo, 4, 2, cfg, device="cpu")
     norms = [m for m in agent.critic.modules() if isinstance(m, torch.nn.LayerNorm)]
     critics = 2 if isinstance(agent.critic, TwinQ) else 1
@@ -166,6 +168,30 @@ def test_critic_hidden_widens_only_the_critics(algo):
     for bad in ([0, 8], [-4]):
         with pytest.raises(ValueError, match="critic_hidden must be positive"):
             make_agent(algo, 4, 2, {**SMALL, "critic_hidden": bad}, device="cpu")
+
+
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_critic_dense_feeds_the_state_and_action_to_every_hidden_layer(algo):
+    cfg = {**SMALL, "critic_hidden": [48, 40, 24], "critic_dense": True}
+    agent = make_agent(algo, 4, 2, cfg, device="cpu")
+    critic = agent.critic.q1 if isinstance(agent.critic, TwinQ) else agent.critic
+    linears = [m for m in critic.modules() if isinstance(m, torch.nn.Linear)]
+    # Input (4 + 2 = 6) to the first layer and beside each later hidden layer's input.
+    assert [m.in_features for m in linears] == [6, 48 + 6, 40 + 6, 24]
+    assert [m.out_features for m in linears] == [48, 40, 24, 1]
+    # The last hidden layer sees the action directly: its gradient w.r.t. the action is
+    # nonzero even with every earlier layer's weights zeroed.
+    with torch.no_grad():
+        for m in linears[:2]:
+            m.weight.zero_()
+            m.bias.zero_()
+    obs = torch.randn(5, 4)
+    action = torch.zeros(5, 2, requires_grad=True)
+    critic(obs, action).sum().backward()
+    assert float(action.grad.abs().sum()) > 0
+    # The actor keeps its plain MLP.
+    assert not any(isinstance(m, torch.nn.ModuleList) for m in agent.actor.modules())
+    assert agent.config.critic_architecture["dense"] is True
 
 
 @pytest.mark.parametrize("algo", RL_ALGOS)

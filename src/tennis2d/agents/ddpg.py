@@ -87,6 +87,12 @@ class DDPGConfig:
     # features a critic extrapolates from, which keeps its values and gradients in scale
     # (Ball et al., 2023, RLPD; Hiraoka et al., 2022, DroQ).
     critic_layer_norm: bool = False
+    # The state and action fed to every hidden layer of the critic(s), not only the first
+    # (beyond the thesis; D2RL, Sinha et al., 2020). scripts/critic_probe.py measures our
+    # trained critics nearly blind to one step's action: perturbing it moves the true return
+    # of a serve 10-40x more than the critic's value, in a direction the critic gets right
+    # about half the time (results/critic-probe).
+    critic_dense: bool = False
     # Steps each stored transition sums rewards over before its target bootstraps (1: the
     # usual one-step target; tennis2d.agents.nstep). Our single-agent tasks pay once, at the
     # landing, 20-40 steps after the first action, and at γ = 1 a one-step target carries that
@@ -102,9 +108,14 @@ class DDPGConfig:
                 raise ValueError(f"{name} must be positive layer sizes, got {sizes!r}")
 
     @property
-    def critic_layers(self) -> tuple[int, ...]:
-        """The critic's hidden layer sizes: ``critic_hidden``, or ``hidden`` when it is empty."""
-        return self.critic_hidden or self.hidden
+    def critic_architecture(self) -> dict[str, Any]:
+        """The keyword arguments of the critic networks (``QNetwork``, ``TwinQ``): hidden
+        layers ``critic_hidden`` (``hidden`` when empty), LayerNorm, dense inputs."""
+        return {
+            "hidden": self.critic_hidden or self.hidden,
+            "layer_norm": self.critic_layer_norm,
+            "dense": self.critic_dense,
+        }
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:
@@ -130,8 +141,7 @@ class DDPG(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        layers = c.critic_layers
-        self.critic = QNetwork(self.obs_dim, self.act_dim, layers, c.critic_layer_norm).to(dev)
+        self.critic = QNetwork(self.obs_dim, self.act_dim, **c.critic_architecture).to(dev)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)

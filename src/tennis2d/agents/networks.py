@@ -8,7 +8,7 @@ from collections.abc import Sequence
 import torch
 from torch import nn
 
-__all__ = ["DeterministicActor", "GaussianActor", "QNetwork", "TwinQ", "mlp"]
+__all__ = ["DenseMLP", "DeterministicActor", "GaussianActor", "QNetwork", "TwinQ", "mlp"]
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
@@ -39,6 +39,40 @@ def mlp(
     return nn.Sequential(*layers)
 
 
+class DenseMLP(nn.Module):
+    """An MLP whose every hidden layer after the first also takes the network's input
+    (D2RL, Sinha et al., 2020): ``h_{i+1} = relu(W_i [h_i, x])``. A critic built so sees the
+    action at every depth rather than only at its first layer.
+
+    The same initialisation and ``final_scale`` / ``layer_norm`` as :func:`mlp`.
+    """
+
+    def __init__(
+        self,
+        in_dim: int,
+        hidden: Sequence[int],
+        out_dim: int,
+        final_scale: float | None = None,
+        layer_norm: bool = False,
+    ) -> None:
+        super().__init__()
+        widths = [in_dim, *(h + in_dim for h in hidden[:-1])]
+        self.hidden = nn.ModuleList(
+            nn.Sequential(nn.Linear(w, h), *([nn.LayerNorm(h)] if layer_norm else []), nn.ReLU())
+            for w, h in zip(widths, hidden, strict=True)
+        )
+        self.out = nn.Linear(hidden[-1], out_dim)
+        if final_scale is not None:
+            nn.init.uniform_(self.out.weight, -final_scale, final_scale)
+            nn.init.uniform_(self.out.bias, -final_scale, final_scale)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.hidden[0](x)
+        for layer in self.hidden[1:]:
+            h = layer(torch.cat((h, x), dim=-1))
+        return self.out(h)
+
+
 class DeterministicActor(nn.Module):
     """``a = tanh(mlp(s))`` in [-1, 1]^act_dim (DDPG, TD3)."""
 
@@ -57,13 +91,20 @@ class DeterministicActor(nn.Module):
 
 class QNetwork(nn.Module):
     """``Q(s, a)``; the action joins the state at the input (the thesis's critic).
-    ``layer_norm`` normalises each hidden layer (beyond the thesis; see ``DDPGConfig``)."""
+    ``layer_norm`` normalises each hidden layer and ``dense`` feeds the state and action to
+    every hidden layer (:class:`DenseMLP`); both beyond the thesis, see ``DDPGConfig``."""
 
     def __init__(
-        self, obs_dim: int, act_dim: int, hidden: Sequence[int], layer_norm: bool = False
+        self,
+        obs_dim: int,
+        act_dim: int,
+        hidden: Sequence[int],
+        layer_norm: bool = False,
+        dense: bool = False,
     ) -> None:
         super().__init__()
-        self.net = mlp(obs_dim + act_dim, hidden, 1, final_scale=3e-3, layer_norm=layer_norm)
+        build = DenseMLP if dense else mlp
+        self.net = build(obs_dim + act_dim, hidden, 1, final_scale=3e-3, layer_norm=layer_norm)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
         return self.net(torch.cat((obs, action), dim=-1)).squeeze(-1)
@@ -77,11 +118,16 @@ class TwinQ(nn.Module):
     """
 
     def __init__(
-        self, obs_dim: int, act_dim: int, hidden: Sequence[int], layer_norm: bool = False
+        self,
+        obs_dim: int,
+        act_dim: int,
+        hidden: Sequence[int],
+        layer_norm: bool = False,
+        dense: bool = False,
     ) -> None:
         super().__init__()
-        self.q1 = QNetwork(obs_dim, act_dim, hidden, layer_norm)
-        self.q2 = QNetwork(obs_dim, act_dim, hidden, layer_norm)
+        self.q1 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense)
+        self.q2 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.q1(obs, action), self.q2(obs, action)

@@ -59,8 +59,7 @@ class SAC(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = GaussianActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        layers = c.critic_layers
-        self.critic = TwinQ(self.obs_dim, self.act_dim, layers, c.critic_layer_norm).to(dev)
+        self.critic = TwinQ(self.obs_dim, self.act_dim, **c.critic_architecture).to(dev)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(c.init_alpha)), device=dev))
         self.target_entropy = (

@@ -36,8 +36,7 @@ class TD3(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        layers = c.critic_layers
-        self.critic = TwinQ(self.obs_dim, self.act_dim, layers, c.critic_layer_norm).to(dev)
+        self.critic = TwinQ(self.obs_dim, self.act_dim, **c.critic_architecture).to(dev)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)

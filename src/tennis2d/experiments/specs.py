@@ -512,6 +512,13 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-wide-critic": {**OURS_RELABEL, "algo": "sac",
                                          "agent": {**OURS["agent"],
                                                    "critic_hidden": [1024, 512, 256]}},
+        # scripts/critic_probe.py then measured why (results/critic-probe): at the end of
+        # training a one-step change of the action moves a serve's true return 10-40x more
+        # than the critic's value, and the critic gets its direction right about half the
+        # time. The action enters only at the critic's first layer: feed the state and action
+        # to every hidden layer (D2RL, Sinha et al., 2020).
+        "sac-ours-relabel-dense-critic": {**OURS_RELABEL, "algo": "sac",
+                                          "agent": {**OURS["agent"], "critic_dense": True}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -547,6 +554,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-repeat2": "SAC, all four + relabeling, each action held 2 steps",
         "sac-ours-relabel-repeat4": "SAC, all four + relabeling, each action held 4 steps",
         "sac-ours-relabel-wide-critic": "SAC, all four + relabeling, critics twice as wide",
+        "sac-ours-relabel-dense-critic": "SAC, all four + relabeling, state and action fed to "
+                                         "every critic layer",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -564,7 +573,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-std-anneal": "sac-ours-relabel",
                           "sac-ours-relabel-repeat2": "sac-ours-relabel",
                           "sac-ours-relabel-repeat4": "sac-ours-relabel",
-                          "sac-ours-relabel-wide-critic": "sac-ours-relabel"},
+                          "sac-ours-relabel-wide-critic": "sac-ours-relabel",
+                          "sac-ours-relabel-dense-critic": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip

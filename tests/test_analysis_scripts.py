@@ -1,0 +1,51 @@
+"""The analysis scripts under ``scripts/`` that read trained agents (their numbers are results,
+not tests; what is tested is that they measure what they say)."""
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from tennis2d.experiments.config import PRETRAINED
+from tennis2d.experiments.rl import agents_of, read_run_config
+from tennis2d.experiments.stack import make_env
+from tennis2d.files import load_checkpoint
+
+ROOT = Path(__file__).parents[1]
+
+
+@pytest.fixture(scope="module")
+def critic_probe():
+    spec = importlib.util.spec_from_file_location("critic_probe", ROOT / "scripts/critic_probe.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_agreement_reads_a_perfect_and_an_inverted_critic(critic_probe):
+    dg = np.array([0.05, -0.02, 0.3, -0.4, 0.01])
+    perfect = critic_probe.agreement(dg, 0.5 * dg)  # a critic that sees half of each change
+    assert perfect["slope"] == pytest.approx(0.5)
+    assert perfect["correlation"] == pytest.approx(1.0)
+    assert perfect["sign_agreement"] == 1.0
+    inverted = critic_probe.agreement(dg, -dg)
+    assert inverted["slope"] == pytest.approx(-1.0) and inverted["sign_agreement"] == 0.0
+
+
+def test_probe_replays_each_perturbed_serve_from_the_same_state(critic_probe):
+    # The shipped Serve actor hits the ball; its critic here is untrained (best.pt has none),
+    # which the probe must still read without error. Every perturbed replay first replays the
+    # unperturbed one exactly (the probe raises otherwise).
+    run = PRETRAINED / "agents" / "serve"
+    (agent,) = agents_of(load_checkpoint(run / "best.pt")).values()
+    env = make_env(read_run_config(run), "train")
+    _, actions, episode_return, hit_step = critic_probe.play(env, agent, 0, [], None)
+    assert hit_step is not None and episode_return > 0.5  # it serves over the net
+    # Replaying the recorded actions, then the policy, reproduces the return exactly.
+    assert critic_probe.play(env, agent, 0, actions[:5], actions[5])[2] == episode_return
+    figures = critic_probe.probe(env, agent, episodes=2, stride=6)
+    assert figures["states"] > 0
+    bands = [v["perturbations"] for k, v in figures.items() if k.startswith("|dG| in")]
+    assert sum(bands) == figures["all"]["perturbations"] > 0
+    assert 0.0 <= figures["all"]["sign_agreement"] <= 1.0
