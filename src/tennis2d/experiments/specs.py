@@ -516,8 +516,7 @@ CALIBRATION: dict[str, Any] = {
         # training a one-step change that ruins a serve moves the critic's value 6-50x less
         # than the true return, and at the precision that decides a hit the critic gets the
         # direction right about half the time. The action enters only at the critic's first
-        # layer: feed the state and action
-        # to every hidden layer (D2RL, Sinha et al., 2020).
+        # layer: feed the state and action to every hidden layer (D2RL, Sinha et al., 2020).
         "sac-ours-relabel-dense-critic": {**OURS_RELABEL, "algo": "sac",
                                           "agent": {**OURS["agent"], "critic_dense": True}},
     },
