@@ -89,8 +89,8 @@ class DDPGConfig:
     critic_layer_norm: bool = False
     # The state and action fed to every hidden layer of the critic(s), not only the first
     # (beyond the thesis; D2RL, Sinha et al., 2020). scripts/critic_probe.py measures our
-    # trained critics nearly blind to one step's action: a change that ruins a serve moves
-    # their value 6-50x less than the true return, and at the precision that decides a hit
+    # trained critics nearly blind to one step's action: a large change of a serve's true
+    # return moves their value 6-50x less, and at the precision that decides a hit
     # they get the direction right about half the time (results/critic-probe).
     critic_dense: bool = False
     # Steps each stored transition sums rewards over before its target bootstraps (1: the

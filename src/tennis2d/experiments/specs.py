@@ -513,8 +513,8 @@ CALIBRATION: dict[str, Any] = {
                                          "agent": {**OURS["agent"],
                                                    "critic_hidden": [1024, 512, 256]}},
         # scripts/critic_probe.py then measured why (results/critic-probe): at the end of
-        # training a one-step change that ruins a serve moves the critic's value 6-50x less
-        # than the true return, and at the precision that decides a hit the critic gets the
+        # training a one-step change that moves a serve's true return by more than 0.1 moves
+        # the critic's value 6-50x less, and at the precision that decides a hit the critic gets the
         # direction right about half the time. The action enters only at the critic's first
         # layer: feed the state and action to every hidden layer (D2RL, Sinha et al., 2020).
         "sac-ours-relabel-dense-critic": {**OURS_RELABEL, "algo": "sac",
