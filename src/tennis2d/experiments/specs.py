@@ -592,10 +592,16 @@ AGENTS: dict[str, Any] = {
     "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
                "smash": {"task": "smash"}},
     "rows": {"thesis": {}, "ddpg-ours": OURS_RELABEL, "td3-ours": {**OURS_RELABEL, "algo": "td3"},
-             "sac-ours": {**OURS_RELABEL, "algo": "sac"}},
+             "sac-ours": {**OURS_RELABEL, "algo": "sac"},
+             # The learning study's first Serve run above 90 % (seed 1: 91.1 %, against 79.4
+             # for sac-ours): the same SAC with critics twice as wide. Its seeds 0-1 on Serve
+             # have the config of calibration's sac-ours-relabel-wide-critic exactly.
+             "sac-ours-wide": {**OURS_RELABEL, "algo": "sac",
+                               "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
+               "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
