@@ -3,9 +3,11 @@ not tests; what is tested is that they measure what they say)."""
 
 import importlib.util
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
+import torch
 
 from tennis2d.experiments.config import PRETRAINED
 from tennis2d.experiments.rl import agents_of, read_run_config
@@ -49,3 +51,35 @@ def test_probe_replays_each_perturbed_serve_from_the_same_state(critic_probe):
     bands = [v["perturbations"] for k, v in figures.items() if k.startswith("|dG| in")]
     assert sum(bands) == figures["all"]["perturbations"] > 0
     assert 0.0 <= figures["all"]["sign_agreement"] <= 1.0
+
+
+def test_probe_reads_a_critic_that_knows_the_true_return_as_perfect(critic_probe):
+    # A positive control: a "critic" that answers Q(s, a) by replaying the serve from s with
+    # a, so that ΔQ = ΔG exactly. The probe must then read slope 1, correlation 1, every sign
+    # right and the critic's pick always an improving one: its bookkeeping pairs each ΔQ with
+    # its own ΔG.
+    run = PRETRAINED / "agents" / "serve"
+    (agent,) = agents_of(load_checkpoint(run / "best.pt")).values()
+    env = make_env(read_run_config(run), "train")
+    replay_env = make_env(read_run_config(run), "train")
+    where: dict[bytes, tuple[int, list[np.ndarray]]] = {}
+    for seed in range(2):
+        observations, actions, _, _ = critic_probe.play(env, agent, seed, [], None)
+        for t, obs in enumerate(observations):
+            where[np.asarray(obs, np.float32).tobytes()] = (seed, actions[:t])
+
+    class TrueReturn:
+        def min(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+            seed, prefix = where[obs[0].numpy().tobytes()]
+            returns = [
+                critic_probe.play(replay_env, agent, seed, prefix, a.numpy())[2] for a in actions
+            ]
+            return torch.tensor(returns)
+
+    oracle = SimpleNamespace(act=agent.act, act_dim=agent.act_dim, critic=TrueReturn())
+    figures = critic_probe.probe(env, oracle, episodes=2, stride=6)
+    assert figures["states"] > 0
+    assert figures["all"]["slope"] == pytest.approx(1.0, abs=1e-3)
+    assert figures["all"]["correlation"] == pytest.approx(1.0, abs=1e-3)
+    assert figures["all"]["sign_agreement"] == 1.0
+    assert figures["critic_finds_it"] == 1.0

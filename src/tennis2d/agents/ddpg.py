@@ -88,10 +88,10 @@ class DDPGConfig:
     # (Ball et al., 2023, RLPD; Hiraoka et al., 2022, DroQ).
     critic_layer_norm: bool = False
     # The state and action fed to every hidden layer of the critic(s), not only the first
-    # (beyond the thesis; D2RL, Sinha et al., 2020). scripts/critic_probe.py measures our
-    # trained critics nearly blind to one step's action: a large change of a serve's true
-    # return moves their value 6-50x less, and at the precision that decides a hit
-    # they get the direction right about half the time (results/critic-probe).
+    # (beyond the thesis; D2RL, Sinha et al., 2020). scripts/critic_probe.py reads our
+    # trained critics nearly blind to one step's action (results/critic-probe): at the
+    # precision that decides a hit they get the direction of its effect right about half
+    # the time.
     critic_dense: bool = False
     # Steps each stored transition sums rewards over before its target bootstraps (1: the
     # usual one-step target; tennis2d.agents.nstep). Our single-agent tasks pay once, at the

@@ -512,11 +512,13 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-wide-critic": {**OURS_RELABEL, "algo": "sac",
                                          "agent": {**OURS["agent"],
                                                    "critic_hidden": [1024, 512, 256]}},
-        # scripts/critic_probe.py then measured why (results/critic-probe): at the end of
-        # training a one-step change that moves a serve's true return by more than 0.1 moves
-        # the critic's value 6-50x less, and at the precision that decides a hit the critic gets the
-        # direction right about half the time. The action enters only at the critic's first
-        # layer: feed the state and action to every hidden layer (D2RL, Sinha et al., 2020).
+        # Seed 1: 91.1 %, the first run above 90 % (its baseline 79.4). scripts/critic_probe.py
+        # reads our trained critics nearly blind to one step's action (results/critic-probe):
+        # a one-step change that moves a serve's true return by more than 0.1 moves the
+        # critic's value 6-66x less, and at the precision that decides a hit the critic gets
+        # the direction right about half the time. The action enters only at the critic's
+        # first layer: feed the state and action to every hidden layer (D2RL, Sinha et al.,
+        # 2020).
         "sac-ours-relabel-dense-critic": {**OURS_RELABEL, "algo": "sac",
                                           "agent": {**OURS["agent"], "critic_dense": True}},
     },
