@@ -512,7 +512,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-wide-critic": {**OURS_RELABEL, "algo": "sac",
                                          "agent": {**OURS["agent"],
                                                    "critic_hidden": [1024, 512, 256]}},
-        # Seed 1: 91.1 %, the first run above 90 % (its baseline 79.4). scripts/critic_probe.py
+        # Seeds 0-1: 68.7 and 91.1 % (baseline 82.3, 79.4): seed 1 the first run above 90 %,
+        # the mean (79.9) level with the baseline's (80.8). scripts/critic_probe.py
         # reads our trained critics nearly blind to one step's action (results/critic-probe):
         # a one-step change that moves a serve's true return by more than 0.1 moves the
         # critic's value 6-66x less, and at the precision that decides a hit the critic gets
@@ -595,9 +596,10 @@ AGENTS: dict[str, Any] = {
                "smash": {"task": "smash"}},
     "rows": {"thesis": {}, "ddpg-ours": OURS_RELABEL, "td3-ours": {**OURS_RELABEL, "algo": "td3"},
              "sac-ours": {**OURS_RELABEL, "algo": "sac"},
-             # The learning study's first Serve run above 90 % (seed 1: 91.1 %, against 79.4
-             # for sac-ours): the same SAC with critics twice as wide. Its seeds 0-1 on Serve
-             # have the config of calibration's sac-ours-relabel-wide-critic exactly.
+             # The same SAC with critics twice as wide: in the learning study its Serve seed 1
+             # was the first run above 90 % (91.1, against 79.4), seed 0 lower (68.7, against
+             # 82.3). Its Serve seeds 0-1 have the config of calibration's
+             # sac-ours-relabel-wide-critic exactly (the run dirs were copied from there).
              "sac-ours-wide": {**OURS_RELABEL, "algo": "sac",
                                "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
