@@ -522,6 +522,7 @@ CALIBRATION: dict[str, Any] = {
         # 2020).
         "sac-ours-relabel-dense-critic": {**OURS_RELABEL, "algo": "sac",
                                           "agent": {**OURS["agent"], "critic_dense": True}},
+        # Seeds 0-1: 74.2 and 80.0 % (mean 77.1): earlier, no higher.
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
