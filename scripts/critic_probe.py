@@ -6,14 +6,18 @@ steps before the ball is hit, perturbs that one step's action by ``δ`` along ea
 dimension and plays the rest of the episode with the policy again. The episode depends on its
 seed alone, so the replay reaches the same state and each perturbation's true return ``G(δ)``
 is measured exactly; the critic's ``Q(s, a + δ)`` is read beside it. Printed, over the
-perturbations whose true return moves (``|ΔG| > --moves``):
+perturbations whose true return moves (``|ΔG| > --moves``), pooled and in bands of ``|ΔG|``
+(``--bands``):
 
 - ``slope``: the least-squares slope of ``ΔQ`` on ``ΔG`` (1: the critic sees the whole effect of
-  the action on the landing; 0: it is blind to it);
-- ``correlation`` of ``ΔQ`` and ``ΔG`` within each state, averaged over the states;
-- ``sign_agreement``: the fraction whose ``ΔQ`` has the sign of ``ΔG`` (0.5 is chance);
-- ``better_available``: the fraction of states where some perturbation truly lands closer, and
-  ``critic_finds_it``: where the critic's preferred perturbation is one of them.
+  the action on the return; 0: it is blind to it);
+- ``correlation`` of ``ΔQ`` and ``ΔG``, and ``sign_agreement``: the fraction whose ``ΔQ`` has
+  the sign of ``ΔG`` (0.5 is chance);
+
+and, per state: ``correlation_within_states`` (averaged over the states), ``better_available``
+(the fraction of states where some perturbation truly improves the return),
+``critic_finds_it`` (where it does, how often the critic's preferred perturbation is one that
+improves) beside ``chance_of_finding_it`` (the fraction that improve: a random pick's rate).
 
 SAC's critic values its sampled policy with an entropy bonus, the probe's returns the mean
 policy: compare differences across ``δ`` at one state, not the levels.
