@@ -30,9 +30,9 @@ class DDPGConfig:
     """Hyperparameters; the defaults are the thesis's (single-agent tasks)."""
 
     hidden: tuple[int, ...] = (512, 256, 128)
-    # The critic's hidden layers, when they differ from the actor's (empty: ``hidden``). A
-    # wider critic (beyond the thesis) can resolve finer differences in value between nearby
-    # actions; the actor keeps ``hidden``.
+    # The critic's hidden layers, when they differ from the actor's (empty: ``hidden``); the
+    # actor keeps ``hidden``. Beyond the thesis: on Serve, critics twice as wide learn
+    # earlier and end level with ours (calibration row sac-ours-relabel-wide-critic).
     critic_hidden: tuple[int, ...] = ()
     gamma: float = 1.0  # episodes are short and end on landing: no discount
     tau: float = 0.01  # 0.001 in the rally
@@ -91,7 +91,7 @@ class DDPGConfig:
     # (beyond the thesis; D2RL, Sinha et al., 2020). scripts/critic_probe.py reads our
     # trained critics nearly blind to one step's action (results/critic-probe): at the
     # precision that decides a hit they get the direction of its effect right about half
-    # the time.
+    # the time. On Serve it learns earlier and ends no higher (sac-ours-relabel-dense-critic).
     critic_dense: bool = False
     # Steps each stored transition sums rewards over before its target bootstraps (1: the
     # usual one-step target; tennis2d.agents.nstep). Our single-agent tasks pay once, at the
