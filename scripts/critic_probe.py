@@ -35,8 +35,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from tennis2d.agents import make_agent
-from tennis2d.experiments.rl import read_run_config
+from tennis2d.experiments.rl import agents_of, read_run_config
 from tennis2d.experiments.stack import make_env
 from tennis2d.files import load_checkpoint
 
@@ -152,15 +151,11 @@ def main() -> None:
     cfg = read_run_config(args.run)
     if cfg.rally:
         parser.error(f"{args.run} is a rally run; this reads single-task runs")
-    state = load_checkpoint(f"{args.run}/checkpoint.pt")["agents"]["agent"]
-    agent = make_agent(
-        state["algo"], state["obs_dim"], state["act_dim"], json.loads(state["config"]),
-        device="cpu",
-    )  # fmt: skip
-    agent.load_state_dict(state)
+    blob = load_checkpoint(f"{args.run}/checkpoint.pt")
+    (agent,) = agents_of(blob, training_state=True).values()
     env = make_env(cfg, "train")
     figures = probe(env, agent, args.episodes, args.stride, args.moves, tuple(args.bands))
-    header = {"run": args.run, "algo": state["algo"]}
+    header = {"run": args.run, "algo": agent.algo}
     header["critic"] = agent.config.critic_architecture
     print(json.dumps({**header, **figures}, indent=2))
 

@@ -1,6 +1,9 @@
 """Shared test set-up: no window, no sound, and the reduced-versus-full switch for slow checks."""
 
+import importlib.util
 import os
+from pathlib import Path
+from types import ModuleType
 
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
@@ -18,3 +21,12 @@ def pytest_configure(config):
     import torch
 
     torch.set_num_threads(1)
+
+
+def load_script(name: str) -> ModuleType:
+    """A script under ``scripts/`` imported as a module (the scripts are not a package)."""
+    path = Path(__file__).parents[1] / "scripts" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(name, path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module

@@ -1,28 +1,22 @@
 """The analysis scripts under ``scripts/`` that read trained agents (their numbers are results,
 not tests; what is tested is that they measure what they say)."""
 
-import importlib.util
-from pathlib import Path
 from types import SimpleNamespace
 
 import numpy as np
 import pytest
 import torch
 
+from conftest import load_script
 from tennis2d.experiments.config import PRETRAINED
 from tennis2d.experiments.rl import agents_of, read_run_config
 from tennis2d.experiments.stack import make_env
 from tennis2d.files import load_checkpoint
 
-ROOT = Path(__file__).parents[1]
-
 
 @pytest.fixture(scope="module")
 def critic_probe():
-    spec = importlib.util.spec_from_file_location("critic_probe", ROOT / "scripts/critic_probe.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("critic_probe")
 
 
 def test_agreement_reads_a_perfect_and_an_inverted_critic(critic_probe):

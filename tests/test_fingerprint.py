@@ -7,21 +7,19 @@ training is compared between two runs on this machine, since torch's results dif
 bits between CPUs.
 """
 
-import importlib.util
 import json
 from pathlib import Path
 
 import pytest
+
+from conftest import load_script
 
 ROOT = Path(__file__).parents[1]
 
 
 @pytest.fixture(scope="module")
 def fingerprint():
-    spec = importlib.util.spec_from_file_location("fingerprint", ROOT / "scripts/fingerprint.py")
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
+    return load_script("fingerprint")
 
 
 def test_episodes_of_every_stack_match_the_committed_digests(fingerprint):

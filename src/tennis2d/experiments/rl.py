@@ -137,9 +137,13 @@ def load_run(
     return joint_policy(agents_of(blob, device)), predictor
 
 
-def agents_of(blob: dict[str, Any], device: str = "cpu") -> dict[str, Any]:
+def agents_of(
+    blob: dict[str, Any], device: str = "cpu", training_state: bool = False
+) -> dict[str, Any]:
     """The trained agents of a loaded checkpoint (``best`` or ``checkpoint``), by player, their
-    policies restored (for analyses that need the agent, not only its policy)."""
+    policies restored (for analyses that need the agent, not only its policy). With
+    ``training_state`` (a ``checkpoint.pt`` only: ``best.pt`` holds the policies alone) the
+    critics, optimisers and buffers are restored too."""
     agents = {}
     # best.pt written before predictors were saved with it is the bare {player: policy} dict.
     policies = blob.get("agents", blob)
@@ -147,7 +151,10 @@ def agents_of(blob: dict[str, Any], device: str = "cpu") -> dict[str, Any]:
         agent = make_agent(
             s["algo"], s["obs_dim"], s["act_dim"], json.loads(s["config"]), device=device
         )
-        agent.load_policy_state(s)
+        if training_state:
+            agent.load_state_dict(s)
+        else:
+            agent.load_policy_state(s)
         agents[name] = agent
     return agents
 
