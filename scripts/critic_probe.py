@@ -156,7 +156,12 @@ def main() -> None:
     env = make_env(cfg, "train")
     figures = probe(env, agent, args.episodes, args.stride, args.moves, tuple(args.bands))
     header = {"run": args.run, "algo": agent.algo}
-    header["critic"] = agent.config.critic_architecture
+    c = agent.config
+    critic = {"hidden": list(c.critic_hidden or c.hidden), "layer_norm": c.critic_layer_norm,
+              "dense": c.critic_dense}  # fmt: skip
+    if c.critic_bins:
+        critic |= {"bins": c.critic_bins, "value_range": list(c.critic_value_range)}
+    header["critic"] = critic
     print(json.dumps({**header, **figures}, indent=2))
 
 

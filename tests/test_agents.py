@@ -15,6 +15,7 @@ from tennis2d.agents.buffer import ReplayBuffer
 from tennis2d.agents.ddpg import actor_objective
 from tennis2d.agents.networks import TwinQ
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
+from tennis2d.agents.value_histogram import ValueHistogram
 from tennis2d.files import load_checkpoint
 
 SMALL = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 0}
@@ -192,6 +193,65 @@ def test_critic_dense_feeds_the_state_and_action_to_every_hidden_layer(algo):
     # The actor keeps its plain MLP.
     assert not any(isinstance(m, torch.nn.ModuleList) for m in agent.actor.modules())
     assert agent.config.critic_architecture["dense"] is True
+
+
+def test_value_histogram_spreads_a_target_over_its_bins_and_learns_it():
+    h = ValueHistogram(-0.5, 1.5, 101)
+    targets = torch.tensor([0.0, 0.3, 0.987, 1.0, 7.0, -3.0])
+    p = h.target_probabilities(targets)
+    assert p.shape == (6, 101) and torch.allclose(p.sum(-1), torch.ones(6))
+    # Inside the support the smoothed histogram's mean is the target itself (σ = 0.75 bins is
+    # far from the edges); outside, the target counts as its nearest edge.
+    assert torch.allclose((p * h.centres).sum(-1)[:4], targets[:4], atol=1e-4)
+    assert float(p[4].argmax()) == 100 and float(p[5].argmax()) == 0
+    # Descending the cross-entropy moves free logits' mean onto the target.
+    logits = torch.zeros(3, 101, requires_grad=True)
+    goal = torch.tensor([0.1, 0.55, 0.93])
+    opt = torch.optim.Adam([logits], lr=0.1)
+    for _ in range(300):
+        opt.zero_grad()
+        h.loss(logits, goal).backward()
+        opt.step()
+    assert torch.allclose(h.mean(logits.detach()), goal, atol=0.01)
+    for bad in ((1.0, 0.0, 51, 0.75), (0.0, 1.0, 1, 0.75), (0.0, math.inf, 51, 0.75),
+                (0.0, 1.0, 51, 0.0)):  # fmt: skip
+        with pytest.raises(ValueError):
+            ValueHistogram(*bad)
+
+
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_histogram_critics_learn_a_value_that_depends_on_the_action(algo, tmp_path):
+    # One-step episodes paying 0.5 + 0.4·a₀: each critic (and its target) outputs 41 logits,
+    # its value is their histogram's mean, and it learns the slope in the action.
+    cfg = {**SMALL, "critic_lr": 3e-3, "critic_bins": 41, "critic_value_range": [-0.5, 1.5]}
+    agent = make_agent(algo, 4, 2, cfg, device="cpu")
+    assert agent.config.critic_value_range == (-0.5, 1.5)
+    critics = (
+        [agent.critic.q1, agent.critic.q2] if isinstance(agent.critic, TwinQ) else [agent.critic]
+    )
+    for critic in critics:
+        assert _linear_widths(critic)[-1] == 41 and critic.histogram.bins == 41
+    rng = np.random.default_rng(0)
+    for _ in range(800):
+        obs, action = rng.standard_normal(4), rng.uniform(-1, 1, 2)
+        agent.observe(obs, action, 0.5 + 0.4 * action[0], rng.standard_normal(4), True)
+    x = torch.as_tensor(rng.standard_normal((256, 4)), dtype=torch.float32)
+    a = torch.as_tensor(rng.uniform(-1, 1, (256, 2)), dtype=torch.float32)
+    with torch.no_grad():
+        q = critics[0](x, a)
+    assert float((q - (0.5 + 0.4 * a[:, 0])).abs().mean()) < 0.06
+    # A checkpoint restores it through a safe load, config (the range a list in JSON) and all.
+    torch.save(agent.state_dict(), tmp_path / "s.pt")
+    other = make_agent(algo, 4, 2, cfg, seed=9, device="cpu")
+    other.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
+    with torch.no_grad():
+        assert torch.equal(
+            critics[0](x, a), (other.critic.q1 if critics[1:] else other.critic)(x, a)
+        )
+    for bad in ({"critic_bins": 1}, {"critic_bins": 41, "critic_value_range": [1.0, 0.0]},
+                {"critic_bins": 41, "critic_value_range": [0.0]}):  # fmt: skip
+        with pytest.raises(ValueError, match=r"bins|value range|critic_value_range"):
+            make_agent(algo, 4, 2, {**SMALL, **bad}, device="cpu")
 
 
 @pytest.mark.parametrize("algo", RL_ALGOS)

@@ -57,6 +57,8 @@ def config_from_dict(cls: type, values: dict[str, Any] | None) -> Any:
     for key in ("hidden", "critic_hidden"):
         if key in values:
             values[key] = tuple(int(h) for h in values[key])
+    if "critic_value_range" in values:
+        values["critic_value_range"] = tuple(float(v) for v in values["critic_value_range"])
     return cls(**values)
 
 

@@ -2,7 +2,8 @@
 
 One update, top to bottom:
 
-1. critic: ``y = r + γ(1 − done) Q'(s', μ'(s'))``; minimise ``(Q(s, a) − y)²``;
+1. critic: ``y = r + γ(1 − done) Q'(s', μ'(s'))``; minimise ``(Q(s, a) − y)²`` (or, with
+   ``critic_bins``, the cross-entropy of Q's histogram against ``y``'s);
 2. actor: maximise ``Q(s, μ(s))`` (the critic's weights are frozen for this backward pass, so
    no gradient is computed for them: it would be thrown away);
 3. targets: ``θ' ← (1 − τ)θ' + τθ`` for actor and critic.
@@ -15,12 +16,12 @@ from dataclasses import dataclass
 from typing import Any
 
 import torch
-from torch.nn.functional import mse_loss
 
 from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.networks import DeterministicActor, QNetwork
 from tennis2d.agents.nstep import check_n_step
+from tennis2d.agents.value_histogram import ValueHistogram, check_histogram
 
 __all__ = ["DDPG", "DDPGConfig", "actor_objective"]
 
@@ -93,6 +94,16 @@ class DDPGConfig:
     # precision that decides a hit they get the direction of its effect right about half
     # the time. On Serve it learns earlier and ends no higher (sac-ours-relabel-dense-critic).
     critic_dense: bool = False
+    # Bins of a histogram critic (0: a regression critic, the thesis's). With bins > 0 each
+    # critic outputs a histogram over ``critic_value_range`` and learns by cross-entropy
+    # against its target smoothed over ``critic_bin_sigma`` bin widths (HL-Gauss; Imani &
+    # White, 2018; Farebrother et al., 2024, who found it trains sharper value functions than
+    # squared error; tennis2d.agents.value_histogram). Our regression critics barely tell one
+    # step's actions apart (scripts/critic_probe.py). Targets outside the range are clipped
+    # to it: it must hold every return the task can pay (at most 1 on our single-agent tasks).
+    critic_bins: int = 0
+    critic_value_range: tuple[float, float] = (-0.5, 1.5)
+    critic_bin_sigma: float = 0.75
     # Steps each stored transition sums rewards over before its target bootstraps (1: the
     # usual one-step target; tennis2d.agents.nstep). Our single-agent tasks pay once, at the
     # landing, 20-40 steps after the first action, and at γ = 1 a one-step target carries that
@@ -102,6 +113,12 @@ class DDPGConfig:
 
     def __post_init__(self) -> None:
         check_n_step(self.n_step, self.gamma)
+        if self.critic_bins != 0:
+            if len(self.critic_value_range) != 2:
+                raise ValueError(
+                    f"critic_value_range must be (low, high), got {self.critic_value_range!r}"
+                )
+            check_histogram(*self.critic_value_range, self.critic_bins, self.critic_bin_sigma)
         for name in ("hidden", "critic_hidden"):
             sizes = getattr(self, name)
             if any(int(h) < 1 for h in sizes) or (name == "hidden" and not sizes):
@@ -110,11 +127,17 @@ class DDPGConfig:
     @property
     def critic_architecture(self) -> dict[str, Any]:
         """The keyword arguments of the critic networks (``QNetwork``, ``TwinQ``): hidden
-        layers ``critic_hidden`` (``hidden`` when empty), LayerNorm, dense inputs."""
+        layers ``critic_hidden`` (``hidden`` when empty), LayerNorm, dense inputs and the
+        value histogram (None for a regression critic)."""
+        histogram = None
+        if self.critic_bins:
+            low, high = self.critic_value_range
+            histogram = ValueHistogram(low, high, self.critic_bins, self.critic_bin_sigma)
         return {
             "hidden": self.critic_hidden or self.hidden,
             "layer_norm": self.critic_layer_norm,
             "dense": self.critic_dense,
+            "histogram": histogram,
         }
 
 
@@ -160,7 +183,7 @@ class DDPG(OffPolicyAgent):
         with torch.no_grad():
             next_q = self.critic_target(next_obs, self.actor_target(next_obs))
             target = rewards + self.bootstrap_discount(batch) * (1.0 - dones) * next_q
-        critic_loss = mse_loss(self.critic(obs, actions), target)
+        critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
 
         freeze(self.critic, True)

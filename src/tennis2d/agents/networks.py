@@ -3,10 +3,13 @@ the twin critic pair of TD3 and SAC."""
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 
 import torch
 from torch import nn
+
+from tennis2d.agents.value_histogram import ValueHistogram
 
 __all__ = ["DenseMLP", "DeterministicActor", "GaussianActor", "QNetwork", "TwinQ", "mlp"]
 
@@ -92,7 +95,10 @@ class DeterministicActor(nn.Module):
 class QNetwork(nn.Module):
     """``Q(s, a)``; the action joins the state at the input (the thesis's critic).
     ``layer_norm`` normalises each hidden layer and ``dense`` feeds the state and action to
-    every hidden layer (:class:`DenseMLP`); both beyond the thesis, see ``DDPGConfig``."""
+    every hidden layer (:class:`DenseMLP`); with a ``histogram`` the network outputs one logit
+    per bin, its value is the histogram's mean and :meth:`loss` is a cross-entropy
+    (:class:`~tennis2d.agents.value_histogram.ValueHistogram`). All three beyond the thesis,
+    see ``DDPGConfig``."""
 
     def __init__(
         self,
@@ -101,13 +107,23 @@ class QNetwork(nn.Module):
         hidden: Sequence[int],
         layer_norm: bool = False,
         dense: bool = False,
+        histogram: ValueHistogram | None = None,
     ) -> None:
         super().__init__()
         build = DenseMLP if dense else mlp
-        self.net = build(obs_dim + act_dim, hidden, 1, final_scale=3e-3, layer_norm=layer_norm)
+        out = 1 if histogram is None else histogram.bins
+        self.net = build(obs_dim + act_dim, hidden, out, final_scale=3e-3, layer_norm=layer_norm)
+        self.histogram = histogram
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        return self.net(torch.cat((obs, action), dim=-1)).squeeze(-1)
+        out = self.net(torch.cat((obs, action), dim=-1))
+        return out.squeeze(-1) if self.histogram is None else self.histogram.mean(out)
+
+    def loss(self, obs: torch.Tensor, action: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
+        """Squared error against ``target``, or the histogram's cross-entropy."""
+        if self.histogram is None:
+            return nn.functional.mse_loss(self(obs, action), target)
+        return self.histogram.loss(self.net(torch.cat((obs, action), dim=-1)), target)
 
 
 class TwinQ(nn.Module):
@@ -124,10 +140,13 @@ class TwinQ(nn.Module):
         hidden: Sequence[int],
         layer_norm: bool = False,
         dense: bool = False,
+        histogram: ValueHistogram | None = None,
     ) -> None:
         super().__init__()
-        self.q1 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense)
-        self.q2 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense)
+        # Each half gets its own copy of the (weightless) histogram: no module is shared.
+        second = None if histogram is None else copy.deepcopy(histogram)
+        self.q1 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense, histogram)
+        self.q2 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense, second)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.q1(obs, action), self.q2(obs, action)
@@ -137,9 +156,8 @@ class TwinQ(nn.Module):
         return torch.minimum(self.q1(obs, action), self.q2(obs, action))
 
     def loss(self, obs: torch.Tensor, action: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-        """The sum of both critics' squared errors against one target."""
-        q1, q2 = self(obs, action)
-        return nn.functional.mse_loss(q1, target) + nn.functional.mse_loss(q2, target)
+        """The sum of both critics' losses (:meth:`QNetwork.loss`) against one target."""
+        return self.q1.loss(obs, action, target) + self.q2.loss(obs, action, target)
 
 
 class GaussianActor(nn.Module):

@@ -523,6 +523,12 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-dense-critic": {**OURS_RELABEL, "algo": "sac",
                                           "agent": {**OURS["agent"], "critic_dense": True}},
         # Seeds 0-1: 74.2 and 80.0 % (mean 77.1): earlier, no higher.
+        # Width and inputs did not sharpen it; the loss might: a histogram critic learnt by
+        # classification (HL-Gauss, Farebrother et al., 2024), 151 bins of 0.02 on [-1, 2]
+        # (early soft values reach ~1.4 with the entropy bonus), smoothed over 0.75 bins.
+        "sac-ours-relabel-hist-critic": {**OURS_RELABEL, "algo": "sac",
+                                         "agent": {**OURS["agent"], "critic_bins": 151,
+                                                   "critic_value_range": [-1.0, 2.0]}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -560,6 +566,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-wide-critic": "SAC, all four + relabeling, critics twice as wide",
         "sac-ours-relabel-dense-critic": "SAC, all four + relabeling, state and action fed to "
                                          "every critic layer",
+        "sac-ours-relabel-hist-critic": "SAC, all four + relabeling, histogram critics "
+                                        "(HL-Gauss, 151 bins)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -578,7 +586,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-repeat2": "sac-ours-relabel",
                           "sac-ours-relabel-repeat4": "sac-ours-relabel",
                           "sac-ours-relabel-wide-critic": "sac-ours-relabel",
-                          "sac-ours-relabel-dense-critic": "sac-ours-relabel"},
+                          "sac-ours-relabel-dense-critic": "sac-ours-relabel",
+                          "sac-ours-relabel-hist-critic": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
