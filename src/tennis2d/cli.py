@@ -357,6 +357,8 @@ def cmd_train(args: argparse.Namespace) -> int:
             config[key] = getattr(args, key)
     if args.self_play:
         config["self_play"] = True
+    if args.release_end:
+        config["release_end"] = True
     if args.augment:
         config["augment"] = {"predictor": args.augment, "finetune": bool(args.finetune)}
     elif args.finetune:
@@ -479,6 +481,11 @@ def _add_train(sub: Any) -> None:
     t.add_argument(
         "--action-repeat", type=int,
         help="control steps each action is held (single tasks, styles fe / he; default 1)",
+    )  # fmt: skip
+    t.add_argument(
+        "--release-end", action="store_true",
+        help="single tasks: each training episode ends once the ball is out of the racket's "
+        "reach for good, paid its free flight's landing (evaluations unchanged)",
     )  # fmt: skip
     t.add_argument(
         "--select-by",

@@ -110,7 +110,9 @@ _JSON_OF_EVALUATION = {
 
 # Keys added after v1, written only when they differ from these defaults, so that the configs
 # (and checkpoints) of earlier runs still match.
-_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"mirror": False, "self_play": False, "action_repeat": 1}
+_OMITTED_WHEN_DEFAULT: dict[str, Any] = {
+    "mirror": False, "self_play": False, "action_repeat": 1, "release_end": False,
+}  # fmt: skip
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
 RALLY_STYLES = {"fe": "Full-Episode", "swing": "One swing per return"}
@@ -137,6 +139,10 @@ class RunConfig:
     relabel: str | None = None  # target relabeling: None, "final" or "future:K" (single tasks)
     # Beyond the thesis, single tasks in a step-by-step style: control steps each action holds.
     action_repeat: int = 1
+    # Beyond the thesis, single tasks, training only: each training episode ends once the ball
+    # is out of the racket's reach for good, paid its free flight's landing
+    # (tennis2d.envs.release.ReleaseEnd). Evaluations play the unchanged task.
+    release_end: bool = False
     # The rally only, beyond the thesis: player_1 in its reflected frame; one shared learner.
     mirror: bool = False
     self_play: bool = False
@@ -276,6 +282,12 @@ class RunConfig:
                     "action_repeat > 1 works with the true dynamics only, not a "
                     f"learnt predictor ({self.augment.predictor!r})"
                 )
+        if not isinstance(self.release_end, bool):
+            raise ValueError(
+                f"run config 'release_end' must be true or false, got {self.release_end!r}"
+            )
+        if self.release_end and self.rally:
+            raise ValueError("release_end is for the single-agent tasks, not the rally")
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
         if self.self_play and self.agent.get("n_step", 1) != 1:

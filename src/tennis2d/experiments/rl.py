@@ -202,7 +202,7 @@ def execute(
     run_dir.mkdir(parents=True, exist_ok=True)
     write_json_atomic(run_dir / "run.json", meta)
     predictor = make_predictor(cfg)
-    env = make_env(cfg, predictor=predictor, learn=True)
+    env = make_env(cfg, predictor=predictor, learn=True, training=True)
     eval_env = make_env(cfg, predictor=predictor, learn=False)
     agents = make_agents(cfg, env, device)
     extras = {"predictor": predictor} if hasattr(predictor, "observe") else {}

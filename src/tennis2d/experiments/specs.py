@@ -529,6 +529,12 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-hist-critic": {**OURS_RELABEL, "algo": "sac",
                                          "agent": {**OURS["agent"], "critic_bins": 151,
                                                    "critic_value_range": [-1.0, 2.0]}},
+        # Seeds 0-1: 70.4 and 88.3 % (mean 79.4), its critics as blind in the probe. What the
+        # critic has to learn, then: with one-step targets the landing's value crosses the
+        # 10-20 control steps of free flight after the hit, in which no action matters, before
+        # it reaches the actions that decided it. End each training episode at the release
+        # (tennis2d.envs.release.ReleaseEnd), paid exactly the landing its free flight makes.
+        "sac-ours-relabel-release": {**OURS_RELABEL, "algo": "sac", "release_end": True},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -568,6 +574,8 @@ CALIBRATION: dict[str, Any] = {
                                          "every critic layer",
         "sac-ours-relabel-hist-critic": "SAC, all four + relabeling, histogram critics "
                                         "(HL-Gauss, 151 bins)",
+        "sac-ours-relabel-release": "SAC, all four + relabeling, training episodes end at "
+                                    "the release",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -587,7 +595,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-repeat4": "sac-ours-relabel",
                           "sac-ours-relabel-wide-critic": "sac-ours-relabel",
                           "sac-ours-relabel-dense-critic": "sac-ours-relabel",
-                          "sac-ours-relabel-hist-critic": "sac-ours-relabel"},
+                          "sac-ours-relabel-hist-critic": "sac-ours-relabel",
+                          "sac-ours-relabel-release": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip

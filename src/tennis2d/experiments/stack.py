@@ -4,10 +4,11 @@ Training, periodic and final evaluation, ``tennis2d evaluate`` / ``record`` / ``
 reports all build their environments with :func:`make_env`, from the run's
 :class:`~tennis2d.experiments.config.RunConfig`:
 
-* single tasks: :class:`~tennis2d.envs.single.Tennis2DEnv` (its dynamics schedule inside) →
-  time limit → planning style (or one swing per episode,
-  :class:`~tennis2d.envs.swing.TaskSwing`, for style ``swing``) (→ action repeat, with
-  ``action_repeat`` > 1) → frame stack (→ DynARL augmentation);
+* single tasks: :class:`~tennis2d.envs.single.Tennis2DEnv` (its dynamics schedule inside)
+  (→ the end at the release, :class:`~tennis2d.envs.release.ReleaseEnd`, in a training
+  environment whose config says ``release_end``) → time limit → planning style (or one
+  swing per episode, :class:`~tennis2d.envs.swing.TaskSwing`, for style ``swing``) (→ action
+  repeat, with ``action_repeat`` > 1) → frame stack (→ DynARL augmentation);
 * the rally: :class:`~tennis2d.envs.rally.RallyEnv` → frame stack (→ augmentation) (→ one
   swing per return, :class:`~tennis2d.envs.swing.RallySwings`, for style ``swing``).
 
@@ -27,6 +28,7 @@ from typing import Any
 import gymnasium as gym
 
 from tennis2d.envs.rally import RallyEnv
+from tennis2d.envs.release import ReleaseEnd
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
 from tennis2d.envs.swing import RallySwings, SwingOracle, TaskSwing
 from tennis2d.envs.wrappers import (
@@ -94,12 +96,14 @@ def make_env(
     predictor: Any = None,
     learn: bool = False,
     inner: Callable[[Any], Any] | None = None,
+    training: bool = False,
 ) -> Any:
     """The environment stack the agent of ``cfg`` sees (see the module docstring).
 
     ``dynamics``: ``"train"`` (the run's) or another schedule spec; ``predictor``: the run's
     learnt one (default: a fresh one from the config); ``learn``: let it fine-tune; ``inner``:
-    a wrapper put right around the task env (e.g. a recorder of the ball's flight).
+    a wrapper put right around the task env (e.g. a recorder of the ball's flight);
+    ``training``: the stack the agent trains in (the only one ``release_end`` changes).
     """
     if predictor is None:
         predictor = make_predictor(cfg)
@@ -109,6 +113,8 @@ def make_env(
     if cfg.rally:
         env = _augment(RallyFrameStack(env, cfg.frame_stack), cfg, predictor, learn)
         return RallySwings(env) if cfg.style == "swing" else env
+    if training and cfg.release_end:
+        env = ReleaseEnd(env, MAX_EPISODE_STEPS)
     env = gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS)
     env = TaskSwing(env) if cfg.style == "swing" else PlanningStyle(env, cfg.style)
     if cfg.action_repeat > 1:
