@@ -535,6 +535,12 @@ CALIBRATION: dict[str, Any] = {
         # it reaches the actions that decided it. End each training episode at the release
         # (tennis2d.envs.release.ReleaseEnd), paid exactly the landing its free flight makes.
         "sac-ours-relabel-release": {**OURS_RELABEL, "algo": "sac", "release_end": True},
+        # Seeds 0-1: 72.5 and 54.8 %, later and lower; but its episodes are shorter, so it
+        # made 27,003 and 29,750 updates against the baseline's 38,077 and 37,222. The same
+        # with 1.5 updates per step (3 every 2 steps), about the baseline's count.
+        "sac-ours-relabel-release-utd1.5": {**OURS_RELABEL, "algo": "sac", "release_end": True,
+                                            "agent": {**OURS["agent"], "gradient_steps": 3,
+                                                      "train_freq": 2}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -576,6 +582,8 @@ CALIBRATION: dict[str, Any] = {
                                         "(HL-Gauss, 151 bins)",
         "sac-ours-relabel-release": "SAC, all four + relabeling, training episodes end at "
                                     "the release",
+        "sac-ours-relabel-release-utd1.5": "SAC, all four + relabeling, training episodes end "
+                                           "at the release, 1.5 updates per step",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -596,7 +604,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-wide-critic": "sac-ours-relabel",
                           "sac-ours-relabel-dense-critic": "sac-ours-relabel",
                           "sac-ours-relabel-hist-critic": "sac-ours-relabel",
-                          "sac-ours-relabel-release": "sac-ours-relabel"},
+                          "sac-ours-relabel-release": "sac-ours-relabel",
+                          "sac-ours-relabel-release-utd1.5": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
