@@ -629,11 +629,20 @@ AGENTS: dict[str, Any] = {
              # 82.3). Its Serve seeds 0-1 have the config of calibration's
              # sac-ours-relabel-wide-critic exactly (the run dirs were copied from there).
              "sac-ours-wide": {**OURS_RELABEL, "algo": "sac",
-                               "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]}}},
+                               "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]}},
+             # The same SAC trained on episodes that end at the release, 1.5 updates per step:
+             # the learning study's best Serve pair (77.3 and 88.9 %, against 74.6 and 85.3
+             # for its baseline on the same machine). Its Serve seeds 0-1 are calibration's
+             # sac-ours-relabel-release-utd1.5 runs (the same config; the run dirs copied).
+             "sac-ours-release": {**OURS_RELABEL, "algo": "sac", "release_end": True,
+                                  "agent": {**OURS["agent"], "gradient_steps": 3,
+                                            "train_freq": 2}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
                "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
+               "sac-ours-release": "SAC, our settings + relabeling, trained on episodes that "
+                                   "end at the release (1.5 updates per step)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
