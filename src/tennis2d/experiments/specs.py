@@ -541,6 +541,13 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-release-utd1.5": {**OURS_RELABEL, "algo": "sac", "release_end": True,
                                             "agent": {**OURS["agent"], "gradient_steps": 3,
                                                       "train_freq": 2}},
+        # Seeds 0-1: 77.3 and 88.9 % (mean 83.1); seeds 2-4 in the agents table (row
+        # sac-ours-release): 72.0, 65.9, 73.9, a five-seed mean of 75.6, level with SAC's.
+        # Every critic lever reads the same: the critic's gradient is noise at the precision
+        # that decides a hit. The thesis's batch of 128 is half SAC's usual; four times it
+        # halves the noise of every update's gradient, at the same number of updates.
+        "sac-ours-relabel-batch512": {**OURS_RELABEL, "algo": "sac",
+                                      "agent": {**OURS["agent"], "batch_size": 512}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -584,6 +591,7 @@ CALIBRATION: dict[str, Any] = {
                                     "the release",
         "sac-ours-relabel-release-utd1.5": "SAC, all four + relabeling, training episodes end "
                                            "at the release, 1.5 updates per step",
+        "sac-ours-relabel-batch512": "SAC, all four + relabeling, batches of 512",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -605,7 +613,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-dense-critic": "sac-ours-relabel",
                           "sac-ours-relabel-hist-critic": "sac-ours-relabel",
                           "sac-ours-relabel-release": "sac-ours-relabel",
-                          "sac-ours-relabel-release-utd1.5": "sac-ours-relabel"},
+                          "sac-ours-relabel-release-utd1.5": "sac-ours-relabel",
+                          "sac-ours-relabel-batch512": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
