@@ -548,6 +548,8 @@ CALIBRATION: dict[str, Any] = {
         # halves the noise of every update's gradient, at the same number of updates.
         "sac-ours-relabel-batch512": {**OURS_RELABEL, "algo": "sac",
                                       "agent": {**OURS["agent"], "batch_size": 512}},
+        # Seeds 0-1: 80.5 and 70.2 % (mean 75.4); seed 0's periodic SR reached 85-89 % over
+        # its last 150 episodes, but its 1,000 final episodes read 80.5.
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
