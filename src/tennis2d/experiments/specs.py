@@ -529,7 +529,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-hist-critic": {**OURS_RELABEL, "algo": "sac",
                                          "agent": {**OURS["agent"], "critic_bins": 151,
                                                    "critic_value_range": [-1.0, 2.0]}},
-        # Seeds 0-1: 70.4 and 88.3 % (mean 79.4), its critics as blind in the probe. What the
+        # Seeds 0-1: 70.4 and 88.3 % (mean 79.3), its critics as blind in the probe. What the
         # critic has to learn, then: with one-step targets the landing's value crosses the
         # 10-20 control steps of free flight after the hit, in which no action matters, before
         # it reaches the actions that decided it. End each training episode at the release
