@@ -62,10 +62,19 @@ class ReleaseEnd(gym.Wrapper):
         if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
             raise ValueError(f"max_steps must be a positive integer, got {max_steps!r}")
         self.max_steps = max_steps
+        # A flight that could not be released stays the world's own flight until the ball is
+        # back within reach (or the time limit): no check before this step can release it.
+        self._unreleasable_until = 0
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        self._unreleasable_until = 0
+        return self.env.reset(**kwargs)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         obs, reward, terminated, truncated, info = self.env.step(action)
         if terminated or truncated or not info["hits"]:
+            return obs, reward, terminated, truncated, info
+        if self.env.unwrapped.elapsed_steps < self._unreleasable_until:
             return obs, reward, terminated, truncated, info
         flight = self._free_flight()
         if flight is None:
@@ -93,5 +102,8 @@ class ReleaseEnd(gym.Wrapper):
             if ev.terminated:
                 return total, {**ev.as_info(), "ever_net_pass": task.passed_net}, steps
             if within_reach(court, 0, ball[0], ball[1]):
-                return None  # it may come back to the racket: not released yet
-        return None  # the time limit ends the episode first
+                # It may come back to the racket: not released before it is back within reach.
+                self._unreleasable_until = base.elapsed_steps + steps
+                return None
+        self._unreleasable_until = self.max_steps  # the time limit ends the episode first
+        return None
