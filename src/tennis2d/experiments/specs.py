@@ -550,6 +550,13 @@ CALIBRATION: dict[str, Any] = {
                                       "agent": {**OURS["agent"], "batch_size": 512}},
         # Seeds 0-1: 80.5 and 70.2 % (mean 75.4); seed 0's periodic SR reached 85-89 % over
         # its last 150 episodes, but its 1,000 final episodes read 80.5.
+        # The best combination: of the single levers only the release with 1.5 updates per
+        # step raised the pair's mean (83.1 against 80.0 on the same machine); annealing the
+        # learning rates steadied the policy where it stood (seed 1's SR spread 2.1 points).
+        # Both together.
+        "sac-ours-relabel-release-anneal": {**OURS_RELABEL, "algo": "sac", "release_end": True,
+                                            "agent": {**OURS["agent"], "gradient_steps": 3,
+                                                      "train_freq": 2, "lr_end": 0.1}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -594,6 +601,9 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-release-utd1.5": "SAC, all four + relabeling, training episodes end "
                                            "at the release, 1.5 updates per step",
         "sac-ours-relabel-batch512": "SAC, all four + relabeling, batches of 512",
+        "sac-ours-relabel-release-anneal": "SAC, all four + relabeling, training episodes end "
+                                           "at the release, 1.5 updates per step, learning "
+                                           "rates annealed to a tenth",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -616,7 +626,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-hist-critic": "sac-ours-relabel",
                           "sac-ours-relabel-release": "sac-ours-relabel",
                           "sac-ours-relabel-release-utd1.5": "sac-ours-relabel",
-                          "sac-ours-relabel-batch512": "sac-ours-relabel"},
+                          "sac-ours-relabel-batch512": "sac-ours-relabel",
+                          "sac-ours-relabel-release-anneal": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
