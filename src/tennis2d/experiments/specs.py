@@ -557,6 +557,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-release-anneal": {**OURS_RELABEL, "algo": "sac", "release_end": True,
                                             "agent": {**OURS["agent"], "gradient_steps": 3,
                                                       "train_freq": 2, "lr_end": 0.1}},
+        # Seeds 0-1: 78.8 and 82.2 % (mean 80.5, the release alone 83.1), the steadiest pair
+        # of the study (SR spread 2.1 and 6.0 points), its near-net band at 55.5 %.
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
