@@ -44,12 +44,37 @@ DELTAS = (-0.6, -0.3, -0.1, 0.1, 0.3, 0.6)
 
 def critic_value(agent: Any, obs: np.ndarray, actions: np.ndarray) -> np.ndarray:
     """The value the agent's actor is trained on: the twin critics' minimum where there are two."""
+    return critic_values(agent, obs, actions)["min"]
+
+
+def critic_values(agent: Any, obs: np.ndarray, actions: np.ndarray) -> dict[str, np.ndarray]:
+    """``{"min": the value the actor is trained on}``, and each twin's own (``q1``, ``q2``)
+    where the critic is a pair."""
     x = torch.as_tensor(np.repeat(obs[None], len(actions), axis=0), dtype=torch.float32)
     a = torch.as_tensor(actions, dtype=torch.float32)
+    critic = agent.critic
     with torch.no_grad():
-        critic = agent.critic
-        q = critic.min(x, a) if hasattr(critic, "min") else critic(x, a)
-    return q.numpy()
+        if not hasattr(critic, "min"):
+            return {"min": critic(x, a).numpy()}
+        values = {"min": critic.min(x, a).numpy()}
+        if hasattr(critic, "q1") and hasattr(critic, "q2"):
+            values |= {"q1": critic.q1(x, a).numpy(), "q2": critic.q2(x, a).numpy()}
+    return values
+
+
+def twin_figures(dg: np.ndarray, dq1: np.ndarray, dq2: np.ndarray) -> dict[str, Any]:
+    """Whether the twins' blindness is shared or each its own. ``q1_q2_correlation`` near 1:
+    both critics make the same error (averaging more critics would not remove it); near 0:
+    each critic's differences are its own noise, which an average of N critics shrinks ~√N.
+    ``mean_of_twins``: how the pair's average follows the true differences."""
+    if len(dg) < 2 or np.std(dq1) == 0 or np.std(dq2) == 0:
+        return {"perturbations": len(dg)}
+    return {
+        "q1_q2_correlation": round(float(np.corrcoef(dq1, dq2)[0, 1]), 3),
+        "q1": agreement(dg, dq1),
+        "q2": agreement(dg, dq2),
+        "mean_of_twins": agreement(dg, (dq1 + dq2) / 2),
+    }
 
 
 def play(env: Any, agent: Any, seed: int, prefix: list[np.ndarray], action: np.ndarray | None):
@@ -85,6 +110,7 @@ def probe(
 ) -> dict[str, Any]:
     """The probe's figures for ``agent`` (an agent with ``act`` and ``critic``) on ``env``."""
     dq_all, dg_all, correlations = [], [], []
+    twins: dict[str, list[float]] = {"q1": [], "q2": []}
     better, found, states, improving = 0, 0, 0, []
     for seed in range(episodes):
         observations, actions, episode_return, hit_step = play(env, agent, seed, [], None)
@@ -101,7 +127,8 @@ def probe(
             returns = np.array([play(env, agent, seed, actions[:t], a)[2] for a in candidates])
             if returns[0] != episode_return:  # the replay must reach the same state
                 raise RuntimeError(f"seed {seed}: the replayed episode differs from the first")
-            q = critic_value(agent, observations[t], np.stack(candidates))
+            values = critic_values(agent, observations[t], np.stack(candidates))
+            q = values["min"]
             dg, dq = returns[1:] - returns[0], q[1:] - q[0]
             moved = np.abs(dg) > moves
             if not moved.any():
@@ -109,7 +136,10 @@ def probe(
             states += 1
             dg_all.extend(dg[moved])
             dq_all.extend(dq[moved])
-            if moved.sum() >= 3 and np.std(dq[moved]) > 0:
+            for name in twins.keys() & values.keys():
+                twins[name].extend((values[name][1:] - values[name][0])[moved])
+            # A state whose moved returns or values are all equal has no correlation.
+            if moved.sum() >= 3 and np.std(dq[moved]) > 0 and np.std(dg[moved]) > 0:
                 correlations.append(float(np.corrcoef(dq[moved], dg[moved])[0, 1]))
             if dg.max() > moves:
                 better += 1
@@ -135,6 +165,11 @@ def probe(
         "chance_of_finding_it": round(float(np.mean(improving)), 3) if improving else None,
         "all": agreement(dg_arr, dq_arr),
         **by_band,
+        **(
+            {"twins": twin_figures(dg_arr, np.array(twins["q1"]), np.array(twins["q2"]))}
+            if len(twins["q1"]) == len(dg_arr) > 0
+            else {}
+        ),
     }
 
 

@@ -29,6 +29,23 @@ def test_agreement_reads_a_perfect_and_an_inverted_critic(critic_probe):
     assert inverted["slope"] == pytest.approx(-1.0) and inverted["sign_agreement"] == 0.0
 
 
+def test_twin_figures_tell_a_shared_error_from_independent_noise(critic_probe):
+    rng = np.random.default_rng(0)
+    dg = rng.normal(0.0, 0.1, 4000)
+    shared = rng.normal(0.0, 0.1, 4000)  # the same wrong differences in both twins
+    same = critic_probe.twin_figures(dg, shared, shared.copy())
+    assert same["q1_q2_correlation"] == pytest.approx(1.0)
+    assert abs(same["mean_of_twins"]["correlation"]) < 0.1
+    # Each twin the truth plus its own noise: the twins barely agree, their mean follows the
+    # truth better than either (corr 1/sqrt(1 + 1/2) = 0.82 against 1/sqrt(2) = 0.71).
+    own = critic_probe.twin_figures(
+        dg, dg + rng.normal(0.0, 0.1, 4000), dg + rng.normal(0.0, 0.1, 4000)
+    )
+    assert own["q1_q2_correlation"] == pytest.approx(0.5, abs=0.05)
+    assert own["mean_of_twins"]["correlation"] == pytest.approx(0.82, abs=0.03)
+    assert own["q1"]["correlation"] == pytest.approx(0.71, abs=0.03)
+
+
 def test_probe_replays_each_perturbed_serve_from_the_same_state(critic_probe):
     # The shipped Serve actor hits the ball; its critic here is untrained (best.pt has none),
     # which the probe must still read without error. Every perturbed replay first replays the
@@ -45,6 +62,10 @@ def test_probe_replays_each_perturbed_serve_from_the_same_state(critic_probe):
     bands = [v["perturbations"] for k, v in figures.items() if k.startswith("|dG| in")]
     assert sum(bands) == figures["all"]["perturbations"] > 0
     assert 0.0 <= figures["all"]["sign_agreement"] <= 1.0
+    # SAC's pair of critics: each twin read on the same perturbations.
+    twins = figures["twins"]
+    assert twins["q1"]["perturbations"] == figures["all"]["perturbations"]
+    assert -1.0 <= twins["q1_q2_correlation"] <= 1.0
 
 
 def test_probe_reads_a_critic_that_knows_the_true_return_as_perfect(critic_probe):
