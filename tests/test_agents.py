@@ -566,3 +566,51 @@ def test_dagger_state_round_trips_through_a_safe_load(tmp_path):
     obs = np.ones(4, dtype=np.float32)
     assert np.array_equal(a.act(obs, explore=False), b.act(obs, explore=False))
     assert a.updates == b.updates
+
+
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_outcome_steering_moves_the_action_onto_the_goal(algo, tmp_path):
+    # Entry 0 of the observation holds the goal; each labelled step achieved 0.8·a₀. The reward
+    # is constant, so the critic says nothing of where to aim: only the outcome model can
+    # (its fit is m(s, a) = 0.8·a₀, and steering puts μ(s) at goal / 0.8).
+    cfg = {**SMALL, "outcome_steer": 1.0, "actor_lr": 3e-3, "critic_lr": 3e-3}
+    agent = make_agent(algo, 3, 2, cfg, seed=0, device="cpu")
+    rng = np.random.default_rng(0)
+    goals = np.array([-0.5, -0.2, 0.2, 0.5])
+
+    def off_goal() -> float:
+        obs = np.stack([np.array([g, 0.3, -0.3]) for g in goals]).astype(np.float32)
+        actions = np.stack([agent.act(o, explore=False) for o in obs])
+        return float(np.abs(actions[:, 0] - goals / 0.8).mean())
+
+    before = off_goal()
+    for _ in range(600):
+        obs = np.array([rng.uniform(-0.6, 0.6), 0.3, -0.3])
+        action = rng.uniform(-1, 1, 2)
+        agent.store_outcome(obs, action, 0.8 * float(action[0]), goal_index=0)
+        agent.observe(obs, action, 0.5, obs, True)
+    assert {"outcome_loss", "steering_loss"} <= set(agent.pop_losses())
+    probe_obs = torch.as_tensor(np.c_[rng.uniform(-0.6, 0.6, 256), np.full((256, 2), [0.3, -0.3])])
+    probe_act = torch.as_tensor(rng.uniform(-1, 1, (256, 2)))
+    with torch.no_grad():
+        fitted = agent.outcome_model(probe_obs.float(), probe_act.float())
+    assert float((fitted - 0.8 * probe_act[:, 0]).abs().mean()) < 0.05
+    assert off_goal() < 0.1 < before  # untrained: ~0.45 off
+    # The model, its optimiser and the labelled steps resume through a safe load.
+    torch.save(agent.state_dict(), tmp_path / "s.pt")
+    other = make_agent(algo, 3, 2, cfg, seed=5, device="cpu")
+    other.load_state_dict(torch.load(tmp_path / "s.pt", weights_only=True))
+    assert other.outcome_goal_index == 0 and len(other.outcomes) == len(agent.outcomes)
+    x, a = torch.zeros(2, 3), torch.zeros(2, 2)
+    assert torch.equal(agent.outcome_model(x, a), other.outcome_model(x, a))
+    with pytest.raises(ValueError, match="outcome"):  # its modules and store are missing
+        make_agent(algo, 3, 2, SMALL, device="cpu").load_state_dict(agent.state_dict())
+    with pytest.raises(ValueError, match="goal_index"):
+        agent.store_outcome(np.zeros(3), np.zeros(2), 0.1, goal_index=1)
+    with pytest.raises(ValueError, match="finite"):
+        agent.store_outcome(np.zeros(3), np.zeros(2), float("nan"), goal_index=0)
+    for bad in ({"outcome_steer": -1.0}, {"outcome_steer": float("nan")}, {"outcomes_size": -5}):
+        with pytest.raises(ValueError, match="outcome"):
+            make_agent(algo, 3, 2, {**SMALL, **bad}, device="cpu")
+    with pytest.raises(RuntimeError, match="outcome_steer"):
+        make_agent(algo, 3, 2, SMALL, device="cpu").store_outcome(np.zeros(3), np.zeros(2), 0, 0)

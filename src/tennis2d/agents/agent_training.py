@@ -93,7 +93,8 @@ def store_relabeled(
 ) -> int:
     """Store the relabeled copies of a finished ``episode`` (its transitions in order) in
     ``agent``'s buffer, and, if it keeps demonstrations, the copy with the achieved goal as
-    demonstrations too. Returns the number of copies stored."""
+    demonstrations too; if it steers by outcomes, the episode's own steps labelled with the
+    goal they achieved. Returns the number of copies stored."""
     extra = relabeler.relabel(episode, last_info)
     copy_length = max(len(episode), 1)  # (an empty episode has no copies)
     for start in range(0, len(extra), copy_length):  # one copy of the episode at a time
@@ -101,6 +102,10 @@ def store_relabeled(
     if agent.demonstrations is not None and extra:  # the achieved goal's copy comes first
         for obs, action, *_ in extra[: len(episode)]:
             agent.store_demonstration(obs, action)
+    if agent.outcomes is not None and extra:  # the real steps, labelled with what they achieved
+        achieved = float(relabeler.spec.achieved(last_info))
+        for obs, action, *_ in episode:
+            agent.store_outcome(obs, action, achieved, relabeler.spec.indices[-1])
     return len(extra)
 
 

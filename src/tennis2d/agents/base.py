@@ -13,7 +13,10 @@ actor's weights: that average is its deterministic policy (``act(explore=False)`
 and adds ``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of them to its actor's loss. With
 ``config.start_fraction`` > 0 it also keeps the first transition it observes in each episode
 (after ``start_episode``) in a buffer of their own, and that fraction of every batch comes
-from there. With ``config.lr_end`` < 1 every optimiser's learning rate falls linearly over the
+from there. With ``config.outcome_steer`` > 0 it keeps the steps of real episodes labelled with
+the goal each achieved (``store_outcome``), fits an outcome model to them and adds the
+steering term to its actor's loss (``tennis2d.agents.outcome``). With ``config.lr_end`` < 1
+every optimiser's learning rate falls linearly over the
 episodes to that fraction of its configured value (set at each ``start_episode``). With
 ``config.n_step`` > 1 the replay buffer holds n-step transitions (``tennis2d.agents.nstep``):
 ``observe`` releases each one once its successors are known, ``end_episode`` the rest, and
@@ -38,6 +41,7 @@ from torch.nn.functional import mse_loss
 from tennis2d.agents.buffer import Batch, ReplayBuffer
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
 from tennis2d.agents.nstep import NStepQueue, n_step_transitions
+from tennis2d.agents.outcome import OutcomeModel
 from tennis2d.validation import field_names, refuse_unknown
 
 __all__ = ["OffPolicyAgent", "adam", "config_from_dict", "descend", "resolve_device", "soft_update"]
@@ -121,6 +125,21 @@ class OffPolicyAgent:
             raise ValueError(f"start_fraction must be in [0, 1), got {start_fraction}")
         self.start_fraction = start_fraction
         self.starts = self._side_buffer(start_fraction > 0.0, "starts_size", seed + 4)
+        steer = float(getattr(config, "outcome_steer", 0.0))
+        if not (math.isfinite(steer) and steer >= 0.0):
+            raise ValueError(f"outcome_steer must be a finite number >= 0, got {steer}")
+        self.outcome_steer = steer
+        # The labelled steps (the achieved goal in the reward's slot), the model, its optimiser
+        # (the critic's learning rate, not annealed) and which entry holds the desired goal.
+        self.outcomes = self._side_buffer(steer > 0.0, "outcomes_size", seed + 5)
+        self.outcome_model: OutcomeModel | None = None
+        self.outcome_goal_index: int | None = None
+        if steer > 0.0:
+            with torch.random.fork_rng(devices=[]):
+                torch.manual_seed(seed + 6)
+                hidden = getattr(config, "critic_hidden", ()) or config.hidden
+                self.outcome_model = OutcomeModel(obs_dim, act_dim, hidden).to(self.device)
+            self.outcome_opt = adam(self.outcome_model.parameters(), config.critic_lr)
         lr_end = float(getattr(config, "lr_end", 1.0))
         if not 0.0 <= lr_end <= 1.0:
             raise ValueError(f"lr_end must be in [0, 1], got {lr_end}")
@@ -306,10 +325,54 @@ class OffPolicyAgent:
             raise RuntimeError("this agent keeps no demonstrations: set hindsight_bc > 0")
         self.demonstrations.add(obs, action, 0.0, obs, True)
 
-    def with_imitation(self, actor_loss: torch.Tensor) -> torch.Tensor:
-        """``actor_loss`` plus :meth:`imitation_loss` when there is one (``hindsight_bc``)."""
-        imitation = self.imitation_loss()
-        return actor_loss if imitation is None else actor_loss + imitation
+    def store_outcome(
+        self, obs: np.ndarray, action: np.ndarray, achieved: float, goal_index: int
+    ) -> None:
+        """Store a step of a real episode that achieved the goal ``achieved``, for the outcome
+        model; ``goal_index``: the observation entry that holds the desired goal."""
+        if self.outcomes is None:
+            raise RuntimeError("this agent keeps no outcomes: set outcome_steer > 0")
+        if not 0 <= goal_index < self.obs_dim:
+            raise ValueError(f"goal_index {goal_index} is outside the observation's {self.obs_dim}")
+        if self.outcome_goal_index is None:
+            self.outcome_goal_index = int(goal_index)
+        elif goal_index != self.outcome_goal_index:
+            raise ValueError(
+                f"goal_index {goal_index} differs from the one stored before "
+                f"({self.outcome_goal_index})"
+            )
+        if not math.isfinite(achieved):
+            raise ValueError(f"the achieved goal must be finite, got {achieved}")
+        self.outcomes.add(obs, action, float(achieved), obs, True)
+
+    def with_hindsight_terms(self, actor_loss: torch.Tensor) -> torch.Tensor:
+        """``actor_loss`` plus :meth:`imitation_loss` (``hindsight_bc``) and
+        :meth:`steering_loss` (``outcome_steer``) where there are."""
+        for term in (self.imitation_loss(), self.steering_loss()):
+            if term is not None:
+                actor_loss = actor_loss + term
+        return actor_loss
+
+    def steering_loss(self) -> torch.Tensor | None:
+        """One step of the outcome model's regression on a batch of labelled steps, then
+        ``outcome_steer`` times its steering loss for the actor's action on the same
+        observations (the model frozen for it); None while there are fewer than a batch.
+        Logged as ``outcome_loss`` and ``steering_loss``."""
+        store, model, c = self.outcomes, self.outcome_model, self.config
+        if store is None or model is None or len(store) < c.batch_size:
+            return None
+        batch = store.sample(c.batch_size)
+        achieved = batch.rewards.reshape(-1)
+        fit = model.loss(batch.obs, batch.actions, achieved)
+        descend(self.outcome_opt, fit)
+        model.requires_grad_(False)
+        desired = batch.obs[:, self.outcome_goal_index]
+        scale = achieved.var().clamp_min(1e-6).detach()
+        steer = model.steering_loss(batch.obs, self.actor(batch.obs), desired, scale)
+        model.requires_grad_(True)
+        self._losses.setdefault("outcome_loss", []).append(float(fit.detach()))
+        self._losses.setdefault("steering_loss", []).append(float(steer.detach()))
+        return self.outcome_steer * steer
 
     def imitation_loss(self) -> torch.Tensor | None:
         """``hindsight_bc · mean ‖μ(s) − a‖²`` over a batch of demonstrations (logged as
@@ -356,6 +419,8 @@ class OffPolicyAgent:
         modules = self._modules()
         if self.actor_average is not None:
             modules["actor_average"] = self.actor_average
+        if self.outcome_model is not None:
+            modules |= {"outcome_model": self.outcome_model, "outcome_opt": self.outcome_opt}
         return modules
 
     def state_dict(self) -> dict[str, Any]:
@@ -375,6 +440,16 @@ class OffPolicyAgent:
                 else {"demonstrations": self.demonstrations.state_dict()}
             ),
             **({} if self.starts is None else {"starts": self.starts.state_dict()}),
+            **(
+                {}
+                if self.outcomes is None
+                else {
+                    "outcomes": self.outcomes.state_dict(),
+                    "outcome_goal_index": -1
+                    if self.outcome_goal_index is None
+                    else self.outcome_goal_index,
+                }
+            ),
             "rng": json.dumps(self.rng.bit_generator.state),
             "generator": self.generator.get_state(),
             "noise_x": None if noise_x is None else torch.from_numpy(noise_x.copy()),
@@ -402,6 +477,12 @@ class OffPolicyAgent:
             raise ValueError("checkpoint and agent disagree on episode starts (start_fraction)")
         if self.starts is not None:
             self.starts.load_state_dict(state["starts"])
+        if (self.outcomes is None) != ("outcomes" not in state):
+            raise ValueError("checkpoint and agent disagree on outcome steering (outcome_steer)")
+        if self.outcomes is not None:
+            self.outcomes.load_state_dict(state["outcomes"])
+            index = int(state["outcome_goal_index"])
+            self.outcome_goal_index = None if index < 0 else index
         self.rng.bit_generator.state = json.loads(state["rng"])
         self.generator.set_state(state["generator"])
         if state["noise_x"] is not None and self.noise is not None:

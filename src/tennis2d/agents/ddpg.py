@@ -72,6 +72,16 @@ class DDPGConfig:
     # How many demonstrations are kept, the oldest dropped first (0: buffer_size). A small
     # store keeps the recent ones: those of a policy whose exploration has mostly decayed.
     demonstrations_size: int = 0
+    # Weight of the outcome-steering term in the actor's loss (0: off; tennis2d.agents.outcome):
+    # a model m(s, a) of the goal each real episode achieved, fitted by least squares on its
+    # steps, and ‖m(s, μ(s)) − g‖² / σ² on the actor. The critic is blind to one step's action
+    # (scripts/critic_probe.py: its one-step changes agree with the game's about as often as
+    # chance, and both twins share that error), while a supervised fit of the landing on the
+    # hit step's observation and action reaches a median error of ~7 px held out from ~2,300
+    # Serve hits. Needs a relabeler (it tells which entry holds the goal and what was
+    # achieved). ``outcomes_size``: the labelled steps kept (0: buffer_size).
+    outcome_steer: float = 0.0
+    outcomes_size: int = 0
     # Fraction of every update's batch drawn from the episodes' first transitions (0: off),
     # kept in a buffer of their own of ``starts_size`` (0: buffer_size). An episode's first
     # decision can be both rare in the buffer and decisive: the rally's serve return is one
@@ -119,6 +129,9 @@ class DDPGConfig:
                     f"critic_value_range must be (low, high), got {self.critic_value_range!r}"
                 )
             check_histogram(*self.critic_value_range, self.critic_bins, self.critic_bin_sigma)
+        for name in ("demonstrations_size", "starts_size", "outcomes_size"):
+            if isinstance(getattr(self, name), bool) or int(getattr(self, name)) < 0:
+                raise ValueError(f"{name} must be a count >= 0, got {getattr(self, name)!r}")
         for name in ("hidden", "critic_hidden"):
             sizes = getattr(self, name)
             if any(int(h) < 1 for h in sizes) or (name == "hidden" and not sizes):
@@ -187,7 +200,7 @@ class DDPG(OffPolicyAgent):
         descend(self.critic_opt, critic_loss)
 
         freeze(self.critic, True)
-        actor_loss = self.with_imitation(
+        actor_loss = self.with_hindsight_terms(
             actor_objective(self.actor, self.critic, obs, c.preactivation_penalty)
         )
         descend(self.actor_opt, actor_loss)

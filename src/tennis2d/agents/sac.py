@@ -107,8 +107,8 @@ class SAC(OffPolicyAgent):
 
         freeze(self.critic, True)
         new_a, logp = self.actor.sample(obs, self.generator)
-        # The imitation term (hindsight_bc) is on the mean action.
-        actor_loss = self.with_imitation((alpha * logp - self.critic.min(obs, new_a)).mean())
+        # The hindsight terms (hindsight_bc, outcome_steer) are on the mean action.
+        actor_loss = self.with_hindsight_terms((alpha * logp - self.critic.min(obs, new_a)).mean())
         descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 

@@ -67,7 +67,7 @@ class TD3(OffPolicyAgent):
         if (self.updates + 1) % c.policy_delay == 0:
             q1 = self.critic.q1  # the actor follows the first critic (as in the TD3 paper)
             freeze(q1, True)
-            actor_loss = self.with_imitation(
+            actor_loss = self.with_hindsight_terms(
                 actor_objective(self.actor, q1, obs, c.preactivation_penalty)
             )
             descend(self.actor_opt, actor_loss)

@@ -254,6 +254,8 @@ class RunConfig:
             raise ValueError(f"unknown select_by {ev.select_by!r} for this task; known: {known}")
         if float(self.agent.get("hindsight_bc", 0.0)) > 0.0 and self.relabel is None:
             raise ValueError("hindsight_bc learns from relabeled episodes: set relabel too")
+        if float(self.agent.get("outcome_steer", 0.0)) > 0.0 and self.relabel is None:
+            raise ValueError("outcome_steer learns from the achieved goals: set relabel too")
         if self.relabel is not None:
             if self.rally:
                 raise ValueError("relabel is for the single-agent tasks (the rally has no target)")

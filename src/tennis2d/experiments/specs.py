@@ -559,6 +559,12 @@ CALIBRATION: dict[str, Any] = {
                                                       "train_freq": 2, "lr_end": 0.1}},
         # Seeds 0-1: 78.8 and 82.2 % (mean 80.5, the release alone 83.1), the steadiest pair
         # of the study (SR spread 2.1 and 6.0 points), its near-net band at 55.5 %.
+        # The critic's blindness is shared by both twins (results/critic-probe): not noise an
+        # ensemble would average out. A supervised fit of the landing on the hit step's
+        # observation and action reaches ~7 px held out: steer the actor through such a model
+        # of each real episode's landing (tennis2d.agents.outcome), weight 1.
+        "sac-ours-relabel-outcome": {**OURS_RELABEL, "algo": "sac",
+                                     "agent": {**OURS["agent"], "outcome_steer": 1.0}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -606,6 +612,8 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-release-anneal": "SAC, all four + relabeling, training episodes end "
                                            "at the release, 1.5 updates per step, learning "
                                            "rates annealed to a tenth",
+        "sac-ours-relabel-outcome": "SAC, all four + relabeling, steered by a model of each "
+                                    "episode's landing (weight 1)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -629,7 +637,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-release": "sac-ours-relabel",
                           "sac-ours-relabel-release-utd1.5": "sac-ours-relabel",
                           "sac-ours-relabel-batch512": "sac-ours-relabel",
-                          "sac-ours-relabel-release-anneal": "sac-ours-relabel"},
+                          "sac-ours-relabel-release-anneal": "sac-ours-relabel",
+                          "sac-ours-relabel-outcome": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip

@@ -1,0 +1,51 @@
+"""Outcome steering: a regression of the goal an episode achieved on each of its (observation,
+action) pairs, and an actor term that moves the policy's action toward the desired goal.
+
+For a goal-given task whose episode achieves one goal (our single-agent tasks: where the ball
+lands), every real episode that achieved one labels each of its steps with it, exactly and
+without bootstrapping. An :class:`OutcomeModel` ``m(s, a)`` learns that label by least squares
+(for the step that decides the outcome, the hit, a deterministic function of the state and the
+action; for earlier steps, the outcome expected under the behaviour policy's later actions).
+The actor then also minimises ``‖m(s, μ(s)) − g(s)‖² / σ²`` over the same observations, where
+``g(s)`` is the desired goal written in ``s`` and ``σ²`` the variance of the achieved goals in
+the batch (so the term reads about 1 for a policy that ignores its goal): its gradient through
+``m`` says which way to change the action to land closer, the signal the critic lacks when it
+is blind to one step's action (``scripts/critic_probe.py``).
+
+It knows nothing of the task beyond which observation entry holds the desired goal. It models
+only episodes that achieved a goal, so it says nothing of failures (a ball in the net): the
+critic's value still does.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import torch
+from torch import nn
+
+from tennis2d.agents.networks import mlp
+
+__all__ = ["OutcomeModel"]
+
+
+class OutcomeModel(nn.Module):
+    """``m(s, a)``: the achieved goal of the episode a step ``(s, a)`` was taken in."""
+
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
+        super().__init__()
+        self.net = mlp(obs_dim + act_dim, hidden, 1)
+
+    def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
+        return self.net(torch.cat([obs, action], dim=-1)).squeeze(-1)
+
+    def loss(self, obs: torch.Tensor, action: torch.Tensor, achieved: torch.Tensor) -> torch.Tensor:
+        """The regression's loss on a batch of labelled steps."""
+        return ((self(obs, action) - achieved) ** 2).mean()
+
+    def steering_loss(
+        self, obs: torch.Tensor, action: torch.Tensor, desired: torch.Tensor, scale: torch.Tensor
+    ) -> torch.Tensor:
+        """``mean ‖m(s, a) − g‖²`` divided by ``scale`` (the batch's goal variance): its
+        gradient reaches ``action`` only when the model's own parameters are frozen."""
+        return ((self(obs, action) - desired) ** 2).mean() / scale
