@@ -614,3 +614,29 @@ def test_outcome_steering_moves_the_action_onto_the_goal(algo, tmp_path):
             make_agent(algo, 3, 2, {**SMALL, **bad}, device="cpu")
     with pytest.raises(RuntimeError, match="outcome_steer"):
         make_agent(algo, 3, 2, SMALL, device="cpu").store_outcome(np.zeros(3), np.zeros(2), 0, 0)
+
+
+def test_outcome_steering_waits_for_its_labelled_steps_and_stays_near_the_taken_actions():
+    # As above, but guarded: no steering term before 400 labelled steps (the model is fitted
+    # all along), and with a radius no actor action is near the taken one, so it never counts.
+    rng = np.random.default_rng(0)
+    base = {**SMALL, "outcome_steer": 1.0, "actor_lr": 3e-3, "critic_lr": 3e-3}
+    waiting = make_agent("sac", 3, 2, {**base, "outcome_starts": 400}, seed=0, device="cpu")
+    nowhere = make_agent("sac", 3, 2, {**base, "outcome_radius": 1e-9}, seed=0, device="cpu")
+    for step in range(600):
+        obs = np.array([rng.uniform(-0.6, 0.6), 0.3, -0.3])
+        action = rng.uniform(-1, 1, 2)
+        for agent in (waiting, nowhere):
+            agent.store_outcome(obs, action, 0.8 * float(action[0]), goal_index=0)
+            agent.observe(obs, action, 0.5, obs, True)
+        if step == 350:
+            assert "steering_loss" not in waiting.pop_losses()
+    assert {"outcome_loss", "steering_loss"} <= set(waiting.pop_losses())
+    assert nowhere.pop_losses()["steering_loss"] == 0.0
+    obs = np.array([[g, 0.3, -0.3] for g in (-0.5, 0.5)], dtype=np.float32)
+    actions = np.stack([nowhere.act(o, explore=False)[0] for o in obs])
+    assert np.abs(actions - obs[:, 0] / 0.8).mean() > 0.3  # not steered onto the goal
+    with pytest.raises(ValueError, match="outcome_radius"):
+        make_agent("sac", 3, 2, {**SMALL, "outcome_radius": -0.1}, device="cpu")
+    with pytest.raises(ValueError, match="outcome_starts"):
+        make_agent("sac", 3, 2, {**SMALL, "outcome_starts": -1}, device="cpu")

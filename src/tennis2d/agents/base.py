@@ -356,8 +356,10 @@ class OffPolicyAgent:
     def steering_loss(self) -> torch.Tensor | None:
         """One step of the outcome model's regression on a batch of labelled steps, then
         ``outcome_steer`` times its steering loss for the actor's action on the same
-        observations (the model frozen for it); None while there are fewer than a batch.
-        Logged as ``outcome_loss`` and ``steering_loss``."""
+        observations (the model frozen for it), counted only where that action is within
+        ``outcome_radius`` (max-norm) of the one taken when ``outcome_radius`` > 0. None while
+        there are fewer than a batch of labelled steps, or (the fit still runs) fewer than
+        ``outcome_starts``. Logged as ``outcome_loss`` and ``steering_loss``."""
         store, model, c = self.outcomes, self.outcome_model, self.config
         if store is None or model is None or len(store) < c.batch_size:
             return None
@@ -365,12 +367,19 @@ class OffPolicyAgent:
         achieved = batch.rewards.reshape(-1)
         fit = model.loss(batch.obs, batch.actions, achieved)
         descend(self.outcome_opt, fit)
+        self._losses.setdefault("outcome_loss", []).append(float(fit.detach()))
+        if len(store) < c.outcome_starts:  # the model is fitted, not yet trusted
+            return None
         model.requires_grad_(False)
         desired = batch.obs[:, self.outcome_goal_index]
         scale = achieved.var().clamp_min(1e-6).detach()
-        steer = model.steering_loss(batch.obs, self.actor(batch.obs), desired, scale)
+        action = self.actor(batch.obs)
+        near = None
+        if c.outcome_radius > 0.0:  # only where the model was fitted: near the taken action
+            distance = (action.detach() - batch.actions).abs().amax(dim=-1)
+            near = (distance <= c.outcome_radius).to(action.dtype)
+        steer = model.steering_loss(batch.obs, action, desired, scale, near)
         model.requires_grad_(True)
-        self._losses.setdefault("outcome_loss", []).append(float(fit.detach()))
         self._losses.setdefault("steering_loss", []).append(float(steer.detach()))
         return self.outcome_steer * steer
 

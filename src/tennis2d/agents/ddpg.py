@@ -12,6 +12,7 @@ One update, top to bottom:
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -80,8 +81,14 @@ class DDPGConfig:
     # hit step's observation and action reaches a median error of ~7 px held out from ~2,300
     # Serve hits. Needs a relabeler (it tells which entry holds the goal and what was
     # achieved). ``outcomes_size``: the labelled steps kept (0: buffer_size).
+    # At weight 1 with neither guard, Serve's seeds 0-1 stopped hitting the ball (HR 7-50 %).
+    # ``outcome_starts``: labelled steps before the term is added (the model is fitted from
+    # the first batch); ``outcome_radius`` > 0: it counts only where μ(s) is within that
+    # max-norm distance of the action taken (where the model was fitted).
     outcome_steer: float = 0.0
     outcomes_size: int = 0
+    outcome_starts: int = 0
+    outcome_radius: float = 0.0
     # Fraction of every update's batch drawn from the episodes' first transitions (0: off),
     # kept in a buffer of their own of ``starts_size`` (0: buffer_size). An episode's first
     # decision can be both rare in the buffer and decisive: the rally's serve return is one
@@ -129,7 +136,11 @@ class DDPGConfig:
                     f"critic_value_range must be (low, high), got {self.critic_value_range!r}"
                 )
             check_histogram(*self.critic_value_range, self.critic_bins, self.critic_bin_sigma)
-        for name in ("demonstrations_size", "starts_size", "outcomes_size"):
+        if not (math.isfinite(self.outcome_radius) and self.outcome_radius >= 0.0):
+            raise ValueError(
+                f"outcome_radius must be a finite number >= 0, got {self.outcome_radius}"
+            )
+        for name in ("demonstrations_size", "starts_size", "outcomes_size", "outcome_starts"):
             if isinstance(getattr(self, name), bool) or int(getattr(self, name)) < 0:
                 raise ValueError(f"{name} must be a count >= 0, got {getattr(self, name)!r}")
         for name in ("hidden", "critic_hidden"):

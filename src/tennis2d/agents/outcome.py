@@ -14,7 +14,10 @@ is blind to one step's action (``scripts/critic_probe.py``).
 
 It knows nothing of the task beyond which observation entry holds the desired goal. It models
 only episodes that achieved a goal, so it says nothing of failures (a ball in the net): the
-critic's value still does.
+critic's value still does. An actor steered through a model fitted on few episodes, or far
+from the actions it was fitted on, exploits its errors; ``outcome_starts`` (labelled steps
+before the term is added) and ``outcome_radius`` (the term counts only where the actor's
+action is that close, in max-norm, to the action taken) guard against both.
 """
 
 from __future__ import annotations
@@ -44,8 +47,18 @@ class OutcomeModel(nn.Module):
         return ((self(obs, action) - achieved) ** 2).mean()
 
     def steering_loss(
-        self, obs: torch.Tensor, action: torch.Tensor, desired: torch.Tensor, scale: torch.Tensor
+        self,
+        obs: torch.Tensor,
+        action: torch.Tensor,
+        desired: torch.Tensor,
+        scale: torch.Tensor,
+        weights: torch.Tensor | None = None,
     ) -> torch.Tensor:
-        """``mean ‖m(s, a) − g‖²`` divided by ``scale`` (the batch's goal variance): its
-        gradient reaches ``action`` only when the model's own parameters are frozen."""
-        return ((self(obs, action) - desired) ** 2).mean() / scale
+        """``mean ‖m(s, a) − g‖²`` divided by ``scale`` (the batch's goal variance), each row
+        weighted by ``weights`` when given (a row of weight 0 does not count; the mean is over
+        the batch): its gradient reaches ``action`` only when the model's own parameters are
+        frozen."""
+        errors = (self(obs, action) - desired) ** 2
+        if weights is not None:
+            errors = errors * weights
+        return errors.mean() / scale

@@ -565,6 +565,19 @@ CALIBRATION: dict[str, Any] = {
         # of each real episode's landing (tennis2d.agents.outcome), weight 1.
         "sac-ours-relabel-outcome": {**OURS_RELABEL, "algo": "sac",
                                      "agent": {**OURS["agent"], "outcome_steer": 1.0}},
+        # Seeds 0-1 stop hitting the ball (HR 7-50 % in the periodic evaluations from episode
+        # 250): the actor exploits a model fitted on the few landed episodes of the start,
+        # far from the actions it was fitted on. Guarded: no steering before 5,000 labelled
+        # steps (~150 landed serves), and only where μ(s) is within 0.2 of the action taken;
+        # at weights 0.1 and 1.
+        "sac-ours-relabel-outcome-guarded": {
+            **OURS_RELABEL, "algo": "sac",
+            "agent": {**OURS["agent"], "outcome_steer": 0.1, "outcome_starts": 5000,
+                      "outcome_radius": 0.2}},
+        "sac-ours-relabel-outcome-guarded-w1": {
+            **OURS_RELABEL, "algo": "sac",
+            "agent": {**OURS["agent"], "outcome_steer": 1.0, "outcome_starts": 5000,
+                      "outcome_radius": 0.2}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -614,6 +627,10 @@ CALIBRATION: dict[str, Any] = {
                                            "rates annealed to a tenth",
         "sac-ours-relabel-outcome": "SAC, all four + relabeling, steered by a model of each "
                                     "episode's landing (weight 1)",
+        "sac-ours-relabel-outcome-guarded": "SAC, all four + relabeling, steered by a model of "
+                                            "each episode's landing (weight 0.1, guarded)",
+        "sac-ours-relabel-outcome-guarded-w1": "SAC, all four + relabeling, steered by a model "
+                                               "of each episode's landing (weight 1, guarded)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -638,7 +655,9 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-release-utd1.5": "sac-ours-relabel",
                           "sac-ours-relabel-batch512": "sac-ours-relabel",
                           "sac-ours-relabel-release-anneal": "sac-ours-relabel",
-                          "sac-ours-relabel-outcome": "sac-ours-relabel"},
+                          "sac-ours-relabel-outcome": "sac-ours-relabel",
+                          "sac-ours-relabel-outcome-guarded": "sac-ours-relabel",
+                          "sac-ours-relabel-outcome-guarded-w1": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
