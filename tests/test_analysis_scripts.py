@@ -98,3 +98,20 @@ def test_probe_reads_a_critic_that_knows_the_true_return_as_perfect(critic_probe
     assert figures["all"]["correlation"] == pytest.approx(1.0, abs=1e-3)
     assert figures["all"]["sign_agreement"] == 1.0
     assert figures["critic_finds_it"] == 1.0
+
+
+def test_landing_fit_tells_a_landing_set_by_the_action_from_one_set_by_the_state():
+    # Landings 300 + 40·a₀ + 20·s₀ px: with the action as an input the fit is close, without
+    # it the action's share (40 px of spread per unit) is left unexplained.
+    landing_fit = load_script("landing_fit_probe")
+    rng = np.random.default_rng(0)
+    observations = rng.uniform(-1, 1, (1500, 6)).astype(np.float32)
+    actions = rng.uniform(-1, 1, (1500, 2)).astype(np.float32)
+    landings = (300 + 40 * actions[:, 0] + 20 * observations[:, 0]).astype(np.float32)
+    with_action, _ = landing_fit.fit_and_test(
+        observations, actions, landings, use_action=True, steps=1500
+    )
+    without, _ = landing_fit.fit_and_test(
+        observations, actions, landings, use_action=False, steps=1500
+    )
+    assert np.median(with_action) < 3.0 < 10.0 < np.median(without)
