@@ -578,6 +578,8 @@ CALIBRATION: dict[str, Any] = {
             **OURS_RELABEL, "algo": "sac",
             "agent": {**OURS["agent"], "outcome_steer": 1.0, "outcome_starts": 5000,
                       "outcome_radius": 0.2}},
+        # Seeds 0-1: 83.7 and 76.7 % (weight 0.1, mean 80.2), 77.7 and 85.4 % (weight 1, mean
+        # 81.6); the baseline on the same machine 80.0. Near-net band 58 and 59 %.
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
