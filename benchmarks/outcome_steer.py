@@ -15,11 +15,11 @@ from __future__ import annotations
 
 import argparse
 import statistics
-import time
 
 import numpy as np
 import torch
 
+from _timing import seconds_per_call
 from tennis2d.agents import SAC
 
 OBS_DIM, ACT_DIM = 40, 2  # Serve's stacked observation and action
@@ -41,13 +41,6 @@ def _agent(steer: float, transitions: int, rng: np.random.Generator) -> SAC:
     return agent
 
 
-def _time(fn, n: int) -> float:
-    t = time.perf_counter()
-    for _ in range(n):
-        fn()
-    return (time.perf_counter() - t) / n
-
-
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=9)
@@ -62,11 +55,11 @@ def main() -> None:
         f"{args.rounds} rounds of {args.updates} updates:"
     )
     for agent in (plain, steered):  # warm-up
-        _time(lambda a=agent: a.update(a.sample_batch()), 10)
+        seconds_per_call(lambda a=agent: a.update(a.sample_batch()), 10)
     ratios = []
     for _ in range(args.rounds):
-        t_plain = _time(lambda: plain.update(plain.sample_batch()), args.updates)
-        t_steered = _time(lambda: steered.update(steered.sample_batch()), args.updates)
+        t_plain = seconds_per_call(lambda: plain.update(plain.sample_batch()), args.updates)
+        t_steered = seconds_per_call(lambda: steered.update(steered.sample_batch()), args.updates)
         ratios.append(t_steered / t_plain)
         print(f"  update {t_plain * 1e3:6.2f} / {t_steered * 1e3:6.2f} ms   (plain / steered)")
     median = statistics.median(ratios)

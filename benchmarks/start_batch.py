@@ -17,11 +17,11 @@ falls on both alike, and prints the median of the per-round ratios:
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 import torch
 
+from _timing import seconds_per_call
 from tennis2d.agents import SAC
 
 OBS_DIM, ACT_DIM = 13, 6  # the swing rally's observation and swing
@@ -39,13 +39,6 @@ def _agent(fraction: float, transitions: int, rng: np.random.Generator) -> SAC:
         action = rng.uniform(-1, 1, ACT_DIM).astype(np.float32)
         agent.observe(obs, action, float(rng.random()), obs, i % 20 == 19)
     return agent
-
-
-def _time(fn, n: int) -> float:
-    t = time.perf_counter()
-    for _ in range(n):
-        fn()
-    return (time.perf_counter() - t) / n
 
 
 def main() -> None:
@@ -67,12 +60,12 @@ def main() -> None:
     )
     sample_ratios, update_ratios = [], []
     for agent in (plain, mixed):  # warm-up
-        _time(lambda a=agent: a.update(a.sample_batch()), 10)
+        seconds_per_call(lambda a=agent: a.update(a.sample_batch()), 10)
     for _ in range(args.rounds):
-        s_plain = _time(plain.sample_batch, args.updates)
-        s_mixed = _time(mixed.sample_batch, args.updates)
-        u_plain = _time(lambda: plain.update(plain.sample_batch()), args.updates)
-        u_mixed = _time(lambda: mixed.update(mixed.sample_batch()), args.updates)
+        s_plain = seconds_per_call(plain.sample_batch, args.updates)
+        s_mixed = seconds_per_call(mixed.sample_batch, args.updates)
+        u_plain = seconds_per_call(lambda: plain.update(plain.sample_batch()), args.updates)
+        u_mixed = seconds_per_call(lambda: mixed.update(mixed.sample_batch()), args.updates)
         sample_ratios.append(s_mixed / s_plain)
         update_ratios.append(u_mixed / u_plain)
         print(

@@ -95,3 +95,27 @@ def test_hindsight_demonstrations_are_the_achieved_goal_copies():
     assert len(agent.demonstrations) == len(episode)
     with pytest.raises(ValueError, match="set relabel too"):
         rl.resolve({"task": "serve", "agent": {"hindsight_bc": 1.0}})
+
+
+def test_outcome_steering_stores_each_real_step_with_the_landing_it_led_to():
+    cfg = rl.resolve({"task": "serve", "relabel": "final", "distance_scale": 100.0,
+                      "agent": {"outcome_steer": 0.1}})  # fmt: skip
+    env = rl.make_env(cfg)
+    relabeler = rl.make_relabelers(cfg, env)["agent"]
+    agent = rl.make_agents(cfg, env, device="cpu")["agent"]
+    episode, info = _play(env, HeuristicPolicy(env, seed=0), seed=4)
+    store_relabeled(agent, relabeler, episode, info)
+    # The real steps, not the relabeled copies: each observation (the target as the episode
+    # had it) and action, labelled with where the ball landed, in observation units.
+    assert len(agent.outcomes) == len(episode)
+    assert agent.outcome_goal_index == relabeler.spec.indices[-1]
+    achieved = relabeler.spec.achieved(info)
+    assert torch.allclose(agent.outcomes.rewards[: len(episode)].reshape(-1),
+                          torch.tensor(achieved, dtype=torch.float32))  # fmt: skip
+    for i, (obs, action, *_) in enumerate(episode):
+        assert np.array_equal(agent.outcomes.obs[i].numpy(), obs)
+        assert np.array_equal(agent.outcomes.actions[i].numpy(), action)
+    assert store_relabeled(agent, relabeler, episode, {"landing_x": None}) == 0
+    assert len(agent.outcomes) == len(episode)  # an episode that achieved nothing adds none
+    with pytest.raises(ValueError, match="set relabel too"):
+        rl.resolve({"task": "serve", "agent": {"outcome_steer": 0.1}})
