@@ -81,7 +81,7 @@ class DDPGConfig:
     # hit step's observation and action reaches a median error of ~7 px held out from ~2,300
     # Serve hits. Needs a relabeler (it tells which entry holds the goal and what was
     # achieved). ``outcomes_size``: the labelled steps kept (0: buffer_size).
-    # At weight 1 with neither guard, Serve's seeds 0-1 stopped hitting the ball (HR 7-50 %).
+    # At weight 1 with neither guard, Serve's seeds 0-1 stopped hitting the ball (HR 40 and 50 %).
     # ``outcome_starts``: labelled steps before the term is added (the model is fitted from
     # the first batch); ``outcome_radius`` > 0: it counts only where μ(s) is within that
     # max-norm distance of the action taken (where the model was fitted).
