@@ -54,12 +54,12 @@ def critic_values(agent: Any, obs: np.ndarray, actions: np.ndarray) -> dict[str,
     a = torch.as_tensor(actions, dtype=torch.float32)
     critic = agent.critic
     with torch.no_grad():
-        if not hasattr(critic, "min"):
-            return {"min": critic(x, a).numpy()}
-        values = {"min": critic.min(x, a).numpy()}
-        if hasattr(critic, "q1") and hasattr(critic, "q2"):
-            values |= {"q1": critic.q1(x, a).numpy(), "q2": critic.q2(x, a).numpy()}
-    return values
+        if hasattr(critic, "q1") and hasattr(critic, "q2"):  # a pair: its minimum from them
+            q1, q2 = critic.q1(x, a).numpy(), critic.q2(x, a).numpy()
+            return {"min": np.minimum(q1, q2), "q1": q1, "q2": q2}
+        if hasattr(critic, "min"):
+            return {"min": critic.min(x, a).numpy()}
+        return {"min": critic(x, a).numpy()}
 
 
 def twin_figures(dg: np.ndarray, dq1: np.ndarray, dq2: np.ndarray) -> dict[str, Any]:

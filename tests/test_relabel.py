@@ -71,13 +71,20 @@ def test_relabeler_state_round_trips():
     assert [t[0][0] for t in a.relabel(ep, {})] == [t[0][0] for t in b.relabel(ep, {})]
 
 
-def test_hindsight_demonstrations_are_the_achieved_goal_copies():
-    cfg = rl.resolve({"task": "serve", "relabel": "future:2", "distance_scale": 100.0,
-                      "agent": {"hindsight_bc": 1.0}})  # fmt: skip
+def _served_agent(relabel: str, agent: dict) -> tuple:
+    """A Serve run's relabeler and agent (``agent`` its config) and one oracle serve that
+    lands: ``(relabeler, agent, episode, last info)``."""
+    cfg = rl.resolve({"task": "serve", "relabel": relabel, "distance_scale": 100.0,
+                      "agent": agent})  # fmt: skip
     env = rl.make_env(cfg)
     relabeler = rl.make_relabelers(cfg, env)["agent"]
-    agent = rl.make_agents(cfg, env, device="cpu")["agent"]
+    learner = rl.make_agents(cfg, env, device="cpu")["agent"]
     episode, info = _play(env, HeuristicPolicy(env, seed=0), seed=4)
+    return relabeler, learner, episode, info
+
+
+def test_hindsight_demonstrations_are_the_achieved_goal_copies():
+    relabeler, agent, episode, info = _served_agent("future:2", {"hindsight_bc": 1.0})
     assert info["landing_x"] is not None
     assert store_relabeled(agent, relabeler, episode, info) == 3 * len(episode)
     # Stored: the copies with the landing and 2 drawn targets as goals; demonstrated: the
@@ -98,12 +105,7 @@ def test_hindsight_demonstrations_are_the_achieved_goal_copies():
 
 
 def test_outcome_steering_stores_each_real_step_with_the_landing_it_led_to():
-    cfg = rl.resolve({"task": "serve", "relabel": "final", "distance_scale": 100.0,
-                      "agent": {"outcome_steer": 0.1}})  # fmt: skip
-    env = rl.make_env(cfg)
-    relabeler = rl.make_relabelers(cfg, env)["agent"]
-    agent = rl.make_agents(cfg, env, device="cpu")["agent"]
-    episode, info = _play(env, HeuristicPolicy(env, seed=0), seed=4)
+    relabeler, agent, episode, info = _served_agent("final", {"outcome_steer": 0.1})
     store_relabeled(agent, relabeler, episode, info)
     # The real steps, not the relabeled copies: each observation (the target as the episode
     # had it) and action, labelled with where the ball landed, in observation units.
