@@ -11,13 +11,16 @@ from tennis2d.experiments import rl
 from tennis2d.policies import HeuristicPolicy
 
 
-def _play(env, policy, seed):
+def _play(env, policy, seed, step_infos=None):
+    """One episode's transitions and last info; each step's info appended to ``step_infos``."""
     obs, _ = env.reset(seed=seed)
     episode, done, info = [], False, {}
     while not done:
         action = policy(obs)
         nxt, reward, term, trunc, info = env.step(action)
         episode.append((obs, np.asarray(action), float(reward), nxt, bool(term)))
+        if step_infos is not None:
+            step_infos.append(dict(info))
         obs, done = nxt, term or trunc
     return episode, info
 
@@ -71,15 +74,16 @@ def test_relabeler_state_round_trips():
     assert [t[0][0] for t in a.relabel(ep, {})] == [t[0][0] for t in b.relabel(ep, {})]
 
 
-def _served_agent(relabel: str, agent: dict) -> tuple:
+def _served_agent(relabel: str, agent: dict, step_infos: list | None = None) -> tuple:
     """A Serve run's relabeler and agent (``agent`` its config) and one oracle serve that
-    lands: ``(relabeler, agent, episode, last info)``."""
+    lands: ``(relabeler, agent, episode, last info)``; each step's info goes to
+    ``step_infos`` if given."""
     cfg = rl.resolve({"task": "serve", "relabel": relabel, "distance_scale": 100.0,
                       "agent": agent})  # fmt: skip
     env = rl.make_env(cfg)
     relabeler = rl.make_relabelers(cfg, env)["agent"]
     learner = rl.make_agents(cfg, env, device="cpu")["agent"]
-    episode, info = _play(env, HeuristicPolicy(env, seed=0), seed=4)
+    episode, info = _play(env, HeuristicPolicy(env, seed=0), seed=4, step_infos=step_infos)
     return relabeler, learner, episode, info
 
 
@@ -121,3 +125,30 @@ def test_outcome_steering_stores_each_real_step_with_the_landing_it_led_to():
     assert len(agent.outcomes) == len(episode)  # an episode that achieved nothing adds none
     with pytest.raises(ValueError, match="set relabel too"):
         rl.resolve({"task": "serve", "agent": {"outcome_steer": 0.1}})
+
+
+def test_decisive_outcome_steps_label_the_hit_alone():
+    infos: list = []
+    relabeler, agent, episode, info = _served_agent(
+        "final", {"outcome_steer": 1.0, "outcome_steps": "decisive"}, infos
+    )
+    hit = next(t for t, step in enumerate(infos) if step["hit"])
+    assert 0 < hit < len(episode) - 1  # the serve is played, then flies on after the hit
+    store_relabeled(agent, relabeler, episode, info, infos)
+    # One labelled step, the hit's: its observation and action, with where the ball landed.
+    assert len(agent.outcomes) == 1
+    assert np.array_equal(agent.outcomes.obs[0].numpy(), episode[hit][0])
+    assert np.array_equal(agent.outcomes.actions[0].numpy(), episode[hit][1])
+    assert float(agent.outcomes.rewards[0]) == pytest.approx(relabeler.spec.achieved(info))
+    # An episode with no hit labels nothing; one without its steps' infos is refused.
+    no_hit = [{**step, "hits": 0} for step in infos]
+    store_relabeled(agent, relabeler, episode, info, no_hit)
+    assert len(agent.outcomes) == 1
+    with pytest.raises(ValueError, match="step_infos"):
+        store_relabeled(agent, relabeler, episode, info)
+    with pytest.raises(ValueError, match="outcome_steps must be one of"):
+        rl.make_agents(
+            rl.resolve({"task": "serve", "relabel": "final",
+                        "agent": {"outcome_steer": 1.0, "outcome_steps": "hit"}}),
+            rl.make_env(rl.resolve({"task": "serve"})), device="cpu",
+        )  # fmt: skip

@@ -89,12 +89,17 @@ def joint_policy(agents: dict[str, OffPolicyAgent]) -> Callable[[Any], Any]:
 
 
 def store_relabeled(
-    agent: OffPolicyAgent, relabeler: GoalRelabeler, episode: list, last_info: dict[str, Any]
+    agent: OffPolicyAgent,
+    relabeler: GoalRelabeler,
+    episode: list,
+    last_info: dict[str, Any],
+    step_infos: list[dict[str, Any]] | None = None,
 ) -> int:
     """Store the relabeled copies of a finished ``episode`` (its transitions in order) in
     ``agent``'s buffer, and, if it keeps demonstrations, the copy with the achieved goal as
     demonstrations too; if it steers by outcomes, the episode's own steps labelled with the
-    goal they achieved. Returns the number of copies stored."""
+    goal they achieved (with ``outcome_steps="decisive"`` only the step that decided it, found
+    in ``step_infos``, each step's info in order). Returns the number of copies stored."""
     extra = relabeler.relabel(episode, last_info)
     copy_length = max(len(episode), 1)  # (an empty episode has no copies)
     for start in range(0, len(extra), copy_length):  # one copy of the episode at a time
@@ -104,7 +109,13 @@ def store_relabeled(
             agent.store_demonstration(obs, action)
     if agent.outcomes is not None and extra:  # the real steps, labelled with what they achieved
         achieved = float(relabeler.spec.achieved(last_info))
-        for obs, action, *_ in episode:
+        labelled = episode
+        if getattr(agent.config, "outcome_steps", "all") == "decisive":
+            if step_infos is None or len(step_infos) != len(episode):
+                raise ValueError("outcome_steps='decisive' needs each step's info (step_infos)")
+            t = relabeler.spec.decisive_step(step_infos)
+            labelled = [] if t is None else [episode[t]]
+        for obs, action, *_ in labelled:
             agent.store_outcome(obs, action, achieved, relabeler.spec.indices[-1])
     return len(extra)
 
@@ -208,6 +219,7 @@ class AgentTraining:
         for agent in self.unique.values():
             agent.start_episode(episode, self.config.episodes)
         played: dict[str, list] = {name: [] for name in self.relabelers}
+        played_infos: dict[str, list] = {name: [] for name in self.relabelers}
 
         def act(observations: dict[str, Any]) -> dict[str, Any]:
             return {name: agents[name].act(o) for name, o in observations.items()}
@@ -221,12 +233,16 @@ class AgentTraining:
                 agent.observe(*transition)
                 if name in played:
                     played[name].append(transition)
+                    played_infos[name].append(step.infos.get(name, {}))
 
         result = play(self.env, act, _episode_seed(self.config.seed, episode), on_step=observe)
         for agent in self.unique.values():
             agent.end_episode()
         for name, relabeler in self.relabelers.items():
-            store_relabeled(agents[name], relabeler, played[name], result.infos.get(name, {}))
+            store_relabeled(
+                agents[name], relabeler, played[name], result.infos.get(name, {}),
+                played_infos[name],
+            )  # fmt: skip
         return result.length, result.returns
 
     def log_episode(self, episode: int, length: int, returns: dict[str, float]) -> None:

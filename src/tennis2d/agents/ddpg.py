@@ -22,6 +22,7 @@ from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.networks import DeterministicActor, QNetwork
 from tennis2d.agents.nstep import check_n_step
+from tennis2d.agents.outcome import OUTCOME_STEPS
 from tennis2d.agents.value_histogram import ValueHistogram, check_histogram
 
 __all__ = ["DDPG", "DDPGConfig", "actor_objective"]
@@ -85,10 +86,17 @@ class DDPGConfig:
     # ``outcome_starts``: labelled steps before the term is added (the model is fitted from
     # the first batch); ``outcome_radius`` > 0: it counts only where μ(s) is within that
     # max-norm distance of the action taken (where the model was fitted).
+    # ``outcome_steps``: which steps of a landed episode are labelled and steered: "all", or
+    # "decisive", only the step that decided the outcome (the relabeler's ``GoalSpec.decisive``
+    # names it: on our tasks the hit). Fitted on every step, the model averages the hit, where
+    # the action decides the landing, with earlier steps, where the later actions do: on Serve
+    # its landing at the hit step was 18.7 px (median) from the true one, worse than the
+    # policy's own 16 px error; fitted on hit steps alone, ~7 px.
     outcome_steer: float = 0.0
     outcomes_size: int = 0
     outcome_starts: int = 0
     outcome_radius: float = 0.0
+    outcome_steps: str = "all"
     # Fraction of every update's batch drawn from the episodes' first transitions (0: off),
     # kept in a buffer of their own of ``starts_size`` (0: buffer_size). An episode's first
     # decision can be both rare in the buffer and decisive: the rally's serve return is one
@@ -139,6 +147,10 @@ class DDPGConfig:
         if not (math.isfinite(self.outcome_radius) and self.outcome_radius >= 0.0):
             raise ValueError(
                 f"outcome_radius must be a finite number >= 0, got {self.outcome_radius}"
+            )
+        if self.outcome_steps not in OUTCOME_STEPS:
+            raise ValueError(
+                f"outcome_steps must be one of {OUTCOME_STEPS}, got {self.outcome_steps!r}"
             )
         for name in ("demonstrations_size", "starts_size", "outcomes_size", "outcome_starts"):
             if isinstance(getattr(self, name), bool) or int(getattr(self, name)) < 0:

@@ -29,7 +29,11 @@ from torch import nn
 
 from tennis2d.agents.networks import mlp
 
-__all__ = ["OutcomeModel"]
+__all__ = ["OUTCOME_STEPS", "OutcomeModel"]
+
+# Which steps of an episode that achieved a goal are labelled with it: every one, or only the
+# one that decided it (``GoalSpec.decisive``).
+OUTCOME_STEPS = ("all", "decisive")
 
 
 class OutcomeModel(nn.Module):

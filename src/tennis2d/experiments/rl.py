@@ -104,6 +104,9 @@ def make_relabelers(cfg: RunConfig, env: Any) -> dict[str, GoalRelabeler]:
             base.x_from_obs(achieved), base.x_from_obs(desired)
         ),
         sample=lambda rng: base.x_to_obs(base.sample_target_x(rng)),
+        # the step of the first hit, after which no action moves the ball (the counter, not
+        # this step's ``hit``, which an action repeat's last inner step may not show)
+        decisive=lambda info: int(info.get("hits", 0)) >= 1,
     )
     return {"agent": GoalRelabeler(spec, cfg.relabel, seed=cfg.seed * 100 + 50)}
 

@@ -580,6 +580,16 @@ CALIBRATION: dict[str, Any] = {
                       "outcome_radius": 0.2}},
         # Seeds 0-1: 83.7 and 76.7 % (weight 0.1, mean 80.2), 77.7 and 85.4 % (weight 1, mean
         # 81.6); the baseline on the same machine 80.0. Near-net band 58 and 59 %.
+        # Fitted on every step, the model's landing at the hit step was 18.7 px (median) from
+        # the true one on seed 0 of weight 1, worse than the policy's own 16 px; fitted on hit
+        # steps alone, ~7 px, and a search over actions within 0.5 of the policy's at the hit,
+        # through such a model, lifted that policy from 81.6 to 87.6 % (500 serves; one-off
+        # probe, 2026-12-15). So: the same guarded steering, weight 1, on hit steps alone
+        # (~150 of them before the term starts).
+        "sac-ours-relabel-outcome-hit": {
+            **OURS_RELABEL, "algo": "sac",
+            "agent": {**OURS["agent"], "outcome_steer": 1.0, "outcome_steps": "decisive",
+                      "outcome_starts": 150, "outcome_radius": 0.2}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -633,6 +643,8 @@ CALIBRATION: dict[str, Any] = {
                                             "each episode's landing (weight 0.1, guarded)",
         "sac-ours-relabel-outcome-guarded-w1": "SAC, all four + relabeling, steered by a model "
                                                "of each episode's landing (weight 1, guarded)",
+        "sac-ours-relabel-outcome-hit": "SAC, all four + relabeling, steered by a model of "
+                                        "the landing fitted on hit steps (weight 1, guarded)",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -659,7 +671,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-release-anneal": "sac-ours-relabel",
                           "sac-ours-relabel-outcome": "sac-ours-relabel",
                           "sac-ours-relabel-outcome-guarded": "sac-ours-relabel",
-                          "sac-ours-relabel-outcome-guarded-w1": "sac-ours-relabel"},
+                          "sac-ours-relabel-outcome-guarded-w1": "sac-ours-relabel",
+                          "sac-ours-relabel-outcome-hit": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
