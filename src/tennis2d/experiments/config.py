@@ -28,6 +28,7 @@ from typing import Any
 
 from tennis2d.agents import ALGOS
 from tennis2d.agents.base import config_from_dict
+from tennis2d.agents.decisive_search import DecisiveSearchConfig
 from tennis2d.agents.relabel import parse_strategy
 from tennis2d.envs.rally import MAX_CYCLES
 from tennis2d.envs.wrappers import STYLES
@@ -112,6 +113,7 @@ _JSON_OF_EVALUATION = {
 # (and checkpoints) of earlier runs still match.
 _OMITTED_WHEN_DEFAULT: dict[str, Any] = {
     "mirror": False, "self_play": False, "action_repeat": 1, "release_end": False,
+    "decisive_search": None,
 }  # fmt: skip
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
@@ -146,6 +148,9 @@ class RunConfig:
     # The rally only, beyond the thesis: player_1 in its reflected frame; one shared learner.
     mirror: bool = False
     self_play: bool = False
+    # Single tasks in a step-by-step style, beyond the thesis: after training, fit a search at
+    # the hit and play with it (tennis2d.experiments.decisive; DecisiveSearchConfig's keys).
+    decisive_search: dict[str, Any] | None = None
     agent: dict[str, Any] = field(default_factory=dict)  # the algorithm's config overrides
     augment: Augment | None = None
     evaluation: Evaluation = field(default_factory=Evaluation)
@@ -290,6 +295,17 @@ class RunConfig:
             )
         if self.release_end and self.rally:
             raise ValueError("release_end is for the single-agent tasks, not the rally")
+        if self.decisive_search is not None:
+            if not isinstance(self.decisive_search, dict):
+                raise ValueError(
+                    f"run config 'decisive_search' must be a dict, got {self.decisive_search!r}"
+                )
+            if self.rally or self.style not in ("fe", "he"):
+                raise ValueError(
+                    "decisive_search is for the single-agent tasks in a step-by-step style "
+                    f"(fe, he), not {self.task!r} in {self.style!r}"
+                )
+            config_from_dict(DecisiveSearchConfig, self.decisive_search)  # bad keys, now
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
         if self.self_play and self.agent.get("n_step", 1) != 1:

@@ -20,10 +20,11 @@ from typing import Any
 
 from tennis2d.agents import make_agent
 from tennis2d.agents.agent_training import AgentTrainingConfig, joint_policy, train_agents
-from tennis2d.agents.relabel import GoalRelabeler, GoalSpec
-from tennis2d.envs.single import TARGET_INDEX, Tennis2DEnv
+from tennis2d.agents.decisive_search import SearchedPolicy
+from tennis2d.agents.relabel import GoalRelabeler
 from tennis2d.episodes import is_multi_agent
 from tennis2d.experiments.config import ENV_VERSION, PRETRAINED, RunConfig
+from tennis2d.experiments.decisive import SEARCH_FILE, fit_search, goal_spec, load_search
 from tennis2d.experiments.flights import FlightLog, flight_summary
 from tennis2d.experiments.runner import Run
 from tennis2d.experiments.stack import make_env, make_expert, make_predictor
@@ -89,25 +90,11 @@ def make_agents(cfg: RunConfig, env: Any, device: str = "auto") -> dict[str, Any
 
 
 def make_relabelers(cfg: RunConfig, env: Any) -> dict[str, GoalRelabeler]:
-    """The run's target relabeler (empty without ``relabel``): the goal is the target's x in
-    every stacked frame, the achieved goal the landing's x, the reward the env's own."""
+    """The run's target relabeler (empty without ``relabel``), told the task's goal as
+    :func:`~tennis2d.experiments.decisive.goal_spec` gives it."""
     if cfg.relabel is None:
         return {}
-    base: Tennis2DEnv = env.unwrapped
-    frame = base.observation_space.shape[0]
-    spec = GoalSpec(
-        indices=tuple(k * frame + TARGET_INDEX for k in range(cfg.frame_stack)),
-        achieved=lambda info: (
-            None if info.get("landing_x") is None else base.x_to_obs(info["landing_x"])
-        ),
-        reward=lambda achieved, desired: base.landing_reward(
-            base.x_from_obs(achieved), base.x_from_obs(desired)
-        ),
-        sample=lambda rng: base.x_to_obs(base.sample_target_x(rng)),
-        # the step of the first hit, after which no action moves the ball (the counter, not
-        # this step's ``hit``, which an action repeat's last inner step may not show)
-        decisive=lambda info: int(info.get("hits", 0)) >= 1,
-    )
+    spec = goal_spec(cfg, env)
     return {"agent": GoalRelabeler(spec, cfg.relabel, seed=cfg.seed * 100 + 50)}
 
 
@@ -134,10 +121,17 @@ def load_run(
             f"no {path.name} in {run_dir}: is it a tennis2d train --out directory?"
         )
     blob = load_checkpoint(path)
-    predictor = make_predictor(cfg or read_run_config(run_dir))
+    cfg = cfg or read_run_config(run_dir)
+    predictor = make_predictor(cfg)
     if predictor is not None and "predictor" in blob.get("extras", {}):
         predictor.load_state_dict(blob["extras"]["predictor"])
-    return joint_policy(agents_of(blob, device)), predictor
+    agents = agents_of(blob, device)
+    policy = joint_policy(agents)
+    if cfg.decisive_search is not None and which == "best":  # the policy with its search
+        (agent,) = agents.values()
+        searcher = load_search(cfg, run_dir, agent.obs_dim, agent.act_dim)
+        policy = policy if searcher is None else SearchedPolicy(policy, searcher)
+    return policy, predictor
 
 
 def agents_of(
@@ -183,6 +177,21 @@ def final_evaluation(
     m = evaluate(policy, env, episodes, seed=0, progress=progress)
     m["flights"] = flight_summary(logs[0].episodes)
     return m
+
+
+def search_phase(
+    cfg: RunConfig, run_dir: Path, device: str = "cpu", progress: bool = False
+) -> dict[str, float]:
+    """Fit the run's search (``search.pt``) once its training is done, unless it is there;
+    its figures. The best policy plays half the episodes, the last checkpoint's agent (its
+    exploration) the other half."""
+    path = Path(run_dir) / SEARCH_FILE
+    if path.exists():
+        return dict(load_checkpoint(path)["figures"])
+    (best,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt"), device).values()
+    last = load_checkpoint(Path(run_dir) / "checkpoint.pt")
+    (explorer,) = agents_of(last, device, training_state=True).values()
+    return fit_search(cfg, run_dir, best.policy(), explorer, progress)
 
 
 def periodic(run_dir: Path) -> list[dict[str, float]]:
@@ -232,6 +241,8 @@ def execute(
     )  # fmt: skip
     if "predictor" in extras:
         summary["predictor_updates"] = predictor.updates
+    if cfg.decisive_search is not None:
+        summary["search"] = search_phase(cfg, run_dir, device, progress)
     policy, best_predictor = load_run(run_dir, device=device, cfg=cfg)
     evaluations = {
         name: final_evaluation(cfg, policy, dyn, best_predictor, progress)

@@ -590,6 +590,15 @@ CALIBRATION: dict[str, Any] = {
             **OURS_RELABEL, "algo": "sac",
             "agent": {**OURS["agent"], "outcome_steer": 1.0, "outcome_steps": "decisive",
                       "outcome_starts": 150, "outcome_radius": 0.2}},
+        # Seeds 0-1: 82.3 and 77.0 % (mean 79.7): no lift. Its online model, fitted on the
+        # run's ~900 hits of a policy still changing, reads the final policy's hits 16.6 and
+        # 12.2 px off (median); a fit on 1,000 hits of the final policy alone, 8.9 px, and a
+        # search through it at the hit lifted that policy from 81.6 to 89.2 % (radius 0.5,
+        # 500 serves; scripts/hit_search_probe.py). So: no steering; after training, 1,000
+        # more serves of the trained policy to fit a search at the hit, which it then plays
+        # with (tennis2d.experiments.decisive). Its budget: 1,000 training episodes + 1,000.
+        "sac-ours-relabel-search": {**OURS_RELABEL, "algo": "sac",
+                                    "decisive_search": {"episodes": 1000}},
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -645,6 +654,8 @@ CALIBRATION: dict[str, Any] = {
                                                "of each episode's landing (weight 1, guarded)",
         "sac-ours-relabel-outcome-hit": "SAC, all four + relabeling, steered by a model of "
                                         "the landing fitted on hit steps (weight 1, guarded)",
+        "sac-ours-relabel-search": "SAC, all four + relabeling, then a search at the hit "
+                                   "fitted on 1,000 more serves",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -672,7 +683,8 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-outcome": "sac-ours-relabel",
                           "sac-ours-relabel-outcome-guarded": "sac-ours-relabel",
                           "sac-ours-relabel-outcome-guarded-w1": "sac-ours-relabel",
-                          "sac-ours-relabel-outcome-hit": "sac-ours-relabel"},
+                          "sac-ours-relabel-outcome-hit": "sac-ours-relabel",
+                          "sac-ours-relabel-search": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
