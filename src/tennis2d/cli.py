@@ -383,6 +383,26 @@ def cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_search(args: argparse.Namespace) -> int:
+    from tennis2d.experiments import rl
+
+    search = {"episodes": args.search_episodes, "radius": args.radius}
+    progress = sys.stderr.isatty()
+    r = rl.searched_evaluation(Path(args.run), Path(args.out), search, args.episodes, progress)
+    rows = [(Path(args.run).name, name, r[name]) for name in ("plain", "searched") if name in r]
+    print(metrics_table(rows))
+    figures = r["search"]
+    if figures.get("fitted"):
+        print(
+            f"search fitted on {figures['labelled']:.0f} landed hits of "
+            f"{figures['episodes']:.0f} serves: held-out landing error (median) "
+            f"{figures['held_out_median_error_px']:.1f} px; written to {args.out}"
+        )
+    else:
+        print(f"too few landed hits ({figures['labelled']:.0f}) to fit a search: none fitted")
+    return 0
+
+
 def cmd_reproduce(args: argparse.Namespace) -> int:
     from tennis2d.experiments import tables
     from tennis2d.experiments.dynamics import reproduce_table_6_1
@@ -574,6 +594,23 @@ def _add_reproduce(sub: Any) -> None:
     rp.set_defaults(func=cmd_reproduce)
 
 
+def _add_search(sub: Any) -> None:
+    sr = sub.add_parser(
+        "search",
+        help="fit a search at the hit on a finished single-task run and evaluate it with and "
+        "without (beyond the thesis; tennis2d.experiments.decisive)",
+    )
+    sr.add_argument("run", help="a finished `tennis2d train --out` or table run directory")
+    sr.add_argument("--out", required=True, help="search.pt and result.json go here")
+    sr.add_argument("--search-episodes", type=int, default=1000,
+                    help="serves of the trained policy to fit the search on")  # fmt: skip
+    sr.add_argument("--radius", type=float, default=0.5,
+                    help="max-norm distance of candidates from the policy's action")  # fmt: skip
+    sr.add_argument("--episodes", type=int, default=None,
+                    help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
+    sr.set_defaults(func=cmd_search)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics"
@@ -581,15 +618,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"tennis2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for add in (_add_evaluate, _add_train, _add_record_play_watch, _add_demo_and_dynamics,
-                _add_reproduce):  # fmt: skip
+                _add_reproduce, _add_search):  # fmt: skip
         add(sub)
     return p
 
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
-    for name in ("episodes", "rally_episodes", "gif_episodes", "scale", "trajectories", "workers"):
-        if getattr(args, name, 1) < 1:
+    for name in ("episodes", "rally_episodes", "gif_episodes", "scale", "trajectories", "workers",
+                 "search_episodes"):  # fmt: skip
+        value = getattr(args, name, 1)
+        if value is not None and value < 1:  # (None: the option's default is the run's)
             print(f"tennis2d: error: --{name.replace('_', '-')} must be >= 1", file=sys.stderr)
             return 2
     try:

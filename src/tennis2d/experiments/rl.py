@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +45,8 @@ __all__ = [
     "make_relabelers",
     "read_run_config",
     "resolve",
+    "search_phase",
+    "searched_evaluation",
     "selection_score",
 ]
 
@@ -180,18 +183,63 @@ def final_evaluation(
 
 
 def search_phase(
-    cfg: RunConfig, run_dir: Path, device: str = "cpu", progress: bool = False
+    cfg: RunConfig,
+    run_dir: Path,
+    device: str = "cpu",
+    progress: bool = False,
+    out_dir: Path | None = None,
 ) -> dict[str, float]:
-    """Fit the run's search (``search.pt``) once its training is done, unless it is there;
-    its figures. The best policy plays half the episodes, the last checkpoint's agent (its
-    exploration) the other half."""
-    path = Path(run_dir) / SEARCH_FILE
-    if path.exists():
-        return dict(load_checkpoint(path)["figures"])
+    """Fit the search of a trained run (``search.pt`` in ``out_dir``, default the run's own
+    directory) unless it is there; its figures. The best policy plays half the episodes, the
+    last checkpoint's agent (its exploration) the other half."""
+    out = Path(run_dir if out_dir is None else out_dir)
+    if (out / SEARCH_FILE).exists():
+        return dict(load_checkpoint(out / SEARCH_FILE)["figures"])
     (best,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt"), device).values()
     last = load_checkpoint(Path(run_dir) / "checkpoint.pt")
     (explorer,) = agents_of(last, device, training_state=True).values()
-    return fit_search(cfg, run_dir, best.policy(), explorer, progress)
+    return fit_search(cfg, out, best.policy(), explorer, progress)
+
+
+def searched_evaluation(
+    run_dir: Path,
+    out_dir: Path,
+    search: dict[str, Any],
+    episodes: int | None = None,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """A search fitted afterwards on a finished single-task run (``tennis2d search``): the
+    run's best policy on its final evaluation's episodes (``episodes`` of them, default the
+    run's count), alone and with the search (``search``: ``decisive_search`` keys), and the
+    search's figures; ``search.pt`` and ``result.json`` written to ``out_dir``."""
+    cfg = read_run_config(run_dir)
+    if cfg.decisive_search is not None:
+        raise ValueError(f"{run_dir} already plays with a search (its decisive_search)")
+    for name in ("best.pt", "checkpoint.pt"):
+        if not (Path(run_dir) / name).exists():
+            raise FileNotFoundError(f"no {name} in {run_dir}: is it a finished run's directory?")
+    with_search = replace(cfg, decisive_search=dict(search))
+    if episodes is not None:
+        final = replace(cfg.evaluation, final_episodes=int(episodes))
+        with_search = replace(with_search, evaluation=final)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    figures = search_phase(with_search, Path(run_dir), progress=progress, out_dir=out)
+    (agent,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt")).values()
+    searcher = load_search(with_search, out, agent.obs_dim, agent.act_dim)
+    plain = agent.policy()
+    policies = {"plain": plain}
+    if searcher is not None:
+        policies["searched"] = SearchedPolicy(plain, searcher)
+    result: dict[str, Any] = {"run": str(run_dir), "search": figures}
+    dynamics = with_search.evaluation.dynamics.get("in", "train")  # the run's own final one
+    for name, policy in policies.items():
+        metrics = final_evaluation(with_search, policy, dynamics, progress=progress)
+        metrics.pop("flights", None)
+        result[name] = metrics
+    result["config"] = with_search.to_dict()
+    write_json_atomic(out / "result.json", result)
+    return result
 
 
 def periodic(run_dir: Path) -> list[dict[str, float]]:
