@@ -12,6 +12,7 @@ from tennis2d.agents.decisive_search import (
     SearchedPolicy,
     search,
 )
+from tennis2d.cli import main
 from tennis2d.experiments import rl
 from tennis2d.experiments.decisive import SEARCH_FILE, collect, fit_search, load_search
 from tennis2d.experiments.runner import Run
@@ -134,3 +135,22 @@ def test_a_run_with_a_search_phase_fits_it_once_and_resumes_to_the_same_result(t
     again = rl.execute(Run("s", config), tmp_path)  # finished: trains nothing, refits nothing
     assert (tmp_path / SEARCH_FILE).read_bytes() == saved
     assert again["evaluations"] == first["evaluations"] and again["train"]["search"] == search
+
+
+def test_a_search_fitted_afterwards_leaves_the_run_as_it_was(tmp_path, capsys):
+    tiny = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 20}
+    config = {"task": "serve", "algo": "sac", "episodes": 4, "eval_every": 2, "eval_episodes": 2,
+              "final_eval_episodes": 3, "checkpoint_every": 2, "agent": tiny}  # fmt: skip
+    run = tmp_path / "run"
+    trained = rl.execute(Run("r", config), run)
+    before = sorted(p.name for p in run.iterdir())
+    out = tmp_path / "search"
+    result = rl.searched_evaluation(run, out, {**SMALL, "episodes": 6}, episodes=3)
+    assert sorted(p.name for p in run.iterdir()) == before  # nothing written into the run
+    assert (out / SEARCH_FILE).exists() and (out / "result.json").exists()
+    # The plain policy replays the run's own final evaluation (its first 3 episodes).
+    assert result["plain"]["SR"] == trained["evaluations"]["in"]["SR"]
+    assert result["plain"]["episodes"] == 3 and result["search"]["episodes"] == 6.0
+    assert ("searched" in result) == bool(result["search"]["fitted"])
+    assert main(["search", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
+    assert "no run.json" in capsys.readouterr().err
