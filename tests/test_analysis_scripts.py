@@ -115,24 +115,3 @@ def test_landing_fit_tells_a_landing_set_by_the_action_from_one_set_by_the_state
         observations, actions, landings, use_action=False, steps=1500
     )
     assert np.median(with_action) < 3.0 < 10.0 < np.median(without)
-
-
-def test_hit_search_aims_only_at_hits_and_picks_the_nearest_predicted_landing():
-    # A model of a hit whose landing is 400 + 100·a₀ px, read as a hit while |a₁| < 0.5.
-    hit_search = load_script("hit_search_probe")
-
-    def read(obs, actions):
-        return actions[:, 1].abs() < 0.5, 400.0 + 100.0 * actions[:, 0]
-
-    generator = torch.Generator().manual_seed(0)
-    action = np.array([0.0, 0.4], np.float32)  # lands at 400, aimed at 430
-    picked = hit_search.search(read, np.zeros(3), action, 430.0, 0.5, 256, generator)
-    assert abs(400.0 + 100.0 * picked[0] - 430.0) < 1.5  # the nearest of 256 draws
-    assert abs(picked[1]) < 0.5 and np.all(np.abs(picked - action) <= 0.5 + 1e-6)
-    # Out of reach within the radius: the nearest it can get, at the radius's edge.
-    far = hit_search.search(read, np.zeros(3), action, 900.0, 0.2, 256, generator)
-    assert 0.18 < far[0] <= 0.2
-    # The policy's own action not read as a hit: played unchanged.
-    not_hit = np.array([0.0, 0.9], np.float32)
-    kept = hit_search.search(read, np.zeros(3), not_hit, 430.0, 0.5, 256, generator)
-    assert np.array_equal(kept, not_hit)

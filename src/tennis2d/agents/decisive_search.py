@@ -211,7 +211,9 @@ def search(
 
 class SearchedPolicy:
     """``policy`` with a fitted :class:`DecisiveSearch` at the deciding step; its candidates
-    drawn from a generator seeded with ``seed``."""
+    drawn from one generator seeded with ``seed``, its stream running on through the episodes
+    (an evaluation in one process replays exactly; ``tennis2d evaluate --workers N`` draws
+    other candidates than one worker does, as any seeded policy does)."""
 
     def __init__(
         self, policy: Callable[[np.ndarray], np.ndarray], searcher: DecisiveSearch, seed: int = 0

@@ -594,7 +594,8 @@ CALIBRATION: dict[str, Any] = {
         # run's ~900 hits of a policy still changing, reads the final policy's hits 16.6 and
         # 12.2 px off (median); a fit on 1,000 hits of the final policy alone, 8.9 px, and a
         # search through it at the hit lifted that policy from 81.6 to 89.2 % (radius 0.5,
-        # 500 serves; scripts/hit_search_probe.py). So: no steering; after training, 1,000
+        # 500 serves; scripts/hit_search_probe.py at eeaf782, since replaced by `tennis2d
+        # search`). So: no steering; after training, 1,000
         # more serves of the trained policy to fit a search at the hit, which it then plays
         # with (tennis2d.experiments.decisive). Its budget: 1,000 training episodes + 1,000.
         "sac-ours-relabel-search": {**OURS_RELABEL, "algo": "sac",
