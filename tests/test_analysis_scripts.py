@@ -1,6 +1,7 @@
 """The analysis scripts under ``scripts/`` that read trained agents (their numbers are results,
 not tests; what is tested is that they measure what they say)."""
 
+import json
 from types import SimpleNamespace
 
 import numpy as np
@@ -115,3 +116,21 @@ def test_landing_fit_tells_a_landing_set_by_the_action_from_one_set_by_the_state
         observations, actions, landings, use_action=False, steps=1500
     )
     assert np.median(with_action) < 3.0 < 10.0 < np.median(without)
+
+
+def test_search_report_reads_each_result_and_one_without_a_search(tmp_path):
+    report = load_script("search_report")
+    plain = {"SR": 80.0, "NPR": 99.0, "episodes": 1000, "landing_error": {"median": 16.0}}
+    searched = {**plain, "SR": 88.5, "landing_error": {"median": 11.25}}
+    figures = {"episodes": 1000.0, "labelled": 950.0, "held_out_median_error_px": 8.94}
+    for name, result in (
+        ("a", {"search": figures, "plain": plain, "searched": searched}),
+        ("b", {"search": {"episodes": 1000.0, "labelled": 3.0}, "plain": plain}),
+    ):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "result.json").write_text(json.dumps(result))
+    lines = report.table(tmp_path).splitlines()
+    assert len(lines) == 4
+    assert lines[2] == ("| a | 1000 | 950 | 8.9 | 1000 | 80.0 → 88.5 | 16.0 → 11.2 | "
+                        "99.0 → 99.0 |")  # fmt: skip
+    assert "| b | 1000 | 3 | – |" in lines[3] and "(none fitted)" in lines[3]
