@@ -656,7 +656,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-ours-relabel-outcome-hit": "SAC, all four + relabeling, steered by a model of "
                                         "the landing fitted on hit steps (weight 1, guarded)",
         "sac-ours-relabel-search": "SAC, all four + relabeling, then a search at the hit "
-                                   "fitted on 1,000 more serves",
+                                   "fitted on 1,000 more episodes",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -716,13 +716,21 @@ AGENTS: dict[str, Any] = {
              # sac-ours-relabel-release-utd1.5 runs (the same config; the run dirs copied).
              "sac-ours-release": {**OURS_RELABEL, "algo": "sac", "release_end": True,
                                   "agent": {**OURS["agent"], "gradient_steps": 3,
-                                            "train_freq": 2}}},
+                                            "train_freq": 2}},
+             # sac-ours, then a search at the hit fitted on 1,000 more serves of the trained
+             # policy (tennis2d.experiments.decisive): its budget is 1,000 training episodes
+             # + 1,000. Its Serve seeds 0-1 are calibration's sac-ours-relabel-search runs
+             # (the same config; the run dirs copied).
+             "sac-ours-search": {**OURS_RELABEL, "algo": "sac",
+                                 "decisive_search": {"episodes": 1000}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
                "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
                "sac-ours-release": "SAC, our settings + relabeling, trained on episodes that "
                                    "end at the release (1.5 updates per step)",
+               "sac-ours-search": "SAC, our settings + relabeling, then a search at the hit "
+                                  "fitted on 1,000 more episodes",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
