@@ -53,7 +53,7 @@ def test_fitted_models_learn_the_deciding_step_and_its_goal():
     figures = searcher.fit(obs, act, deciding, achieved, torch.Generator().manual_seed(0))
     # Goals spread over ±0.6 (std ~0.25): the held-out error is a small fraction of that.
     assert figures["held_out_median_error"] < 0.03
-    assert figures["deciding_read_as_deciding"] > 0.95 and figures["others_read_as_deciding"] < 0.05
+    assert figures["gate_read_as_gate"] > 0.95 and figures["others_read_as_gate"] < 0.05
     # A deciding observation aiming at 0.1 (its entry 2): the searched action achieves it.
     o = np.array([0.9, 0.5, 0.1], np.float32)
     a = searcher.act(o, np.array([0.4, 0.0], np.float32), torch.Generator().manual_seed(1))
@@ -154,3 +154,21 @@ def test_a_search_fitted_afterwards_leaves_the_run_as_it_was(tmp_path, capsys):
     assert ("searched" in result) == bool(result["search"]["fitted"])
     assert main(["search", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
     assert "no run.json" in capsys.readouterr().err
+
+
+def test_the_landed_gate_keeps_out_actions_that_achieve_nothing():
+    # As _synthetic, but a deciding step with a₁ > 0.3 achieves nothing (a ball in the net),
+    # and the goal would be nearest the target exactly there: a₁ raises the goal by 0.3·a₁.
+    rng = np.random.default_rng(2)
+    obs, act, deciding, _ = _synthetic(8000, rng)
+    achieved = np.where(deciding & (act[:, 1] <= 0.3), 0.4 * act[:, 0] + 0.3 * act[:, 1], np.nan)
+    o = np.array([0.9, 0.0, 0.55], np.float32)  # deciding, aimed at 0.55: beyond a₀ alone
+    start = np.array([0.9, 0.0], np.float32)  # achieves 0.36
+    picks = {}
+    for gate in ("hit", "landed"):
+        config = DecisiveSearchConfig(**{**SMALL, "fit_steps": 1500, "gate": gate})
+        searcher = DecisiveSearch(3, 2, goal_index=2, config=config, seed=0)
+        searcher.fit(obs, act, deciding, achieved, torch.Generator().manual_seed(0))
+        picks[gate] = searcher.act(o, start, torch.Generator().manual_seed(1))
+    assert picks["landed"][1] <= 0.35  # it stays where balls land
+    assert picks["hit"][1] > picks["landed"][1]  # the hit gate reaches into the net for it

@@ -386,7 +386,7 @@ def cmd_train(args: argparse.Namespace) -> int:
 def cmd_search(args: argparse.Namespace) -> int:
     from tennis2d.experiments import rl
 
-    search = {"episodes": args.search_episodes, "radius": args.radius}
+    search = {"episodes": args.search_episodes, "radius": args.radius, "gate": args.gate}
     progress = sys.stderr.isatty()
     r = rl.searched_evaluation(Path(args.run), Path(args.out), search, args.episodes, progress)
     rows = [(Path(args.run).name, name, r[name]) for name in ("plain", "searched") if name in r]
@@ -606,6 +606,8 @@ def _add_search(sub: Any) -> None:
                     help="serves of the trained policy to fit the search on")  # fmt: skip
     sr.add_argument("--radius", type=float, default=0.5,
                     help="max-norm distance of candidates from the policy's action")  # fmt: skip
+    sr.add_argument("--gate", choices=["hit", "landed"], default="hit",
+                    help="search where the classifier reads a hit, or one that lands")  # fmt: skip
     sr.add_argument("--episodes", type=int, default=None,
                     help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
     sr.set_defaults(func=cmd_search)

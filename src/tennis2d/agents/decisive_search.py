@@ -47,6 +47,11 @@ class DecisiveSearchConfig:
     radius: float = 0.5  # max-norm distance of the candidates from the policy's action
     candidates: int = 256
     fit_steps: int = 4000  # Adam steps (batches of 256) of each model
+    # What the classifier reads: "hit", the deciding step; or "landed", the deciding step of
+    # an episode that achieved a goal. The regression knows only achieved goals, so with
+    # "hit" a candidate that sends the ball into the net is scored as if it landed
+    # somewhere; "landed" keeps such candidates out.
+    gate: str = "hit"
     hidden: tuple[int, ...] = (512, 256, 128)  # the regression's (the critic's default size)
     classifier_hidden: tuple[int, ...] = (256, 256)
 
@@ -61,6 +66,8 @@ class DecisiveSearchConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and math.isfinite(value) and 0 < value <= high):
                 raise ValueError(f"decisive_search {name} must be in (0, {high}], got {value!r}")
+        if self.gate not in ("hit", "landed"):
+            raise ValueError(f"decisive_search gate must be 'hit' or 'landed', got {self.gate!r}")
         for name in ("hidden", "classifier_hidden"):
             sizes = tuple(int(h) for h in getattr(self, name))
             if not sizes or min(sizes) < 1:
@@ -143,7 +150,8 @@ class DecisiveSearch(nn.Module):
         fit_rows, test_rows = order[:k], order[k:]
         y = torch.as_tensor((achieved - goals.mean()) / float(self.goal_std), dtype=torch.float32)
         steps = self.config.fit_steps
-        _descend(self.classifier, x, torch.as_tensor(deciding, dtype=torch.float32),
+        gate = deciding if self.config.gate == "hit" else deciding & np.isfinite(achieved)
+        _descend(self.classifier, x, torch.as_tensor(gate, dtype=torch.float32),
                  nn.functional.binary_cross_entropy_with_logits, steps, generator)  # fmt: skip
         _descend(self.regression, x[fit_rows], y[fit_rows], nn.functional.mse_loss, steps,
                  generator)  # fmt: skip
@@ -155,8 +163,8 @@ class DecisiveSearch(nn.Module):
             "steps": float(n),
             "deciding_steps": float(deciding.sum()),
             "labelled": float(len(labelled)),
-            "deciding_read_as_deciding": float(read[torch.as_tensor(deciding)].float().mean()),
-            "others_read_as_deciding": float(read[torch.as_tensor(~deciding)].float().mean()),
+            "gate_read_as_gate": float(read[torch.as_tensor(gate)].float().mean()),
+            "others_read_as_gate": float(read[torch.as_tensor(~gate)].float().mean()),
         }
         if len(test_rows):
             figures["held_out_median_error"] = float(errors.median()) * float(self.goal_std)
