@@ -716,21 +716,13 @@ AGENTS: dict[str, Any] = {
              # sac-ours-relabel-release-utd1.5 runs (the same config; the run dirs copied).
              "sac-ours-release": {**OURS_RELABEL, "algo": "sac", "release_end": True,
                                   "agent": {**OURS["agent"], "gradient_steps": 3,
-                                            "train_freq": 2}},
-             # sac-ours, then a search at the hit fitted on 1,000 more serves of the trained
-             # policy (tennis2d.experiments.decisive): its budget is 1,000 training episodes
-             # + 1,000. Its Serve seeds 0-1 are calibration's sac-ours-relabel-search runs
-             # (the same config; the run dirs copied).
-             "sac-ours-search": {**OURS_RELABEL, "algo": "sac",
-                                 "decisive_search": {"episodes": 1000}}},
+                                            "train_freq": 2}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
                "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
                "sac-ours-release": "SAC, our settings + relabeling, trained on episodes that "
                                    "end at the release (1.5 updates per step)",
-               "sac-ours-search": "SAC, our settings + relabeling, then a search at the hit "
-                                  "fitted on 1,000 more episodes",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
