@@ -600,6 +600,11 @@ CALIBRATION: dict[str, Any] = {
         # with (tennis2d.experiments.decisive). Its budget: 1,000 training episodes + 1,000.
         "sac-ours-relabel-search": {**OURS_RELABEL, "algo": "sac",
                                     "decisive_search": {"episodes": 1000}},
+        # Seeds 0-1: 71.2 and 84.4 % (mean 77.8), the same policies alone 74.6 and 85.3 (its
+        # training replays the baseline's on this machine exactly): no lift. The search's
+        # models read the landing 12.5 and 9.8 px off held out, against the policies' own
+        # 15.7 and 13.7 px; the search gains only where its model is well ahead of the
+        # policy (results/search).
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
