@@ -172,3 +172,27 @@ def test_the_landed_gate_keeps_out_actions_that_achieve_nothing():
         picks[gate] = searcher.act(o, start, torch.Generator().manual_seed(1))
     assert picks["landed"][1] <= 0.35  # it stays where balls land
     assert picks["hit"][1] > picks["landed"][1]  # the hit gate reaches into the net for it
+
+
+def test_an_ensemble_scores_by_its_worst_member_and_one_model_saves_as_before():
+    obs, act, deciding, achieved = _synthetic(3000, np.random.default_rng(3))
+    one = DecisiveSearch(3, 2, 2, DecisiveSearchConfig(**SMALL))
+    assert not any(k.startswith("more_regressions") for k in one.state_dict())
+    config = DecisiveSearchConfig(**{**SMALL, "ensemble": 3})
+    searcher = DecisiveSearch(3, 2, goal_index=2, config=config, seed=0)
+    searcher.fit(obs, act, deciding, achieved, torch.Generator().manual_seed(0))
+    o = np.array([0.9, 0.5, 0.1], np.float32)
+    deciding_read, goals = searcher.read(o, torch.tensor([[0.0, 0.0], [0.5, 0.0]]))
+    assert goals.shape == (3, 2) and bool(deciding_read.all())
+    assert not torch.equal(goals[0], goals[1])  # members differ (their data and weights)
+    assert torch.allclose(goals, torch.tensor([[0.1, 0.3]]).expand(3, 2), atol=0.05)
+
+    def read(_obs, actions):  # two models: one right, one wrong by +0.5 for a₀ > 0
+        truth = actions[:, 0]
+        return torch.ones(len(actions), dtype=torch.bool), torch.stack(
+            [truth, truth + 0.5 * (actions[:, 0] > 0)]
+        )
+
+    picked = search(read, o, np.array([0.1, 0.0], np.float32), 0.2, 0.5, 256,
+                    torch.Generator().manual_seed(0))  # fmt: skip
+    assert picked[0] <= 0.0  # the worst case keeps off where the models disagree

@@ -387,7 +387,7 @@ def cmd_search(args: argparse.Namespace) -> int:
     from tennis2d.experiments import rl
 
     search = {"episodes": args.search_episodes, "radius": args.radius, "gate": args.gate,
-              "fit_steps": args.fit_steps}  # fmt: skip
+              "fit_steps": args.fit_steps, "ensemble": args.ensemble}  # fmt: skip
     progress = sys.stderr.isatty()
     r = rl.searched_evaluation(Path(args.run), Path(args.out), search, args.episodes, progress)
     rows = [(Path(args.run).name, name, r[name]) for name in ("plain", "searched") if name in r]
@@ -611,6 +611,8 @@ def _add_search(sub: Any) -> None:
                     help="search where the classifier reads a hit, or one that lands")  # fmt: skip
     sr.add_argument("--fit-steps", type=int, default=4000,
                     help="Adam steps (batches of 256) of each model")  # fmt: skip
+    sr.add_argument("--ensemble", type=int, default=1,
+                    help="regressions; a candidate is scored by the worst of them")  # fmt: skip
     sr.add_argument("--episodes", type=int, default=None,
                     help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
     sr.set_defaults(func=cmd_search)
@@ -631,7 +633,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     for name in ("episodes", "rally_episodes", "gif_episodes", "scale", "trajectories", "workers",
-                 "search_episodes", "fit_steps"):  # fmt: skip
+                 "search_episodes", "fit_steps", "ensemble"):  # fmt: skip
         value = getattr(args, name, 1)
         if value is not None and value < 1:  # (None: the option's default is the run's)
             print(f"tennis2d: error: --{name.replace('_', '-')} must be >= 1", file=sys.stderr)

@@ -52,11 +52,15 @@ class DecisiveSearchConfig:
     # "hit" a candidate that sends the ball into the net is scored as if it landed
     # somewhere; "landed" keeps such candidates out.
     gate: str = "hit"
+    # Regressions fitted (1: one). With more, each on its own bootstrap resample of the
+    # labelled steps and from its own initial weights, and a candidate is scored by the worst
+    # of their errors: a search that doubts its model picks less of the model's own errors.
+    ensemble: int = 1
     hidden: tuple[int, ...] = (512, 256, 128)  # the regression's (the critic's default size)
     classifier_hidden: tuple[int, ...] = (256, 256)
 
     def __post_init__(self) -> None:
-        for name in ("episodes", "candidates", "fit_steps"):
+        for name in ("episodes", "candidates", "fit_steps", "ensemble"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ValueError(f"decisive_search {name} must be an integer >= 1, got {value!r}")
@@ -97,6 +101,10 @@ class DecisiveSearch(nn.Module):
             torch.manual_seed(seed)
             self.classifier = mlp(width, config.classifier_hidden, 1)
             self.regression = mlp(width, config.hidden, 1)
+            # (an empty list adds no state: a one-model search saves as it always has)
+            self.more_regressions = nn.ModuleList(
+                mlp(width, config.hidden, 1) for _ in range(config.ensemble - 1)
+            )
         for name, size in (("mean", width), ("std", width), ("goal_mean", 1), ("goal_std", 1)):
             self.register_buffer(name, torch.zeros(size) if "mean" in name else torch.ones(size))
         self.register_buffer("fitted", torch.zeros((), dtype=torch.bool))
@@ -155,6 +163,10 @@ class DecisiveSearch(nn.Module):
                  nn.functional.binary_cross_entropy_with_logits, steps, generator)  # fmt: skip
         _descend(self.regression, x[fit_rows], y[fit_rows], nn.functional.mse_loss, steps,
                  generator)  # fmt: skip
+        for member in self.more_regressions:  # each on a bootstrap resample
+            rows = fit_rows[torch.randint(0, len(fit_rows), (len(fit_rows),),
+                                          generator=generator).numpy()]  # fmt: skip
+            _descend(member, x[rows], y[rows], nn.functional.mse_loss, steps, generator)
         self.fitted.fill_(True)
         with torch.no_grad():
             read = self.classifier(x).squeeze(1) > 0.0
@@ -173,13 +185,16 @@ class DecisiveSearch(nn.Module):
     # -- acting ------------------------------------------------------------------------------
     def read(self, obs: np.ndarray, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """For one observation and a batch of actions: whether each is read as the deciding
-        step, and the goal the regression predicts it achieves (observation units)."""
+        step, and the goal each regression predicts it achieves (observation units; shape
+        ``(ensemble, len(actions))``)."""
         o = torch.as_tensor(np.asarray(obs, np.float32)).expand(len(actions), -1)
         z = self._standardised(torch.cat([o, actions], 1))
         with torch.no_grad():
             deciding = self.classifier(z).squeeze(1) > 0.0
-            goal = self.regression(z).squeeze(1) * self.goal_std + self.goal_mean
-        return deciding, goal
+            goals = torch.stack(
+                [net(z).squeeze(1) for net in (self.regression, *self.more_regressions)]
+            )
+        return deciding, goals * self.goal_std + self.goal_mean
 
     def act(self, obs: np.ndarray, action: np.ndarray, generator: torch.Generator) -> np.ndarray:
         """The searched action for ``obs`` given the policy's ``action`` (see the module)."""
@@ -204,8 +219,9 @@ def search(
 ) -> np.ndarray:
     """The policy's ``action`` unless ``read`` reads it as deciding; then, of ``candidates``
     actions in [-1, 1] within ``radius`` of it (itself the first) that are read as deciding,
-    the one whose predicted goal is nearest ``desired``. ``read(obs, actions)`` →
-    (deciding mask, predicted goals)."""
+    the one whose predicted goal is nearest ``desired`` (with several predictions per action,
+    the one whose farthest prediction is nearest). ``read(obs, actions)`` → (deciding mask,
+    predicted goals: one per action, or one row per model)."""
     base = torch.as_tensor(np.asarray(action, np.float32))
     pool = base + radius * (2.0 * torch.rand((candidates, base.numel()), generator=generator) - 1)
     pool[0] = base
@@ -213,7 +229,10 @@ def search(
     deciding, goal = read(obs, pool)
     if not bool(deciding[0]):
         return np.asarray(action, np.float32)
-    error = (goal - desired).abs().masked_fill(~deciding, float("inf"))
+    error = (goal - desired).abs()
+    if error.dim() == 2:  # an ensemble's predictions: the worst of its errors
+        error = error.amax(dim=0)
+    error = error.masked_fill(~deciding, float("inf"))
     return pool[int(torch.argmin(error))].numpy()
 
 
