@@ -152,6 +152,9 @@ def test_a_search_fitted_afterwards_leaves_the_run_as_it_was(tmp_path, capsys):
     assert result["plain"]["SR"] == trained["evaluations"]["in"]["SR"]
     assert result["plain"]["episodes"] == 3 and result["search"]["episodes"] == 6.0
     assert ("searched" in result) == bool(result["search"]["fitted"])
+    # The same directory again with other settings: refused, not mixed with the saved search.
+    with pytest.raises(ValueError, match="other decisive_search settings"):
+        rl.searched_evaluation(run, out, {**SMALL, "episodes": 6, "radius": 0.2}, episodes=3)
     assert main(["search", str(tmp_path / "nowhere"), "--out", str(out)]) == 2
     assert "no run.json" in capsys.readouterr().err
 

@@ -19,6 +19,8 @@ it, the same way.
 
 from __future__ import annotations
 
+import dataclasses
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -141,7 +143,8 @@ def fit_search(
     if labelled < MIN_LABELLED or deciding.all():  # a policy that never hits: nothing to aim
         figures = {"fitted": 0.0, "labelled": float(labelled), "steps": float(len(deciding))}
         figures |= {"episodes": float(config.episodes), "seconds": time.perf_counter() - start}
-        save_atomic({"search": None, "figures": figures}, run_dir / SEARCH_FILE)
+        state = {"search": None, "figures": figures, "config": _settings(config)}
+        save_atomic(state, run_dir / SEARCH_FILE)
         return figures
     goal_index = goal_spec(cfg, make_env(cfg, "train")).indices[-1]
     searcher = DecisiveSearch(explorer.obs_dim, explorer.act_dim, goal_index, config, cfg.seed)
@@ -153,8 +156,14 @@ def fit_search(
             figures.pop("held_out_median_error")
         ) - base.x_from_obs(0.0)
     figures |= {"episodes": float(config.episodes), "seconds": time.perf_counter() - start}
-    save_atomic({"search": searcher.state_dict(), "figures": figures}, run_dir / SEARCH_FILE)
+    state = {"search": searcher.state_dict(), "figures": figures, "config": _settings(config)}
+    save_atomic(state, run_dir / SEARCH_FILE)
     return figures
+
+
+def _settings(config: DecisiveSearchConfig) -> str:
+    """The settings a search was fitted with, as saved beside it (JSON)."""
+    return json.dumps(dataclasses.asdict(config), sort_keys=True)
 
 
 def load_search(cfg: RunConfig, run_dir: Path, obs_dim: int, act_dim: int) -> DecisiveSearch | None:
@@ -164,10 +173,16 @@ def load_search(cfg: RunConfig, run_dir: Path, obs_dim: int, act_dim: int) -> De
     if not path.exists():
         raise FileNotFoundError(f"no {SEARCH_FILE} in {run_dir}: its search phase has not run")
     blob = load_checkpoint(path)
+    config = search_config(cfg)
+    if "config" in blob and blob["config"] != _settings(config):
+        raise ValueError(
+            f"{path} was fitted with other decisive_search settings ({blob['config']}) than "
+            f"these ({_settings(config)}): fit it anew in another directory"
+        )
     if blob.get("search") is None:
         return None
     goal_index = goal_spec(cfg, make_env(cfg, "train")).indices[-1]
-    searcher = DecisiveSearch(obs_dim, act_dim, goal_index, search_config(cfg), cfg.seed)
+    searcher = DecisiveSearch(obs_dim, act_dim, goal_index, config, cfg.seed)
     try:
         searcher.load_state_dict(blob["search"])
     except (KeyError, RuntimeError) as e:

@@ -195,10 +195,12 @@ def search_phase(
     out = Path(run_dir if out_dir is None else out_dir)
     if (out / SEARCH_FILE).exists():
         return dict(load_checkpoint(out / SEARCH_FILE)["figures"])
-    (best,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt"), device).values()
+    # The best policy as the run evaluates it: with its learnt predictor's state, if any.
+    policy, predictor = load_run(run_dir, device=device, cfg=replace(cfg, decisive_search=None))
     last = load_checkpoint(Path(run_dir) / "checkpoint.pt")
     (explorer,) = agents_of(last, device, training_state=True).values()
-    return fit_search(cfg, out, best.policy(), explorer, progress)
+    env = make_env(cfg, "train", predictor=predictor)
+    return fit_search(cfg, out, policy, explorer, progress, env)
 
 
 def searched_evaluation(
@@ -227,14 +229,14 @@ def searched_evaluation(
     figures = search_phase(with_search, Path(run_dir), progress=progress, out_dir=out)
     (agent,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt")).values()
     searcher = load_search(with_search, out, agent.obs_dim, agent.act_dim)
-    plain = agent.policy()
+    plain, predictor = load_run(run_dir, cfg=cfg)
     policies = {"plain": plain}
     if searcher is not None:
         policies["searched"] = SearchedPolicy(plain, searcher)
     result: dict[str, Any] = {"run": str(run_dir), "search": figures}
     dynamics = with_search.evaluation.dynamics.get("in", "train")  # the run's own final one
     for name, policy in policies.items():
-        metrics = final_evaluation(with_search, policy, dynamics, progress=progress)
+        metrics = final_evaluation(with_search, policy, dynamics, predictor, progress)
         metrics.pop("flights", None)
         result[name] = metrics
     result["config"] = with_search.to_dict()
