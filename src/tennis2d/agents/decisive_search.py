@@ -31,7 +31,9 @@ from torch import nn
 
 from tennis2d.agents.networks import mlp
 
-__all__ = ["DecisiveSearch", "DecisiveSearchConfig", "SearchedPolicy"]
+__all__ = ["MIN_LABELLED", "DecisiveSearch", "DecisiveSearchConfig", "SearchedPolicy"]
+
+MIN_LABELLED = 10  # labelled deciding steps below which there is too little to fit on
 
 
 @dataclass(frozen=True)
@@ -139,10 +141,10 @@ class DecisiveSearch(nn.Module):
         labelled = np.flatnonzero(np.isfinite(achieved))
         if not np.all(deciding[labelled]):
             raise ValueError("only deciding steps can be labelled with an achieved goal")
-        if len(labelled) < 10 or deciding.all():
+        if len(labelled) < MIN_LABELLED or deciding.all():
             raise ValueError(
                 f"too little to fit on: {len(labelled)} labelled deciding steps of {n} steps "
-                "(at least 10, and some steps that are not deciding)"
+                f"(at least {MIN_LABELLED}, and some steps that are not deciding)"
             )
         if not (np.all(np.isfinite(obs)) and np.all(np.isfinite(act))):
             raise ValueError("observations and actions must be finite")

@@ -29,7 +29,7 @@ import numpy as np
 import torch
 
 from tennis2d.agents.base import OffPolicyAgent, config_from_dict
-from tennis2d.agents.decisive_search import DecisiveSearch, DecisiveSearchConfig
+from tennis2d.agents.decisive_search import MIN_LABELLED, DecisiveSearch, DecisiveSearchConfig
 from tennis2d.agents.relabel import GoalSpec
 from tennis2d.envs.single import MAX_EPISODE_STEPS, TARGET_INDEX, Tennis2DEnv
 from tennis2d.experiments.config import RunConfig
@@ -40,7 +40,6 @@ __all__ = ["SEARCH_FILE", "fit_search", "goal_spec", "load_search", "search_conf
 
 SEARCH_FILE = "search.pt"
 SEARCH_EPISODE_SEED = 2 * 10**9
-MIN_LABELLED = 10  # landed hits below which no search is fitted (the policy plays alone)
 
 
 def goal_spec(cfg: RunConfig, env: Any) -> GoalSpec:
@@ -136,27 +135,31 @@ def fit_search(
     figures (the held-out landing error in px)."""
     config = search_config(cfg)
     start = time.perf_counter()
+    env = make_env(cfg, "train") if env is None else env
     observations, actions, deciding, achieved = collect(
         cfg, policy, explorer, config.episodes, config.noise, progress, env
     )
     labelled = int(np.isfinite(achieved).sum())
+    searcher: DecisiveSearch | None = None
     if labelled < MIN_LABELLED or deciding.all():  # a policy that never hits: nothing to aim
         figures = {"fitted": 0.0, "labelled": float(labelled), "steps": float(len(deciding))}
-        figures |= {"episodes": float(config.episodes), "seconds": time.perf_counter() - start}
-        state = {"search": None, "figures": figures, "config": _settings(config)}
-        save_atomic(state, run_dir / SEARCH_FILE)
-        return figures
-    goal_index = goal_spec(cfg, make_env(cfg, "train")).indices[-1]
-    searcher = DecisiveSearch(explorer.obs_dim, explorer.act_dim, goal_index, config, cfg.seed)
-    generator = torch.Generator().manual_seed(cfg.seed + 7_001)
-    figures = {"fitted": 1.0} | searcher.fit(observations, actions, deciding, achieved, generator)
-    if "held_out_median_error" in figures:  # observation units → px
-        base: Tennis2DEnv = make_env(cfg, "train").unwrapped
-        figures["held_out_median_error_px"] = base.x_from_obs(
-            figures.pop("held_out_median_error")
-        ) - base.x_from_obs(0.0)
+    else:
+        goal_index = goal_spec(cfg, env).indices[-1]
+        searcher = DecisiveSearch(explorer.obs_dim, explorer.act_dim, goal_index, config, cfg.seed)
+        generator = torch.Generator().manual_seed(cfg.seed + 7_001)
+        figures = {"fitted": 1.0} | searcher.fit(
+            observations, actions, deciding, achieved, generator
+        )
+        if "held_out_median_error" in figures:  # observation units → px
+            base: Tennis2DEnv = env.unwrapped
+            error = figures.pop("held_out_median_error")
+            figures["held_out_median_error_px"] = base.x_from_obs(error) - base.x_from_obs(0.0)
     figures |= {"episodes": float(config.episodes), "seconds": time.perf_counter() - start}
-    state = {"search": searcher.state_dict(), "figures": figures, "config": _settings(config)}
+    state = {
+        "search": None if searcher is None else searcher.state_dict(),
+        "figures": figures,
+        "config": _settings(config),
+    }
     save_atomic(state, run_dir / SEARCH_FILE)
     return figures
 
