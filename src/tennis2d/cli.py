@@ -138,7 +138,10 @@ def _checkpoint_env_policy(
         cfg = dataclasses.replace(cfg, max_cycles=max_cycles)
     dynamics = args.dynamics if args.dynamics is not None else "train"
     name = _checkpoint_name(args.checkpoint)
-    policy, predictor = rl.load_run(args.checkpoint, cfg=cfg)
+    # the last training checkpoint's policy, beside the kept one: what selection gained or lost
+    which = "checkpoint" if getattr(args, "model", "best") == "last" else "best"
+    name = name if which == "best" else f"{name}, last"
+    policy, predictor = rl.load_run(args.checkpoint, which=which, cfg=cfg)
     env = stack.make_env(cfg, dynamics, render_mode, predictor=predictor)
     return env, policy, name
 
@@ -162,9 +165,13 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
     if args.max_cycles is not None and (args.task != "rally" or args.max_cycles < 1):
         print("tennis2d: error: --max-cycles is the rally's time limit, >= 1", file=sys.stderr)
         return 2
+    if args.model != "best" and not args.checkpoint:
+        print("tennis2d: error: --model picks a --checkpoint directory's model", file=sys.stderr)
+        return 2
     if args.checkpoint:
         factory = functools.partial(_built_checkpoint, args)
         args.policy = _checkpoint_name(args.checkpoint)
+        args.policy += "" if args.model == "best" else ", last"
     else:
         factory = functools.partial(
             _built_reference, args.task, args.reward, args.dynamics, args.policy,
@@ -351,8 +358,8 @@ def cmd_train(args: argparse.Namespace) -> int:
         "seed": args.seed,
     }  # fmt: skip
     for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes",
-                "checkpoint_every", "distance_scale", "select_by", "relabel",
-                "action_repeat"):  # fmt: skip
+                "confirm_eval_episodes", "checkpoint_every", "distance_scale", "select_by",
+                "relabel", "action_repeat"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
     if args.self_play:
@@ -464,6 +471,10 @@ def _add_evaluate(sub: Any) -> None:
     e.add_argument("--json", action="store_true", help="print JSON instead of a table")
     e.add_argument("--checkpoint", help="a `tennis2d train --out` directory: its best model")
     e.add_argument(
+        "--model", choices=["best", "last"], default="best",
+        help="with --checkpoint: the kept model (best.pt) or the last checkpoint's policy",
+    )  # fmt: skip
+    e.add_argument(
         "--max-cycles", type=int,
         help="rally: its time limit in control steps (default: the run's, 3000 = 200 s); "
         "longer lets a rally that goes on count its returns past 200 s",
@@ -492,6 +503,11 @@ def _add_train(sub: Any) -> None:
     t.add_argument("--eval-every", type=int, help="episodes between evaluations (default 50)")
     t.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 50)")
     t.add_argument("--final-eval-episodes", type=int, help="of the best model (default 1000)")
+    t.add_argument(
+        "--confirm-eval-episodes", type=int,
+        help="more episodes for an evaluation that beats the best: kept only if it still does "
+        "over all of them (default 0: none)",
+    )  # fmt: skip
     t.add_argument("--checkpoint-every", type=int, help="episodes between checkpoints (25)")
     t.add_argument(
         "--distance-scale",

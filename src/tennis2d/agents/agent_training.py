@@ -8,6 +8,10 @@ transitions in its one buffer). Episodes are played by
 :func:`tennis2d.episodes.play`. ``evaluate_fn(policy) -> dict`` is given by the caller and scores
 a policy; ``score_key`` names the entry that picks the best model.
 
+``confirm_fn(policy, metrics) -> score``, if given, re-scores a candidate: an evaluation whose
+score beats the best so far is kept only if its confirmed score does too (the caller plays more
+episodes), and every best score is then a confirmed one.
+
 Files in ``out_dir``:
 
 * ``checkpoint.pt``: everything needed to continue (agents with buffers, optimisers and RNG
@@ -145,8 +149,10 @@ class AgentTraining:
         extras: dict[str, Any] | None = None,
         relabelers: dict[str, GoalRelabeler] | None = None,
         upgrade_meta: Callable[[Any], Any] | None = None,
+        confirm_fn: Callable[[Callable, dict[str, Any]], float] | None = None,
     ) -> None:
         self.upgrade_meta = upgrade_meta
+        self.confirm_fn = confirm_fn
         self.relabelers = relabelers or {}
         self.extras = {**(extras or {}), **{f"relabel/{n}": r for n, r in self.relabelers.items()}}
         self.out = Path(out_dir)
@@ -260,7 +266,8 @@ class AgentTraining:
         """Score the current policy; keep it (``best.pt``) if it is the best so far."""
         if self.evaluate_fn is None:
             return
-        metrics = self.evaluate_fn(joint_policy(self.agents))
+        policy = joint_policy(self.agents)
+        metrics = self.evaluate_fn(policy)
         score = float(metrics[self.score_key])
         row = {"episode": episode, "score": score}
         for k, v in metrics.items():
@@ -268,6 +275,9 @@ class AgentTraining:
                 row[k] = v
             elif isinstance(v, dict):  # e.g. landing_error's quartiles: landing_error_median
                 row |= {f"{k}_{sk}": sv for sk, sv in v.items() if isinstance(sv, int | float)}
+        if self.confirm_fn is not None and score > self.best["score"]:
+            score = float(self.confirm_fn(policy, metrics))
+            row["confirmed_score"] = score
         self.eval_rows.append(row)
         self._scalars("eval", row, episode)
         if score > self.best["score"]:
@@ -358,6 +368,7 @@ def train_agents(
     extras: dict[str, Any] | None = None,
     relabelers: dict[str, GoalRelabeler] | None = None,
     upgrade_meta: Callable[[Any], Any] | None = None,
+    confirm_fn: Callable[[Callable, dict[str, Any]], float] | None = None,
 ) -> dict[str, Any]:
     """Train (or continue training) ``agents`` on ``env``; return a summary of the run.
 
@@ -369,9 +380,10 @@ def train_agents(
     extra transitions are stored after each episode (checkpointed with the run).
     ``upgrade_meta``: maps a checkpoint's stored ``meta`` to the form ``meta`` has today (a
     checkpoint from before a config key was added is then continued, not refused).
+    ``confirm_fn``: re-scores an evaluation that beats the best (see the module docstring).
     """
     training = AgentTraining(
         env, agents, config, out_dir, evaluate_fn, score_key, meta, extras, relabelers,
-        upgrade_meta,
+        upgrade_meta, confirm_fn,
     )  # fmt: skip
     return training.run()

@@ -16,7 +16,8 @@ part                 fields
 ==================== ======================================================================
 
 JSON keys of the evaluation: ``eval_every``, ``eval_episodes``, ``select_by``,
-``final_eval_episodes``, ``evaluations`` (name → dynamics of each final evaluation).
+``final_eval_episodes``, ``evaluations`` (name → dynamics of each final evaluation),
+``confirm_eval_episodes`` (a candidate best model's extra episodes; 0, the default, none).
 """
 
 from __future__ import annotations
@@ -91,13 +92,21 @@ class Augment:
 class Evaluation:
     """Periodic evaluations (every ``every`` episodes, ``episodes`` each, from seed 10**6),
     the best-model rule (``select_by``) and the final evaluations of the best model
-    (``final_episodes`` from seed 0, under each named dynamics of ``dynamics``)."""
+    (``final_episodes`` from seed 0, under each named dynamics of ``dynamics``).
+
+    ``confirm_episodes`` > 0: a periodic evaluation that beats the best so far is a candidate,
+    not yet the best. Its policy plays that many more episodes (the periodic ones' seeds
+    continued) and is kept only if its score over all of them still beats the best's, which
+    was scored the same way. A small periodic sample otherwise keeps its luckiest reading for
+    good: the rally's returns are all or nothing, and a 20-rally evaluation that read 53.75
+    returns kept a policy that returns 24.4 on 100 rallies."""
 
     every: int = 50
     episodes: int = 50
     select_by: str | None = None  # AR | SR (ties by AR) | average_hits; None: the task's default
     final_episodes: int = 1000
     dynamics: dict[str, Any] = field(default_factory=lambda: {"in": None})
+    confirm_episodes: int = 0
 
 
 _JSON_OF_EVALUATION = {
@@ -106,7 +115,10 @@ _JSON_OF_EVALUATION = {
     "select_by": "select_by",
     "final_eval_episodes": "final_episodes",
     "evaluations": "dynamics",
+    "confirm_eval_episodes": "confirm_episodes",
 }
+# Evaluation keys added after v1, written only when they differ from these defaults.
+_EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"confirm_eval_episodes": 0}
 
 
 # Keys added after v1, written only when they differ from these defaults, so that the configs
@@ -221,7 +233,11 @@ class RunConfig:
         out["agent"] = dict(self.agent)
         out["augment"] = None if self.augment is None else self.augment.to_dict()
         for key, name in _JSON_OF_EVALUATION.items():
-            out[key] = getattr(self.evaluation, name)
+            value = getattr(self.evaluation, name)
+            if key not in _EVALUATION_OMITTED_WHEN_DEFAULT or (
+                value != _EVALUATION_OMITTED_WHEN_DEFAULT[key]
+            ):
+                out[key] = value
         return out
 
     # -- checks -----------------------------------------------------------------------------
@@ -322,5 +338,7 @@ class RunConfig:
                            ("final_eval_episodes", ev.final_episodes),
                            ("eval_episodes", ev.episodes)):  # fmt: skip
             _positive_int(value, key)
+        if ev.confirm_episodes != 0:  # 0: no confirmation
+            _positive_int(ev.confirm_episodes, "confirm_eval_episodes")
         if not isinstance(ev.dynamics, dict) or not ev.dynamics:
             raise ValueError("run config 'evaluations' must be a non-empty dict name -> dynamics")

@@ -43,6 +43,7 @@ __all__ = [
     "make_env",
     "make_predictor",
     "make_relabelers",
+    "pooled_selection_score",
     "read_run_config",
     "resolve",
     "search_phase",
@@ -52,7 +53,7 @@ __all__ = [
 
 PERIODIC_EVAL_SEED = 10**6
 PERIODIC_KEYS = ("episode", "selection_score", "HR", "NPR", "SR", "AR", "SR_40",
-                 "landing_error_median", "average_hits")  # fmt: skip
+                 "landing_error_median", "average_hits", "confirmed_score")  # fmt: skip
 
 
 def resolve(config: dict[str, Any] | RunConfig) -> RunConfig:
@@ -67,6 +68,18 @@ def selection_score(metrics: dict[str, Any], select_by: str) -> float:
     if select_by == "SR":
         return float(metrics["SR"]) + float(metrics["AR"]) / 1000.0
     return float(metrics[select_by])
+
+
+def pooled_selection_score(
+    first: dict[str, Any], n_first: int, more: dict[str, Any], n_more: int, select_by: str
+) -> float:
+    """The selection score over two evaluations' episodes together (``n_first`` and
+    ``n_more`` of them): the scores' metrics (SR, AR, average_hits) are per-episode means, so
+    their pooled values are the episode-weighted means."""
+    keys = ("SR", "AR") if select_by == "SR" else (select_by,)
+    total = n_first + n_more
+    pooled = {k: (float(first[k]) * n_first + float(more[k]) * n_more) / total for k in keys}
+    return selection_score(pooled, select_by)
 
 
 def _spaces(env: Any) -> dict[str, tuple[int, int]]:
@@ -281,6 +294,14 @@ def execute(
         m["selection_score"] = selection_score(m, ev.select_by)
         return m
 
+    def confirm_fn(policy: Any, metrics: dict[str, Any]) -> float:
+        # the periodic episodes' seeds continued: the pooled score is the score of one
+        # evaluation of episodes + confirm_episodes episodes
+        more = evaluate(
+            policy, eval_env, ev.confirm_episodes, seed=PERIODIC_EVAL_SEED + ev.episodes
+        )
+        return pooled_selection_score(metrics, ev.episodes, more, ev.confirm_episodes, ev.select_by)
+
     training = AgentTrainingConfig(
         episodes=cfg.episodes, eval_every=ev.every, checkpoint_every=cfg.checkpoint_every,
         seed=cfg.seed, progress=progress,
@@ -288,6 +309,7 @@ def execute(
     summary = train_agents(
         env, agents, training, run_dir, evaluate_fn, "selection_score", meta=meta,
         extras=extras, relabelers=make_relabelers(cfg, env), upgrade_meta=RunConfig.upgrade,
+        confirm_fn=confirm_fn if ev.confirm_episodes else None,
     )  # fmt: skip
     if "predictor" in extras:
         summary["predictor_updates"] = predictor.updates

@@ -137,6 +137,11 @@ SWING_SAC: dict[str, Any] = {
               "tau": 0.005, "random_steps": 2000, "init_alpha": 0.01, "alpha_lr": 1e-3,
               "gradient_steps": 2},
 }  # fmt: skip
+# The rally's periodic evaluations are 20 rallies (the thesis's), and its rallies all or
+# nothing: the best-model rule kept the DynARL + true long row's reading of 53.75 at rally
+# 20,100, a policy that returns 24.4 per rally over 100. Rows run since then confirm a
+# candidate best on 80 more rallies (Evaluation.confirm_episodes): 100, as the final one.
+CONFIRM_RALLIES = 80
 # Imitation (beyond the thesis): DAgger from the swing oracle (tennis2d.envs.swing.SwingOracle);
 # the oracle plays the first 30 rallies, the learner after, the oracle labelling its states.
 # Each swing asks the oracle for a search, so a fifth of the protocol's episodes (400 at full).
@@ -170,7 +175,9 @@ TABLE_4_2: dict[str, Any] = {
              # Its seed 0 returns 46.2 balls per rally, but 56 of its 100 rallies end on the
              # first swing, the serve's return: one transition per rally in its buffer, beside
              # up to ~200 exchanges. A quarter of every batch from the rallies' first swings.
+             # A candidate best is confirmed on 80 more rallies (CONFIRM_RALLIES).
              "swing-self-play-sac-starts": {**SWING_SAC, "episodes_factor": 20,
+                                            "confirm_eval_episodes": CONFIRM_RALLIES,
                                             "agent": {**SWING_SAC["agent"],
                                                       "start_fraction": 0.25}},
              "swing-dagger": SWING_DAGGER},
@@ -250,6 +257,7 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
          # periodic returns at 12,000 rallies), with DynARL.
          "dynarl-true-swing-self-play-sac-starts": {
              **SWING_SAC, "episodes_factor": 20, "augment": {"predictor": "true"},
+             "confirm_eval_episodes": CONFIRM_RALLIES,
              "agent": {**SWING_SAC["agent"], "start_fraction": 0.25}}}
         if rally
         else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"}}
