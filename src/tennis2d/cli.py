@@ -264,7 +264,9 @@ def cmd_watch(args: argparse.Namespace) -> int:
     view, act = parallel_view(env), parallel_policy(policy, env)
     try:
         for episode in range(args.episodes):
-            played = play(view, act, args.seed + episode, on_step=_quit_requested)
+            played = play(
+                view, act, args.seed + episode, on_step=_quit_requested, reset_policy=policy
+            )
             if played.stopped:
                 return 0
             info = played.info
@@ -408,6 +410,29 @@ def cmd_search(args: argparse.Namespace) -> int:
         )
     else:
         print(f"too few landed hits ({figures['labelled']:.0f}) to fit a search: none fitted")
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    from tennis2d.experiments import rl
+
+    settings = {"episodes": args.calibration_episodes, "fit_steps": args.fit_steps}
+    progress = sys.stderr.isatty()
+    r = rl.post_hoc_evaluation(
+        Path(args.run), Path(args.out), "goal_calibration", settings, args.episodes, progress
+    )
+    rows = [(Path(args.run).name, name, r[name]) for name in ("plain", "calibrated") if name in r]
+    print(metrics_table(rows))
+    figures = r["calibration"]
+    if figures.get("fitted"):
+        print(
+            f"calibrated on {figures['landed']:.0f} landed of {figures['episodes']:.0f} "
+            f"episodes: held-out error of the shown target (median) "
+            f"{figures['held_out_median_error_px']:.1f} px (the policy's own: "
+            f"{figures['policy_median_error_px']:.1f} px); written to {args.out}"
+        )
+    else:
+        print(f"too few landed episodes ({figures['landed']:.0f}) to calibrate: none fitted")
     return 0
 
 
@@ -634,6 +659,24 @@ def _add_search(sub: Any) -> None:
     sr.set_defaults(func=cmd_search)
 
 
+def _add_calibrate(sub: Any) -> None:
+    c = sub.add_parser(
+        "calibrate",
+        help="fit the target to show a finished single-task run's policy so that it lands on "
+        "the one wanted, and evaluate it with and without (beyond the thesis; "
+        "tennis2d.agents.goal_calibration)",
+    )
+    c.add_argument("run", help="a finished `tennis2d train --out` or table run directory")
+    c.add_argument("--out", required=True, help="calibration.pt and result.json go here")
+    c.add_argument("--calibration-episodes", type=int, default=1000,
+                   help="episodes of the trained policy to fit the calibration on")  # fmt: skip
+    c.add_argument("--fit-steps", type=int, default=3000,
+                   help="Adam steps (batches of 256) of the calibrator")  # fmt: skip
+    c.add_argument("--episodes", type=int, default=None,
+                   help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
+    c.set_defaults(func=cmd_calibrate)
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="tennis2d", description="Tennis2D: tennis for RL research under changing dynamics"
@@ -641,7 +684,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"tennis2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for add in (_add_evaluate, _add_train, _add_record_play_watch, _add_demo_and_dynamics,
-                _add_reproduce, _add_search):  # fmt: skip
+                _add_reproduce, _add_search, _add_calibrate):  # fmt: skip
         add(sub)
     return p
 

@@ -30,6 +30,7 @@ from typing import Any
 from tennis2d.agents import ALGOS
 from tennis2d.agents.base import config_from_dict
 from tennis2d.agents.decisive_search import DecisiveSearchConfig
+from tennis2d.agents.goal_calibration import GoalCalibrationConfig
 from tennis2d.agents.relabel import parse_strategy
 from tennis2d.envs.rally import MAX_CYCLES
 from tennis2d.envs.wrappers import STYLES
@@ -125,7 +126,7 @@ _EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"confirm_eval_episodes": 0}
 # (and checkpoints) of earlier runs still match.
 _OMITTED_WHEN_DEFAULT: dict[str, Any] = {
     "mirror": False, "self_play": False, "action_repeat": 1, "release_end": False,
-    "decisive_search": None,
+    "decisive_search": None, "goal_calibration": None,
 }  # fmt: skip
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
@@ -163,6 +164,9 @@ class RunConfig:
     # Single tasks in a step-by-step style, beyond the thesis: after training, fit a search at
     # the hit and play with it (tennis2d.experiments.decisive; DecisiveSearchConfig's keys).
     decisive_search: dict[str, Any] | None = None
+    # The same tasks and styles: after training, fit the target to show the policy so that it
+    # lands on the one wanted, and play with it (GoalCalibrationConfig's keys).
+    goal_calibration: dict[str, Any] | None = None
     agent: dict[str, Any] = field(default_factory=dict)  # the algorithm's config overrides
     augment: Augment | None = None
     evaluation: Evaluation = field(default_factory=Evaluation)
@@ -322,6 +326,19 @@ class RunConfig:
                     f"(fe, he), not {self.task!r} in {self.style!r}"
                 )
             config_from_dict(DecisiveSearchConfig, self.decisive_search)  # bad keys, now
+        if self.goal_calibration is not None:
+            if not isinstance(self.goal_calibration, dict):
+                raise ValueError(
+                    f"run config 'goal_calibration' must be a dict, got {self.goal_calibration!r}"
+                )
+            if self.rally or self.style not in ("fe", "he"):
+                raise ValueError(
+                    "goal_calibration is for the single-agent tasks in a step-by-step style "
+                    f"(fe, he), not {self.task!r} in {self.style!r}"
+                )
+            if self.decisive_search is not None:
+                raise ValueError("goal_calibration and decisive_search: one or the other")
+            config_from_dict(GoalCalibrationConfig, self.goal_calibration)  # bad keys, now
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
         if self.self_play and self.agent.get("n_step", 1) != 1:

@@ -15,6 +15,15 @@ its landing. The two models are fitted on that and saved, atomically, as the run
 (``SearchedPolicy``). Those episodes are counted in the result (``search.episodes``): a row
 with a search has played its training budget plus them. A run killed during the phase redoes
 it, the same way.
+
+The calibration phase (beyond the thesis; :mod:`tennis2d.agents.goal_calibration`), when the
+config asks for ``goal_calibration``: after training, the best policy plays
+``goal_calibration.episodes`` more episodes as it is evaluated (no noise; seeds
+``3·10**9 + seed·10**6 + i``); each one that landed gives its first observation, the target it
+was shown and its landing. The calibrator fitted on them is saved, atomically, as the run's
+``calibration.pt``; the run's policy is then the best policy shown the calibrated target
+(``CalibratedPolicy``). Those episodes are counted in the result (``calibration.episodes``),
+as the search's are.
 """
 
 from __future__ import annotations
@@ -30,16 +39,29 @@ import torch
 
 from tennis2d.agents.base import OffPolicyAgent, config_from_dict
 from tennis2d.agents.decisive_search import MIN_LABELLED, DecisiveSearch, DecisiveSearchConfig
+from tennis2d.agents.goal_calibration import MIN_EPISODES, GoalCalibrationConfig, GoalCalibrator
 from tennis2d.agents.relabel import GoalSpec
 from tennis2d.envs.single import MAX_EPISODE_STEPS, TARGET_INDEX, Tennis2DEnv
 from tennis2d.experiments.config import RunConfig
 from tennis2d.experiments.stack import make_env
 from tennis2d.files import load_checkpoint, save_atomic
 
-__all__ = ["SEARCH_FILE", "fit_search", "goal_spec", "load_search", "search_config"]
+__all__ = [
+    "CALIBRATION_FILE",
+    "SEARCH_FILE",
+    "calibration_config",
+    "fit_calibration",
+    "fit_search",
+    "goal_spec",
+    "load_calibration",
+    "load_search",
+    "search_config",
+]
 
 SEARCH_FILE = "search.pt"
 SEARCH_EPISODE_SEED = 2 * 10**9
+CALIBRATION_FILE = "calibration.pt"
+CALIBRATION_EPISODE_SEED = 3 * 10**9
 
 
 def goal_spec(cfg: RunConfig, env: Any) -> GoalSpec:
@@ -164,8 +186,8 @@ def fit_search(
     return figures
 
 
-def _settings(config: DecisiveSearchConfig) -> str:
-    """The settings a search was fitted with, as saved beside it (JSON)."""
+def _settings(config: DecisiveSearchConfig | GoalCalibrationConfig) -> str:
+    """The settings a search or calibrator was fitted with, as saved beside it (JSON)."""
     return json.dumps(dataclasses.asdict(config), sort_keys=True)
 
 
@@ -193,7 +215,107 @@ def load_search(cfg: RunConfig, run_dir: Path, obs_dim: int, act_dim: int) -> De
     return searcher
 
 
-def _bar(total: int, progress: bool) -> Any:
+def calibration_config(cfg: RunConfig) -> GoalCalibrationConfig:
+    """The run's ``goal_calibration`` as a config (ValueError on an unknown key or value)."""
+    if cfg.goal_calibration is None:
+        raise ValueError("this run has no goal_calibration")
+    return config_from_dict(GoalCalibrationConfig, cfg.goal_calibration)
+
+
+def collect_starts(
+    cfg: RunConfig, policy: Any, episodes: int, progress: bool = False, env: Any = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The calibration phase's play (see the module): of each episode that achieved a goal,
+    its first observation, the goal it achieved and the goal it was shown."""
+    env = make_env(cfg, "train") if env is None else env
+    spec = goal_spec(cfg, env)
+    starts, achieved, shown = [], [], []
+    bar = _bar(episodes, progress, "calibration phase")
+    for episode in range(episodes):
+        obs, info = env.reset(seed=CALIBRATION_EPISODE_SEED + cfg.seed * 10**6 + episode)
+        if hasattr(policy, "reset"):
+            policy.reset()
+        first = np.array(obs, np.float32)
+        for _ in range(MAX_EPISODE_STEPS):
+            obs, _, terminated, truncated, info = env.step(np.asarray(policy(obs), np.float32))
+            if terminated or truncated:
+                break
+        goal = spec.achieved(info)
+        if goal is not None:
+            starts.append(first)
+            achieved.append(float(goal))
+            shown.append(float(first[spec.indices[-1]]))
+        bar.update(1)
+    bar.close()
+    dim = int(np.prod(env.observation_space.shape))
+    return (
+        np.array(starts, np.float32).reshape(-1, dim),
+        np.array(achieved, np.float64),
+        np.array(shown, np.float64),
+    )
+
+
+def fit_calibration(
+    cfg: RunConfig, run_dir: Path, policy: Any, progress: bool = False, env: Any = None
+) -> dict[str, float]:
+    """Play (:func:`collect_starts`), fit and save the run's calibrator
+    (``calibration.pt``); returns its figures (held-out errors in px)."""
+    config = calibration_config(cfg)
+    start = time.perf_counter()
+    env = make_env(cfg, "train") if env is None else env
+    starts, achieved, shown = collect_starts(cfg, policy, config.episodes, progress, env)
+    calibrator: GoalCalibrator | None = None
+    figures: dict[str, float] = {"landed": float(len(achieved))}
+    if len(achieved) < MIN_EPISODES:  # a policy that never lands: nothing to calibrate
+        figures["fitted"] = 0.0
+    else:
+        indices = goal_spec(cfg, env).indices
+        calibrator = GoalCalibrator(starts.shape[1], indices, config, cfg.seed)
+        generator = torch.Generator().manual_seed(cfg.seed + 7_002)
+        figures["fitted"] = 1.0
+        base: Tennis2DEnv = env.unwrapped
+        for key, value in calibrator.fit(starts, achieved, shown, generator).items():
+            if key.endswith("median_error"):  # observation units → px
+                figures[f"{key}_px"] = base.x_from_obs(value) - base.x_from_obs(0.0)
+            else:
+                figures[key] = value
+    figures |= {"episodes": float(config.episodes), "seconds": time.perf_counter() - start}
+    state = {
+        "calibrator": None if calibrator is None else calibrator.state_dict(),
+        "figures": figures,
+        "config": _settings(config),
+    }
+    save_atomic(state, run_dir / CALIBRATION_FILE)
+    return figures
+
+
+def load_calibration(cfg: RunConfig, run_dir: Path, obs_dim: int) -> GoalCalibrator | None:
+    """The calibrator a run saved (``calibration.pt``); None where its policy landed too
+    rarely to fit one (its figures say ``fitted`` 0)."""
+    path = Path(run_dir) / CALIBRATION_FILE
+    if not path.exists():
+        raise FileNotFoundError(
+            f"no {CALIBRATION_FILE} in {run_dir}: its calibration phase has not run"
+        )
+    blob = load_checkpoint(path)
+    config = calibration_config(cfg)
+    if blob.get("config") != _settings(config):
+        raise ValueError(
+            f"{path} was fitted with other goal_calibration settings ({blob.get('config')}) "
+            f"than these ({_settings(config)}): fit it anew in another directory"
+        )
+    if blob.get("calibrator") is None:
+        return None
+    indices = goal_spec(cfg, make_env(cfg, "train")).indices
+    calibrator = GoalCalibrator(obs_dim, indices, config, cfg.seed)
+    try:
+        calibrator.load_state_dict(blob["calibrator"])
+    except (KeyError, RuntimeError) as e:
+        raise ValueError(f"{path} does not hold this run's calibrator: {e}") from e
+    return calibrator
+
+
+def _bar(total: int, progress: bool, desc: str = "search phase") -> Any:
     from tqdm.auto import tqdm
 
-    return tqdm(total=total, desc="search phase", unit="ep", disable=not progress, leave=False)
+    return tqdm(total=total, desc=desc, unit="ep", disable=not progress, leave=False)

@@ -22,10 +22,19 @@ from typing import Any
 from tennis2d.agents import make_agent
 from tennis2d.agents.agent_training import AgentTrainingConfig, joint_policy, train_agents
 from tennis2d.agents.decisive_search import SearchedPolicy
+from tennis2d.agents.goal_calibration import CalibratedPolicy
 from tennis2d.agents.relabel import GoalRelabeler
 from tennis2d.episodes import is_multi_agent
 from tennis2d.experiments.config import ENV_VERSION, PRETRAINED, RunConfig
-from tennis2d.experiments.decisive import SEARCH_FILE, fit_search, goal_spec, load_search
+from tennis2d.experiments.decisive import (
+    CALIBRATION_FILE,
+    SEARCH_FILE,
+    fit_calibration,
+    fit_search,
+    goal_spec,
+    load_calibration,
+    load_search,
+)
 from tennis2d.experiments.flights import FlightLog, flight_summary
 from tennis2d.experiments.runner import Run
 from tennis2d.experiments.stack import make_env, make_expert, make_predictor
@@ -36,6 +45,7 @@ __all__ = [
     "ENV_VERSION",
     "PRETRAINED",
     "agents_of",
+    "calibration_phase",
     "execute",
     "final_evaluation",
     "load_run",
@@ -43,12 +53,15 @@ __all__ = [
     "make_env",
     "make_predictor",
     "make_relabelers",
+    "phase_figures_key",
     "pooled_selection_score",
+    "post_hoc_evaluation",
     "read_run_config",
     "resolve",
     "search_phase",
     "searched_evaluation",
     "selection_score",
+    "with_phase",
 ]
 
 PERIODIC_EVAL_SEED = 10**6
@@ -143,11 +156,23 @@ def load_run(
         predictor.load_state_dict(blob["extras"]["predictor"])
     agents = agents_of(blob, device)
     policy = joint_policy(agents)
-    if cfg.decisive_search is not None and which == "best":  # the policy with its search
-        (agent,) = agents.values()
-        searcher = load_search(cfg, run_dir, agent.obs_dim, agent.act_dim)
-        policy = policy if searcher is None else SearchedPolicy(policy, searcher)
+    if which == "best":  # the policy with its search or calibrated goal, if the run has one
+        (agent, *_) = agents.values()
+        policy = with_phase(cfg, run_dir, policy, agent.obs_dim, agent.act_dim)
     return policy, predictor
+
+
+def with_phase(cfg: RunConfig, phase_dir: Path, policy: Any, obs_dim: int, act_dim: int) -> Any:
+    """``policy`` with what the run's post-training phase fitted (``search.pt`` or
+    ``calibration.pt`` in ``phase_dir``), or as it is where the run has none (or the phase
+    fitted nothing)."""
+    if cfg.decisive_search is not None:
+        searcher = load_search(cfg, phase_dir, obs_dim, act_dim)
+        return policy if searcher is None else SearchedPolicy(policy, searcher)
+    if cfg.goal_calibration is not None:
+        calibrator = load_calibration(cfg, phase_dir, obs_dim)
+        return policy if calibrator is None else CalibratedPolicy(policy, calibrator)
+    return policy
 
 
 def agents_of(
@@ -216,6 +241,81 @@ def search_phase(
     return fit_search(cfg, out, policy, explorer, progress, env)
 
 
+def calibration_phase(
+    cfg: RunConfig,
+    run_dir: Path,
+    device: str = "cpu",
+    progress: bool = False,
+    out_dir: Path | None = None,
+) -> dict[str, float]:
+    """Fit the goal calibration of a trained run (``calibration.pt`` in ``out_dir``, default
+    the run's own directory) unless it is there; its figures. The best policy plays, as it is
+    evaluated."""
+    out = Path(run_dir if out_dir is None else out_dir)
+    if (out / CALIBRATION_FILE).exists():
+        return dict(load_checkpoint(out / CALIBRATION_FILE)["figures"])
+    policy, predictor = load_run(run_dir, device=device, cfg=replace(cfg, goal_calibration=None))
+    env = make_env(cfg, "train", predictor=predictor)
+    return fit_calibration(cfg, out, policy, progress, env)
+
+
+# A post-training phase fitted afterwards on a finished run: its config key, its fitting
+# function, and the name of the policy it plays in the result.
+_POST_HOC = {"decisive_search": (search_phase, "searched"),
+             "goal_calibration": (calibration_phase, "calibrated")}  # fmt: skip
+
+
+def post_hoc_evaluation(
+    run_dir: Path,
+    out_dir: Path,
+    phase: str,
+    settings: dict[str, Any],
+    episodes: int | None = None,
+    progress: bool = False,
+) -> dict[str, Any]:
+    """A post-training phase fitted afterwards on a finished single-task run (``tennis2d
+    search``, ``tennis2d calibrate``; ``phase``: ``decisive_search`` or ``goal_calibration``,
+    ``settings`` its keys): the run's best policy on its final evaluation's episodes
+    (``episodes`` of them, default the run's count), alone and with what the phase fitted, and
+    the phase's figures; the fitted file and ``result.json`` written to ``out_dir``, nothing
+    into the run."""
+    if phase not in _POST_HOC:
+        raise ValueError(f"unknown phase {phase!r}; known: {sorted(_POST_HOC)}")
+    cfg = read_run_config(run_dir)
+    for key in _POST_HOC:
+        if getattr(cfg, key) is not None:
+            raise ValueError(f"{run_dir} already plays with its own {key}")
+    for name in ("best.pt", "checkpoint.pt"):
+        if not (Path(run_dir) / name).exists():
+            raise FileNotFoundError(f"no {name} in {run_dir}: is it a finished run's directory?")
+    fitted = replace(cfg, **{phase: dict(settings)})
+    if episodes is not None:
+        final = replace(cfg.evaluation, final_episodes=int(episodes))
+        fitted = replace(fitted, evaluation=final)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    fit, name = _POST_HOC[phase]
+    figures = fit(fitted, Path(run_dir), progress=progress, out_dir=out)
+    (agent,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt")).values()
+    plain, predictor = load_run(run_dir, cfg=cfg)
+    wrapped = with_phase(fitted, out, plain, agent.obs_dim, agent.act_dim)
+    policies = {"plain": plain} | ({} if wrapped is plain else {name: wrapped})
+    result: dict[str, Any] = {"run": str(run_dir), phase_figures_key(phase): figures}
+    dynamics = fitted.evaluation.dynamics.get("in", "train")  # the run's own final one
+    for policy_name, policy in policies.items():
+        metrics = final_evaluation(fitted, policy, dynamics, predictor, progress)
+        metrics.pop("flights", None)
+        result[policy_name] = metrics
+    result["config"] = fitted.to_dict()
+    write_json_atomic(out / "result.json", result)
+    return result
+
+
+def phase_figures_key(phase: str) -> str:
+    """Where a run's result keeps a phase's figures: ``search`` or ``calibration``."""
+    return {"decisive_search": "search", "goal_calibration": "calibration"}[phase]
+
+
 def searched_evaluation(
     run_dir: Path,
     out_dir: Path,
@@ -223,38 +323,9 @@ def searched_evaluation(
     episodes: int | None = None,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """A search fitted afterwards on a finished single-task run (``tennis2d search``): the
-    run's best policy on its final evaluation's episodes (``episodes`` of them, default the
-    run's count), alone and with the search (``search``: ``decisive_search`` keys), and the
-    search's figures; ``search.pt`` and ``result.json`` written to ``out_dir``."""
-    cfg = read_run_config(run_dir)
-    if cfg.decisive_search is not None:
-        raise ValueError(f"{run_dir} already plays with a search (its decisive_search)")
-    for name in ("best.pt", "checkpoint.pt"):
-        if not (Path(run_dir) / name).exists():
-            raise FileNotFoundError(f"no {name} in {run_dir}: is it a finished run's directory?")
-    with_search = replace(cfg, decisive_search=dict(search))
-    if episodes is not None:
-        final = replace(cfg.evaluation, final_episodes=int(episodes))
-        with_search = replace(with_search, evaluation=final)
-    out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
-    figures = search_phase(with_search, Path(run_dir), progress=progress, out_dir=out)
-    (agent,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt")).values()
-    searcher = load_search(with_search, out, agent.obs_dim, agent.act_dim)
-    plain, predictor = load_run(run_dir, cfg=cfg)
-    policies = {"plain": plain}
-    if searcher is not None:
-        policies["searched"] = SearchedPolicy(plain, searcher)
-    result: dict[str, Any] = {"run": str(run_dir), "search": figures}
-    dynamics = with_search.evaluation.dynamics.get("in", "train")  # the run's own final one
-    for name, policy in policies.items():
-        metrics = final_evaluation(with_search, policy, dynamics, predictor, progress)
-        metrics.pop("flights", None)
-        result[name] = metrics
-    result["config"] = with_search.to_dict()
-    write_json_atomic(out / "result.json", result)
-    return result
+    """:func:`post_hoc_evaluation` of a search (``tennis2d search``; ``search``:
+    ``decisive_search`` keys)."""
+    return post_hoc_evaluation(run_dir, out_dir, "decisive_search", search, episodes, progress)
 
 
 def periodic(run_dir: Path) -> list[dict[str, float]]:
@@ -315,6 +386,8 @@ def execute(
         summary["predictor_updates"] = predictor.updates
     if cfg.decisive_search is not None:
         summary["search"] = search_phase(cfg, run_dir, device, progress)
+    if cfg.goal_calibration is not None:
+        summary["calibration"] = calibration_phase(cfg, run_dir, device, progress)
     policy, best_predictor = load_run(run_dir, device=device, cfg=cfg)
     evaluations = {
         name: final_evaluation(cfg, policy, dyn, best_predictor, progress)
