@@ -134,3 +134,26 @@ def test_search_report_reads_each_result_and_one_without_a_search(tmp_path):
     assert lines[2] == ("| a | 1000 | 950 | 8.9 | 1000 | 80.0 → 88.5 | 16.0 → 11.2 | "
                         "99.0 → 99.0 |")  # fmt: skip
     assert "| b | 1000 | 3 | – |" in lines[3] and "(none fitted)" in lines[3]
+
+
+def test_calibration_report_reads_each_result_and_means_each_task(tmp_path):
+    report = load_script("calibration_report")
+    plain = {"SR": 80.0, "NPR": 99.0, "episodes": 1000, "landing_error": {"median": 16.0}}
+    figures = {"episodes": 1000.0, "landed": 970.0, "held_out_median_error_px": 7.94,
+               "policy_median_error_px": 15.0}  # fmt: skip
+    results = {
+        "serve-a": {"calibration": figures, "plain": plain,
+                    "calibrated": {**plain, "SR": 93.5, "landing_error": {"median": 9.25}}},
+        "serve-b": {"calibration": {"episodes": 1000.0, "landed": 3.0}, "plain": plain},
+        "smash-a": {"calibration": figures, "plain": {**plain, "SR": 50.0},
+                    "calibrated": {**plain, "SR": 45.0}},
+    }  # fmt: skip
+    for name, result in results.items():
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "result.json").write_text(json.dumps(result))
+    lines = report.table(tmp_path).splitlines()
+    assert lines[2] == ("| serve-a | 1000 | 970 | 7.9 | 15.0 | 1000 | 80.0 → 93.5 | "
+                        "16.0 → 9.2 | 99.0 → 99.0 |")  # fmt: skip
+    assert "| serve-b | 1000 | 3 | – | – |" in lines[3] and "(none fitted)" in lines[3]
+    # serve: (80 + 80) / 2 → (93.5 + 80) / 2; smash: 50 → 45
+    assert lines[-2:] == ["| serve | 2 | 80.0 → 86.8 |", "| smash | 1 | 50.0 → 45.0 |"]

@@ -150,6 +150,7 @@ def test_cli_calibrate_evaluates_a_finished_run_with_and_without(tmp_path, capsy
                  "--final-eval-episodes", "2", "--agent", json.dumps(tiny),
                  "--out", str(run)]) == 0  # fmt: skip
     capsys.readouterr()
+    (run / "checkpoint.pt").unlink()  # the calibration plays the kept policy alone
     out = tmp_path / "calibrated"
     assert main(["calibrate", str(run), "--out", str(out), "--calibration-episodes", "32",
                  "--episodes", "3"]) == 0  # fmt: skip

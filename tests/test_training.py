@@ -302,3 +302,18 @@ def test_a_run_with_confirmation_keeps_a_best_that_its_longer_evaluation_scores(
     assert "confirmed_score" in (tmp_path / "evals.csv").read_text().splitlines()[0]
     with pytest.raises(ValueError, match="confirm_eval_episodes"):
         rl.resolve(_tiny(confirm_eval_episodes=-2))
+
+
+def test_a_finished_run_given_a_post_training_phase_continues_without_training_again(tmp_path):
+    first = rl.execute(Run("a", _tiny(episodes=4)), tmp_path)
+    episodes, best = (tmp_path / "episodes.csv").read_text(), (tmp_path / "best.pt").read_bytes()
+    calibrated = _tiny(episodes=4, goal_calibration={"episodes": 32, "fit_steps": 10})
+    again = rl.execute(Run("a", calibrated), tmp_path)
+    assert (tmp_path / "episodes.csv").read_text() == episodes  # not one more training episode
+    assert (tmp_path / "best.pt").read_bytes() == best
+    assert again["train"]["episodes"] == first["train"]["episodes"] == 4
+    assert again["train"]["calibration"]["episodes"] == 32  # the phase ran, on the same policy
+    assert json.loads((tmp_path / "run.json").read_text())["goal_calibration"]["episodes"] == 32
+    # what shapes training still must match
+    with pytest.raises(ValueError, match="other settings"):
+        rl.execute(Run("a", _tiny(episodes=4, seed=3)), tmp_path)

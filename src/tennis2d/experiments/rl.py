@@ -43,6 +43,7 @@ from tennis2d.metrics import evaluate
 
 __all__ = [
     "ENV_VERSION",
+    "POST_TRAINING_KEYS",
     "PRETRAINED",
     "agents_of",
     "calibration_phase",
@@ -61,6 +62,7 @@ __all__ = [
     "search_phase",
     "searched_evaluation",
     "selection_score",
+    "training_identity",
     "with_phase",
 ]
 
@@ -241,6 +243,19 @@ def search_phase(
     return fit_search(cfg, out, policy, explorer, progress, env)
 
 
+# The config keys of what follows training (its phases): not part of what training is, so a
+# finished run given a phase afterwards continues from its checkpoint instead of training anew.
+POST_TRAINING_KEYS = ("decisive_search", "goal_calibration")
+
+
+def training_identity(config: Any) -> Any:
+    """A run config's JSON form (or a stored one) without its post-training keys: what the
+    training checkpoint is checked against."""
+    if not isinstance(config, dict):
+        return config
+    return {k: v for k, v in config.items() if k not in POST_TRAINING_KEYS}
+
+
 def calibration_phase(
     cfg: RunConfig,
     run_dir: Path,
@@ -285,7 +300,9 @@ def post_hoc_evaluation(
     for key in _POST_HOC:
         if getattr(cfg, key) is not None:
             raise ValueError(f"{run_dir} already plays with its own {key}")
-    for name in ("best.pt", "checkpoint.pt"):
+    # the search's explorer is the last checkpoint's agent; the calibration plays best.pt alone
+    needs = ("best.pt", "checkpoint.pt") if phase == "decisive_search" else ("best.pt",)
+    for name in needs:
         if not (Path(run_dir) / name).exists():
             raise FileNotFoundError(f"no {name} in {run_dir}: is it a finished run's directory?")
     fitted = replace(cfg, **{phase: dict(settings)})
@@ -344,9 +361,9 @@ def execute(
 ) -> dict[str, Any]:
     """Train the run (or continue it) and evaluate its best model; the runner's ``execute``."""
     cfg = RunConfig.from_dict(run.config)
-    meta = cfg.to_dict()
     run_dir.mkdir(parents=True, exist_ok=True)
-    write_json_atomic(run_dir / "run.json", meta)
+    write_json_atomic(run_dir / "run.json", cfg.to_dict())
+    meta = training_identity(cfg.to_dict())
     predictor = make_predictor(cfg)
     env = make_env(cfg, predictor=predictor, learn=True, training=True)
     eval_env = make_env(cfg, predictor=predictor, learn=False)
@@ -379,7 +396,8 @@ def execute(
     )  # fmt: skip
     summary = train_agents(
         env, agents, training, run_dir, evaluate_fn, "selection_score", meta=meta,
-        extras=extras, relabelers=make_relabelers(cfg, env), upgrade_meta=RunConfig.upgrade,
+        extras=extras, relabelers=make_relabelers(cfg, env),
+        upgrade_meta=lambda stored: training_identity(RunConfig.upgrade(stored)),
         confirm_fn=confirm_fn if ev.confirm_episodes else None,
     )  # fmt: skip
     if "predictor" in extras:

@@ -729,13 +729,23 @@ AGENTS: dict[str, Any] = {
              # sac-ours-relabel-release-utd1.5 runs (the same config; the run dirs copied).
              "sac-ours-release": {**OURS_RELABEL, "algo": "sac", "release_end": True,
                                   "agent": {**OURS["agent"], "gradient_steps": 3,
-                                            "train_freq": 2}}},
+                                            "train_freq": 2}},
+             # The same trained policies, then calibrated (tennis2d.agents.goal_calibration):
+             # each plays 1,000 more episodes, without learning, from which the target to show
+             # it is fitted. The training is sac-ours-release's (a post-training phase is no
+             # part of a checkpoint's identity: the run dirs were copied and continued).
+             "sac-ours-release-calibrated": {**OURS_RELABEL, "algo": "sac", "release_end": True,
+                                             "agent": {**OURS["agent"], "gradient_steps": 3,
+                                                       "train_freq": 2},
+                                             "goal_calibration": {"episodes": 1000}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
                "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
                "sac-ours-release": "SAC, our settings + relabeling, trained on episodes that "
                                    "end at the release (1.5 updates per step)",
+               "sac-ours-release-calibrated": "the same SAC, then goal calibration (1,000 more "
+                                              "episodes of play)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
