@@ -723,6 +723,11 @@ AGENTS: dict[str, Any] = {
              # sac-ours-relabel-wide-critic exactly (the run dirs were copied from there).
              "sac-ours-wide": {**OURS_RELABEL, "algo": "sac",
                                "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]}},
+             # The same trained policies, then calibrated, as sac-ours-release-calibrated's.
+             "sac-ours-wide-calibrated": {**OURS_RELABEL, "algo": "sac",
+                                          "agent": {**OURS["agent"],
+                                                    "critic_hidden": [1024, 512, 256]},
+                                          "goal_calibration": {"episodes": 1000}},
              # The same SAC trained on episodes that end at the release, 1.5 updates per step:
              # the learning study's best Serve pair (77.3 and 88.9 %, against 74.6 and 85.3
              # for its baseline on the same machine). Its Serve seeds 0-1 are calibration's
@@ -730,7 +735,8 @@ AGENTS: dict[str, Any] = {
              "sac-ours-release": {**OURS_RELABEL, "algo": "sac", "release_end": True,
                                   "agent": {**OURS["agent"], "gradient_steps": 3,
                                             "train_freq": 2}},
-             # The same trained policies, then calibrated (tennis2d.agents.goal_calibration):
+             # sac-ours-release's trained policies, then calibrated
+             # (tennis2d.agents.goal_calibration):
              # each plays 1,000 more episodes, without learning, from which the target to show
              # it is fitted. The training is sac-ours-release's (a post-training phase is no
              # part of a checkpoint's identity: the run dirs were copied and continued).
@@ -744,7 +750,10 @@ AGENTS: dict[str, Any] = {
                "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
                "sac-ours-release": "SAC, our settings + relabeling, trained on episodes that "
                                    "end at the release (1.5 updates per step)",
-               "sac-ours-release-calibrated": "the same SAC, then goal calibration (1,000 more "
+               "sac-ours-wide-calibrated": "SAC, critics twice as wide, then goal calibration "
+                                           "(1,000 more episodes of play)",
+               "sac-ours-release-calibrated": "SAC, trained on episodes that end at the "
+                                              "release, then goal calibration (1,000 more "
                                               "episodes of play)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
