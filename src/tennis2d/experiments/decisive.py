@@ -191,19 +191,26 @@ def _settings(config: DecisiveSearchConfig | GoalCalibrationConfig) -> str:
     return json.dumps(dataclasses.asdict(config), sort_keys=True)
 
 
+def _fitted(run_dir: Path, name: str, key: str, settings: str, phase: str) -> dict[str, Any]:
+    """The saved phase file ``name`` of a run, refused if fitted with other settings than
+    ``settings`` (its ``key``: the run config key that names them)."""
+    path = Path(run_dir) / name
+    if not path.exists():
+        raise FileNotFoundError(f"no {name} in {run_dir}: its {phase} phase has not run")
+    blob = load_checkpoint(path)
+    if blob.get("config", settings) != settings:  # (the first search files had no settings)
+        raise ValueError(
+            f"{path} was fitted with other {key} settings ({blob['config']}) than these "
+            f"({settings}): fit it anew in another directory"
+        )
+    return blob
+
+
 def load_search(cfg: RunConfig, run_dir: Path, obs_dim: int, act_dim: int) -> DecisiveSearch | None:
     """The fitted search a run saved (``search.pt``); None where its policy never hit the ball
     often enough to fit one (its figures say ``fitted`` 0)."""
-    path = Path(run_dir) / SEARCH_FILE
-    if not path.exists():
-        raise FileNotFoundError(f"no {SEARCH_FILE} in {run_dir}: its search phase has not run")
-    blob = load_checkpoint(path)
     config = search_config(cfg)
-    if "config" in blob and blob["config"] != _settings(config):
-        raise ValueError(
-            f"{path} was fitted with other decisive_search settings ({blob['config']}) than "
-            f"these ({_settings(config)}): fit it anew in another directory"
-        )
+    blob = _fitted(run_dir, SEARCH_FILE, "decisive_search", _settings(config), "search")
     if blob.get("search") is None:
         return None
     goal_index = goal_spec(cfg, make_env(cfg, "train")).indices[-1]
@@ -211,7 +218,9 @@ def load_search(cfg: RunConfig, run_dir: Path, obs_dim: int, act_dim: int) -> De
     try:
         searcher.load_state_dict(blob["search"])
     except (KeyError, RuntimeError) as e:
-        raise ValueError(f"{path} does not hold this run's search: {e}") from e
+        raise ValueError(
+            f"{Path(run_dir) / SEARCH_FILE} does not hold this run's search: {e}"
+        ) from e
     return searcher
 
 
@@ -292,18 +301,8 @@ def fit_calibration(
 def load_calibration(cfg: RunConfig, run_dir: Path, obs_dim: int) -> GoalCalibrator | None:
     """The calibrator a run saved (``calibration.pt``); None where its policy landed too
     rarely to fit one (its figures say ``fitted`` 0)."""
-    path = Path(run_dir) / CALIBRATION_FILE
-    if not path.exists():
-        raise FileNotFoundError(
-            f"no {CALIBRATION_FILE} in {run_dir}: its calibration phase has not run"
-        )
-    blob = load_checkpoint(path)
     config = calibration_config(cfg)
-    if blob.get("config") != _settings(config):
-        raise ValueError(
-            f"{path} was fitted with other goal_calibration settings ({blob.get('config')}) "
-            f"than these ({_settings(config)}): fit it anew in another directory"
-        )
+    blob = _fitted(run_dir, CALIBRATION_FILE, "goal_calibration", _settings(config), "calibration")
     if blob.get("calibrator") is None:
         return None
     indices = goal_spec(cfg, make_env(cfg, "train")).indices
@@ -311,6 +310,7 @@ def load_calibration(cfg: RunConfig, run_dir: Path, obs_dim: int) -> GoalCalibra
     try:
         calibrator.load_state_dict(blob["calibrator"])
     except (KeyError, RuntimeError) as e:
+        path = Path(run_dir) / CALIBRATION_FILE
         raise ValueError(f"{path} does not hold this run's calibrator: {e}") from e
     return calibrator
 
