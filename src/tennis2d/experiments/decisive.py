@@ -177,13 +177,24 @@ def fit_search(
             error = figures.pop("held_out_median_error")
             figures["held_out_median_error_px"] = base.x_from_obs(error) - base.x_from_obs(0.0)
     figures |= {"episodes": float(config.episodes), "seconds": time.perf_counter() - start}
+    _save_fitted(run_dir / SEARCH_FILE, "search", searcher, figures, config)
+    return figures
+
+
+def _save_fitted(
+    path: Path,
+    key: str,
+    fitted: torch.nn.Module | None,
+    figures: dict[str, float],
+    config: DecisiveSearchConfig | GoalCalibrationConfig,
+) -> None:
+    """A phase's file, atomically: what it fitted (None: nothing), its figures, its settings."""
     state = {
-        "search": None if searcher is None else searcher.state_dict(),
+        key: None if fitted is None else fitted.state_dict(),
         "figures": figures,
         "config": _settings(config),
     }
-    save_atomic(state, run_dir / SEARCH_FILE)
-    return figures
+    save_atomic(state, path)
 
 
 def _settings(config: DecisiveSearchConfig | GoalCalibrationConfig) -> str:
@@ -289,12 +300,7 @@ def fit_calibration(
             else:
                 figures[key] = value
     figures |= {"episodes": float(config.episodes), "seconds": time.perf_counter() - start}
-    state = {
-        "calibrator": None if calibrator is None else calibrator.state_dict(),
-        "figures": figures,
-        "config": _settings(config),
-    }
-    save_atomic(state, run_dir / CALIBRATION_FILE)
+    _save_fitted(run_dir / CALIBRATION_FILE, "calibrator", calibrator, figures, config)
     return figures
 
 
