@@ -743,7 +743,13 @@ AGENTS: dict[str, Any] = {
              "sac-ours-release-calibrated": {**OURS_RELABEL, "algo": "sac", "release_end": True,
                                              "agent": {**OURS["agent"], "gradient_steps": 3,
                                                        "train_freq": 2},
-                                             "goal_calibration": {"episodes": 1000}}},
+                                             "goal_calibration": {"episodes": 1000}},
+             # The protocol's budget of 1,000 episodes in all: 700 of training, then 300 of
+             # calibration (300 calibration episodes gave 86-87 % on two Serve policies).
+             "sac-ours-release-700-calibrated-300": {
+                 **OURS_RELABEL, "algo": "sac", "release_end": True, "episodes_factor": 0.7,
+                 "agent": {**OURS["agent"], "gradient_steps": 3, "train_freq": 2},
+                 "goal_calibration": {"episodes": 300}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
@@ -755,6 +761,9 @@ AGENTS: dict[str, Any] = {
                "sac-ours-release-calibrated": "SAC, trained on episodes that end at the "
                                               "release, then goal calibration (1,000 more "
                                               "episodes of play)",
+               "sac-ours-release-700-calibrated-300": "the same SAC, 700 training episodes, "
+                                                      "then goal calibration on 300 (1,000 in "
+                                                      "all)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
