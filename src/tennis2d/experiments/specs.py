@@ -761,9 +761,9 @@ AGENTS: dict[str, Any] = {
                "sac-ours-release-calibrated": "SAC, trained on episodes that end at the "
                                               "release, then goal calibration (1,000 more "
                                               "episodes of play)",
-               "sac-ours-release-700-calibrated-300": "the same SAC, 700 training episodes, "
-                                                      "then goal calibration on 300 (1,000 in "
-                                                      "all)",
+               "sac-ours-release-700-calibrated-300": "SAC, trained on episodes that end at "
+                                                      "the release for 700 episodes, then goal "
+                                                      "calibration on 300 (1,000 in all)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
