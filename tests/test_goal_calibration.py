@@ -160,3 +160,34 @@ def test_cli_calibrate_evaluates_a_finished_run_with_and_without(tmp_path, capsy
     assert result["calibration"]["fitted"] == 0.0 and "calibrated" not in result
     assert "too few landed episodes" in capsys.readouterr().out
     assert not (run / CALIBRATION_FILE).exists()  # nothing written into the run
+
+
+def test_an_ensemble_shows_its_members_mean_and_its_first_member_is_the_lone_calibrator():
+    lone, _ = _fitted()
+    ensemble = GoalCalibrator(6, GOALS, GoalCalibrationConfig(fit_steps=2000, ensemble=3))
+    ensemble.fit(*_episodes(2000, 0), torch.Generator().manual_seed(0))
+    for a, b in zip(lone.net.parameters(), ensemble.net.parameters(), strict=True):
+        assert torch.equal(a, b)  # the same seed, split and batches as the lone one
+    # each member as a lone calibrator (the ensemble's standardisation, the member's weights)
+    state = ensemble.state_dict()
+    alone = []
+    for k in range(3):
+        prefix = "net." if k == 0 else f"members.{k - 1}."
+        member = GoalCalibrator(6, GOALS, GoalCalibrationConfig())
+        member.load_state_dict(
+            {name: v for name, v in state.items() if "." not in name}
+            | {"net." + name[len(prefix):]: v for name, v in state.items()
+               if name.startswith(prefix)}
+        )  # fmt: skip
+        alone.append(member)
+    starts, _, _ = _episodes(50, 6)
+    wanted = np.full(50, 0.1)
+    goals = np.array([m.shown_goal(starts, wanted) for m in alone])
+    low, high = ensemble.shown_range.tolist()
+    free = ((goals > low + 1e-6) & (goals < high - 1e-6)).all(axis=0)  # no member clamped:
+    assert free.sum() >= 40  # the mean of their goals is the goal of their mean
+    together = ensemble.shown_goal(starts, wanted)
+    assert together[free] == pytest.approx(goals.mean(axis=0)[free], abs=1e-5)
+    assert not np.allclose(alone[1].shown_goal(starts, wanted), alone[0].shown_goal(starts, wanted))
+    with pytest.raises(ValueError, match="ensemble must be"):
+        GoalCalibrationConfig(ensemble=0)

@@ -416,7 +416,8 @@ def cmd_search(args: argparse.Namespace) -> int:
 def cmd_calibrate(args: argparse.Namespace) -> int:
     from tennis2d.experiments import rl
 
-    settings = {"episodes": args.calibration_episodes, "fit_steps": args.fit_steps}
+    settings = {"episodes": args.calibration_episodes, "fit_steps": args.fit_steps,
+                "ensemble": args.ensemble}  # fmt: skip
     progress = sys.stderr.isatty()
     r = rl.post_hoc_evaluation(
         Path(args.run), Path(args.out), "goal_calibration", settings, args.episodes, progress
@@ -672,6 +673,8 @@ def _add_calibrate(sub: Any) -> None:
                    help="episodes of the trained policy to fit the calibration on")  # fmt: skip
     c.add_argument("--fit-steps", type=int, default=3000,
                    help="Adam steps (batches of 256) of the calibrator")  # fmt: skip
+    c.add_argument("--ensemble", type=int, default=1,
+                   help="calibrators fitted alike; the shown target is their mean")  # fmt: skip
     c.add_argument("--episodes", type=int, default=None,
                    help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
     c.set_defaults(func=cmd_calibrate)

@@ -41,6 +41,8 @@ class GoalCalibrationConfig:
     hidden: tuple[int, ...] = (256, 256)
     fit_steps: int = 3000  # Adam steps, batches of 256, learning rate 1e-3
     held_out: float = 0.1  # share of the episodes kept out of the fit to report its error
+    # MLPs fitted alike from other initial weights and batches; the shown goal is their mean
+    ensemble: int = 1
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
@@ -48,6 +50,8 @@ class GoalCalibrationConfig:
             raise ValueError(f"goal_calibration episodes must be >= {MIN_EPISODES}")
         if int(self.fit_steps) < 1 or not self.hidden or min(self.hidden) < 1:
             raise ValueError("goal_calibration fit_steps and hidden sizes must be >= 1")
+        if int(self.ensemble) < 1:
+            raise ValueError(f"goal_calibration ensemble must be >= 1, got {self.ensemble}")
         if not 0.0 <= float(self.held_out) < 0.5:
             raise ValueError(f"goal_calibration held_out must be in [0, 0.5), got {self.held_out}")
 
@@ -56,7 +60,10 @@ class GoalCalibrator(nn.Module):
     """The inverse of a policy's achieved goal: (first observation, wanted goal) → goal to show.
 
     ``goal_indices``: the observation entries holding the goal (one per stacked frame);
-    ``seed``: its initial weights (the fit's batches come from the generator it is given)."""
+    ``seed``: its initial weights (the fit's batches come from the generator it is given).
+    With ``config.ensemble`` K > 1, members 1..K-1 start from seeds ``seed + k`` and draw
+    their batches from generators seeded ``generator.initial_seed() + k``; the held-out split
+    is shared, and the shown goal is the members' mean."""
 
     def __init__(
         self,
@@ -72,19 +79,30 @@ class GoalCalibrator(nn.Module):
             )
         self.obs_dim, self.config = obs_dim, config
         self.register_buffer("goal_index", torch.as_tensor(list(goal_indices), dtype=torch.long))
-        layers: list[nn.Module] = []
-        width = obs_dim
-        with torch.random.fork_rng(devices=[]):  # its initial weights, not the caller's stream
-            torch.manual_seed(seed)
-            for h in config.hidden:
-                layers += [nn.Linear(width, h), nn.ReLU()]
-                width = h
-            self.net = nn.Sequential(*layers, nn.Linear(width, 1))
+        self.net = self._mlp(obs_dim, config.hidden, seed)
+        # (member 0 is ``net``, as a one-member calibrator's files have it)
+        self.members = nn.ModuleList(
+            self._mlp(obs_dim, config.hidden, seed + k) for k in range(1, int(config.ensemble))
+        )
         # standardisation of the inputs and of the shown goal; the shown goals' range (a goal
         # is never shown outside the goals the policy was shown in the fitting episodes)
         for name, shape in (("obs_mean", obs_dim), ("obs_std", obs_dim), ("moments", 2),
                             ("shown_range", 2)):  # fmt: skip
             self.register_buffer(name, torch.zeros(shape))
+
+    @staticmethod
+    def _mlp(obs_dim: int, hidden: tuple[int, ...], seed: int) -> nn.Sequential:
+        layers: list[nn.Module] = []
+        width = obs_dim
+        with torch.random.fork_rng(devices=[]):  # its initial weights, not the caller's stream
+            torch.manual_seed(seed)
+            for h in hidden:
+                layers += [nn.Linear(width, h), nn.ReLU()]
+                width = h
+            return nn.Sequential(*layers, nn.Linear(width, 1))
+
+    def _nets(self) -> list[nn.Module]:
+        return [self.net, *self.members]
 
     def _inputs(self, first_obs: np.ndarray, goal: np.ndarray) -> torch.Tensor:
         x = torch.as_tensor(np.asarray(first_obs, np.float32)).reshape(-1, self.obs_dim).clone()
@@ -125,13 +143,18 @@ class GoalCalibrator(nn.Module):
             self.shown_range.copy_(torch.stack([y_fit.min(), y_fit.max()]))
         x = self._inputs(first_obs[fit_rows], achieved[fit_rows])
         y = (y_fit - self.moments[0]) / self.moments[1]
-        optimiser = torch.optim.Adam(self.net.parameters(), 1e-3)
-        for _ in range(int(self.config.fit_steps)):
-            rows = torch.randint(0, len(x), (min(256, len(x)),), generator=generator)
-            loss = ((self.net(x[rows]).squeeze(1) - y[rows]) ** 2).mean()
-            optimiser.zero_grad(set_to_none=True)
-            loss.backward()
-            optimiser.step()
+        for k, net in enumerate(self._nets()):
+            batches = (
+                generator if k == 0
+                else torch.Generator().manual_seed(generator.initial_seed() + k)
+            )  # fmt: skip
+            optimiser = torch.optim.Adam(net.parameters(), 1e-3)
+            for _ in range(int(self.config.fit_steps)):
+                rows = torch.randint(0, len(x), (min(256, len(x)),), generator=batches)
+                loss = ((net(x[rows]).squeeze(1) - y[rows]) ** 2).mean()
+                optimiser.zero_grad(set_to_none=True)
+                loss.backward()
+                optimiser.step()
         figures = {"fitted_episodes": float(len(fit_rows))}
         if n_out:
             predicted = self.shown_goal(first_obs[out_rows], achieved[out_rows])
@@ -145,7 +168,8 @@ class GoalCalibrator(nn.Module):
         """The goal to show for ``wanted`` from ``first_obs`` (batched or one), within the
         range of goals shown while fitting."""
         with torch.no_grad():
-            z = self.net(self._inputs(first_obs, np.atleast_1d(wanted))).squeeze(1)
+            x = self._inputs(first_obs, np.atleast_1d(wanted))
+            z = torch.stack([net(x).squeeze(1) for net in self._nets()]).mean(0)
             goal = (z * self.moments[1] + self.moments[0]).clamp(*self.shown_range)
         return goal.numpy().astype(np.float64)
 

@@ -197,9 +197,18 @@ def _save_fitted(
     save_atomic(state, path)
 
 
+# Settings added after files were first saved, written only when they differ from these
+# defaults, so that the files saved before still match.
+_SETTINGS_OMITTED_WHEN_DEFAULT = {GoalCalibrationConfig: {"ensemble": 1}}
+
+
 def _settings(config: DecisiveSearchConfig | GoalCalibrationConfig) -> str:
     """The settings a search or calibrator was fitted with, as saved beside it (JSON)."""
-    return json.dumps(dataclasses.asdict(config), sort_keys=True)
+    settings = dataclasses.asdict(config)
+    for key, default in _SETTINGS_OMITTED_WHEN_DEFAULT.get(type(config), {}).items():
+        if settings[key] == default:
+            del settings[key]
+    return json.dumps(settings, sort_keys=True)
 
 
 def _fitted(run_dir: Path, name: str, key: str, settings: str, phase: str) -> dict[str, Any]:
