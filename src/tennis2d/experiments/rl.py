@@ -232,14 +232,25 @@ def search_phase(
     """Fit the search of a trained run (``search.pt`` in ``out_dir``, default the run's own
     directory) unless it is there; its figures. The best policy plays half the episodes, the
     last checkpoint's agent (its exploration) the other half."""
+    return _post_training_phase("decisive_search", cfg, run_dir, device, progress, out_dir)
+
+
+def _post_training_phase(
+    key: str, cfg: RunConfig, run_dir: Path, device: str, progress: bool, out_dir: Path | None
+) -> dict[str, float]:
+    """The phase named by its config ``key`` fitted (and saved in ``out_dir``, default the
+    run's directory), or the figures of the one saved there."""
     out = Path(run_dir if out_dir is None else out_dir)
-    if (out / SEARCH_FILE).exists():
-        return dict(load_checkpoint(out / SEARCH_FILE)["figures"])
+    saved = out / (SEARCH_FILE if key == "decisive_search" else CALIBRATION_FILE)
+    if saved.exists():
+        return dict(load_checkpoint(saved)["figures"])
     # The best policy as the run evaluates it: with its learnt predictor's state, if any.
-    policy, predictor = load_run(run_dir, device=device, cfg=replace(cfg, decisive_search=None))
+    policy, predictor = load_run(run_dir, device=device, cfg=replace(cfg, **{key: None}))
+    env = make_env(cfg, "train", predictor=predictor)
+    if key == "goal_calibration":
+        return fit_calibration(cfg, out, policy, progress, env)
     last = load_checkpoint(Path(run_dir) / "checkpoint.pt")
     (explorer,) = agents_of(last, device, training_state=True).values()
-    env = make_env(cfg, "train", predictor=predictor)
     return fit_search(cfg, out, policy, explorer, progress, env)
 
 
@@ -266,12 +277,7 @@ def calibration_phase(
     """Fit the goal calibration of a trained run (``calibration.pt`` in ``out_dir``, default
     the run's own directory) unless it is there; its figures. The best policy plays, as it is
     evaluated."""
-    out = Path(run_dir if out_dir is None else out_dir)
-    if (out / CALIBRATION_FILE).exists():
-        return dict(load_checkpoint(out / CALIBRATION_FILE)["figures"])
-    policy, predictor = load_run(run_dir, device=device, cfg=replace(cfg, goal_calibration=None))
-    env = make_env(cfg, "train", predictor=predictor)
-    return fit_calibration(cfg, out, policy, progress, env)
+    return _post_training_phase("goal_calibration", cfg, run_dir, device, progress, out_dir)
 
 
 # A post-training phase fitted afterwards on a finished run: its config key, its fitting
