@@ -749,7 +749,13 @@ AGENTS: dict[str, Any] = {
              "sac-ours-release-700-calibrated-300": {
                  **OURS_RELABEL, "algo": "sac", "release_end": True, "episodes_factor": 0.7,
                  "agent": {**OURS["agent"], "gradient_steps": 3, "train_freq": 2},
-                 "goal_calibration": {"episodes": 300}}},
+                 "goal_calibration": {"episodes": 300}},
+             # The same 700-episode policies (run dirs copied), calibrated on the same 300
+             # episodes by an ensemble of five (post hoc it was better on 12 of 15 policies).
+             "sac-ours-release-700-calibrated-300-ensemble5": {
+                 **OURS_RELABEL, "algo": "sac", "release_end": True, "episodes_factor": 0.7,
+                 "agent": {**OURS["agent"], "gradient_steps": 3, "train_freq": 2},
+                 "goal_calibration": {"episodes": 300, "ensemble": 5}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
@@ -764,6 +770,11 @@ AGENTS: dict[str, Any] = {
                "sac-ours-release-700-calibrated-300": "SAC, trained on episodes that end at "
                                                       "the release for 700 episodes, then goal "
                                                       "calibration on 300 (1,000 in all)",
+               "sac-ours-release-700-calibrated-300-ensemble5": "SAC, trained on episodes "
+                                                                "that end at the release for "
+                                                                "700 episodes, then five goal "
+                                                                "calibrators on 300 (1,000 in "
+                                                                "all)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
