@@ -703,6 +703,17 @@ CALIBRATION: dict[str, Any] = {
     "thesis": {},
 }  # fmt: skip
 
+# The agents table's SAC trained on episodes that end at the release, 1.5 updates per step:
+# the learning study's best Serve pair (77.3 and 88.9 %, against 74.6 and 85.3 for its
+# baseline on the same machine). Its Serve seeds 0-1 are calibration's
+# sac-ours-relabel-release-utd1.5 runs (the same config; the run dirs copied).
+SAC_RELEASE: dict[str, Any] = {
+    **OURS_RELABEL,
+    "algo": "sac",
+    "release_end": True,
+    "agent": {**OURS["agent"], "gradient_steps": 3, "train_freq": 2},
+}
+
 # Our agents against the thesis's DDPG on the three tasks (beyond the thesis): five seeds, so
 # that a seed that never scores shows in "Each run". Rows: the thesis's DDPG settings, and the
 # settings the learning study picked (OURS) for DDPG, TD3 and SAC.
@@ -728,33 +739,22 @@ AGENTS: dict[str, Any] = {
                                           "agent": {**OURS["agent"],
                                                     "critic_hidden": [1024, 512, 256]},
                                           "goal_calibration": {"episodes": 1000}},
-             # The same SAC trained on episodes that end at the release, 1.5 updates per step:
-             # the learning study's best Serve pair (77.3 and 88.9 %, against 74.6 and 85.3
-             # for its baseline on the same machine). Its Serve seeds 0-1 are calibration's
-             # sac-ours-relabel-release-utd1.5 runs (the same config; the run dirs copied).
-             "sac-ours-release": {**OURS_RELABEL, "algo": "sac", "release_end": True,
-                                  "agent": {**OURS["agent"], "gradient_steps": 3,
-                                            "train_freq": 2}},
+             # The same SAC trained on episodes that end at the release (SAC_RELEASE).
+             "sac-ours-release": SAC_RELEASE,
              # sac-ours-release's trained policies, then calibrated
              # (tennis2d.agents.goal_calibration):
              # each plays 1,000 more episodes, without learning, from which the target to show
              # it is fitted. The training is sac-ours-release's (a post-training phase is no
              # part of a checkpoint's identity: the run dirs were copied and continued).
-             "sac-ours-release-calibrated": {**OURS_RELABEL, "algo": "sac", "release_end": True,
-                                             "agent": {**OURS["agent"], "gradient_steps": 3,
-                                                       "train_freq": 2},
-                                             "goal_calibration": {"episodes": 1000}},
+             "sac-ours-release-calibrated": {**SAC_RELEASE, "goal_calibration": {"episodes": 1000}},
              # The protocol's budget of 1,000 episodes in all: 700 of training, then 300 of
              # calibration (300 calibration episodes gave 86-87 % on two Serve policies).
-             "sac-ours-release-700-calibrated-300": {
-                 **OURS_RELABEL, "algo": "sac", "release_end": True, "episodes_factor": 0.7,
-                 "agent": {**OURS["agent"], "gradient_steps": 3, "train_freq": 2},
-                 "goal_calibration": {"episodes": 300}},
+             "sac-ours-release-700-calibrated-300": {**SAC_RELEASE, "episodes_factor": 0.7,
+                                                     "goal_calibration": {"episodes": 300}},
              # The same 700-episode policies (run dirs copied), calibrated on the same 300
              # episodes by an ensemble of five (post hoc it was better on 12 of 15 policies).
              "sac-ours-release-700-calibrated-300-ensemble5": {
-                 **OURS_RELABEL, "algo": "sac", "release_end": True, "episodes_factor": 0.7,
-                 "agent": {**OURS["agent"], "gradient_steps": 3, "train_freq": 2},
+                 **SAC_RELEASE, "episodes_factor": 0.7,
                  "goal_calibration": {"episodes": 300, "ensemble": 5}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
