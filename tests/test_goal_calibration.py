@@ -13,8 +13,10 @@ import torch
 from tennis2d.agents.goal_calibration import (
     MIN_EPISODES,
     CalibratedPolicy,
+    GaussianProcessCalibrator,
     GoalCalibrationConfig,
     GoalCalibrator,
+    make_calibrator,
 )
 from tennis2d.cli import main
 from tennis2d.experiments import rl
@@ -24,6 +26,7 @@ from tennis2d.experiments.decisive import (
     fit_calibration,
     load_calibration,
 )
+from tennis2d.files import load_checkpoint, save_atomic
 
 GOALS = (2, 5)  # a goal entry in each of two stacked frames of 3 entries
 
@@ -191,3 +194,97 @@ def test_an_ensemble_shows_its_members_mean_and_its_first_member_is_the_lone_cal
     assert not np.allclose(alone[1].shown_goal(starts, wanted), alone[0].shown_goal(starts, wanted))
     with pytest.raises(ValueError, match="ensemble must be"):
         GoalCalibrationConfig(ensemble=0)
+
+
+def _gp(n: int = 300, seed: int = 0) -> tuple[GaussianProcessCalibrator, dict[str, float]]:
+    calibrator = make_calibrator(6, GOALS, GoalCalibrationConfig(model="gp"), seed=seed)
+    assert isinstance(calibrator, GaussianProcessCalibrator)
+    figures = calibrator.fit(*_episodes(n, 0), torch.Generator().manual_seed(0))
+    return calibrator, figures
+
+
+def test_a_gp_calibrator_learns_the_inverse_from_a_few_hundred_episodes():
+    calibrator, figures = _gp(300)
+    starts, _, _ = _episodes(500, 1)
+    wanted = np.random.default_rng(2).uniform(-0.3, 0.3, 500)
+    shown = calibrator.shown_goal(starts, wanted)
+    plain_error = np.abs(_aim(starts, wanted) - wanted)
+    calibrated_error = np.abs(_aim(starts, shown) - wanted)
+    assert np.median(plain_error) > 0.1
+    assert np.median(calibrated_error) < 0.05 * np.median(plain_error)
+    assert figures["fitted_episodes"] == 270  # a tenth held out
+    assert figures["held_out_median_error"] < 0.05 * figures["policy_median_error"]
+    # the repeated goal entries enter once; the inputs that vary all do
+    assert calibrator.state_dict()["columns"].tolist() == [0, 1, 2, 3, 4]
+    far = calibrator.shown_goal(starts[:2], np.array([-5.0, 5.0]))
+    assert far.min() >= -0.5 and far.max() <= 0.5  # within the goals shown while fitting
+    again, _ = _gp(300)
+    assert np.array_equal(again.shown_goal(starts, wanted), shown)  # deterministic
+
+
+def test_the_gp_calibrators_own_prediction_is_scikit_learns():
+    from sklearn.gaussian_process import GaussianProcessRegressor
+    from sklearn.gaussian_process.kernels import ConstantKernel, Matern
+
+    calibrator = make_calibrator(6, GOALS, GoalCalibrationConfig(model="gp", held_out=0.0))
+    starts, achieved, shown = _episodes(200, 7)
+    calibrator.fit(starts, achieved, shown, torch.Generator().manual_seed(0))
+    s = {k: v.numpy() for k, v in calibrator.state_dict().items()}
+    correction = shown - achieved
+    y = (correction - correction.mean()) / correction.std()
+    # scikit-learn given the fitted hyperparameters (the white noise as its alpha) and no
+    # optimiser: the same posterior mean from its own code
+    kernel = ConstantKernel(float(s["amplitude"])) * Matern(s["length_scale"], nu=2.5)
+    reference = GaussianProcessRegressor(kernel, alpha=float(s["noise"]), optimizer=None)
+    reference.fit(s["inputs"], y)
+    probe, _, _ = _episodes(50, 8)
+    wanted = np.random.default_rng(9).uniform(-0.2, 0.2, 50)
+    x = probe.astype(np.float64)
+    x[:, list(GOALS)] = wanted[:, None]
+    z = (x[:, s["columns"]] - s["input_mean"]) / s["input_std"]
+    expected = np.clip(wanted + reference.predict(z) * correction.std() + correction.mean(),
+                       *s["shown_range"])  # fmt: skip
+    assert calibrator.shown_goal(probe, wanted) == pytest.approx(expected, abs=1e-7)
+
+
+def test_a_gp_calibrator_saves_and_reloads_and_refuses_what_is_not_its_state(tmp_path):
+    calibrator, _ = _gp(120)
+    save_atomic({"calibrator": calibrator.state_dict()}, tmp_path / "c.pt")
+    loaded = GaussianProcessCalibrator(6, GOALS, GoalCalibrationConfig(model="gp"))
+    loaded.load_state_dict(load_checkpoint(tmp_path / "c.pt")["calibrator"])
+    starts, _, _ = _episodes(20, 3)
+    assert np.array_equal(loaded.shown_goal(starts, 0.1), calibrator.shown_goal(starts, 0.1))
+    with pytest.raises(RuntimeError, match="not been fitted"):
+        GaussianProcessCalibrator(6, GOALS, GoalCalibrationConfig(model="gp")).shown_goal(
+            starts, 0.1
+        )
+    state = calibrator.state_dict()
+    with pytest.raises(RuntimeError, match="not a gp calibrator"):
+        loaded.load_state_dict({k: v for k, v in state.items() if k != "alpha"})
+    with pytest.raises(RuntimeError, match="does not fit"):
+        loaded.load_state_dict({**state, "alpha": state["alpha"][:-1]})
+    with pytest.raises(RuntimeError, match="does not fit"):  # another observation's goal
+        GaussianProcessCalibrator(6, (1, 4), GoalCalibrationConfig(model="gp")).load_state_dict(
+            state
+        )
+    with pytest.raises(RuntimeError, match="not finite"):
+        loaded.load_state_dict({**state, "alpha": state["alpha"] * np.nan})
+    mlp = GoalCalibrator(6, GOALS, GoalCalibrationConfig())
+    with pytest.raises(RuntimeError):  # an MLP's file is refused by the GP and back
+        loaded.load_state_dict(mlp.state_dict())
+    with pytest.raises(RuntimeError):
+        mlp.load_state_dict(state)
+
+
+def test_gp_settings_are_checked_and_old_mlp_files_keep_their_settings():
+    with pytest.raises(ValueError, match="unknown goal_calibration model"):
+        GoalCalibrationConfig(model="forest")
+    with pytest.raises(ValueError, match="ensemble must be 1"):
+        GoalCalibrationConfig(model="gp", ensemble=5)
+    # the shipped Serve agent's calibrator was saved before the setting existed: it still loads
+    policy, _ = rl.load_run(SHIPPED_SERVE)
+    assert isinstance(policy, CalibratedPolicy)
+    assert isinstance(policy.calibrator, GoalCalibrator)
+    assert rl.resolve({"task": "serve", "goal_calibration": {"model": "gp"}}).goal_calibration == {
+        "model": "gp"
+    }

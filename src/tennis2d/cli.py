@@ -417,7 +417,7 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     from tennis2d.experiments import rl
 
     settings = {"episodes": args.calibration_episodes, "fit_steps": args.fit_steps,
-                "ensemble": args.ensemble}  # fmt: skip
+                "ensemble": args.ensemble, "model": args.model}  # fmt: skip
     progress = sys.stderr.isatty()
     r = rl.post_hoc_evaluation(
         Path(args.run), Path(args.out), "goal_calibration", settings, args.episodes, progress
@@ -675,6 +675,9 @@ def _add_calibrate(sub: Any) -> None:
                    help="Adam steps (batches of 256) of the calibrator")  # fmt: skip
     c.add_argument("--ensemble", type=int, default=1,
                    help="calibrators fitted alike; the shown target is their mean")  # fmt: skip
+    c.add_argument("--model", choices=("mlp", "gp"), default="mlp",
+                   help="the calibrator: an MLP, or a Gaussian process (--fit-steps and "
+                   "--ensemble are the MLP's)")  # fmt: skip
     c.add_argument("--episodes", type=int, default=None,
                    help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
     c.set_defaults(func=cmd_calibrate)

@@ -39,7 +39,13 @@ import torch
 
 from tennis2d.agents.base import OffPolicyAgent, config_from_dict
 from tennis2d.agents.decisive_search import MIN_LABELLED, DecisiveSearch, DecisiveSearchConfig
-from tennis2d.agents.goal_calibration import MIN_EPISODES, GoalCalibrationConfig, GoalCalibrator
+from tennis2d.agents.goal_calibration import (
+    MIN_EPISODES,
+    GaussianProcessCalibrator,
+    GoalCalibrationConfig,
+    GoalCalibrator,
+    make_calibrator,
+)
 from tennis2d.agents.relabel import GoalSpec
 from tennis2d.envs.single import MAX_EPISODE_STEPS, TARGET_INDEX, Tennis2DEnv
 from tennis2d.experiments.config import RunConfig
@@ -184,7 +190,7 @@ def fit_search(
 def _save_fitted(
     path: Path,
     key: str,
-    fitted: torch.nn.Module | None,
+    fitted: torch.nn.Module | GaussianProcessCalibrator | None,
     figures: dict[str, float],
     config: DecisiveSearchConfig | GoalCalibrationConfig,
 ) -> None:
@@ -199,7 +205,7 @@ def _save_fitted(
 
 # Settings added after files were first saved, written only when they differ from these
 # defaults, so that the files saved before still match.
-_SETTINGS_OMITTED_WHEN_DEFAULT = {GoalCalibrationConfig: {"ensemble": 1}}
+_SETTINGS_OMITTED_WHEN_DEFAULT = {GoalCalibrationConfig: {"ensemble": 1, "model": "mlp"}}
 
 
 def _settings(config: DecisiveSearchConfig | GoalCalibrationConfig) -> str:
@@ -293,13 +299,13 @@ def fit_calibration(
     start = time.perf_counter()
     env = make_env(cfg, "train") if env is None else env
     starts, achieved, shown = collect_starts(cfg, policy, config.episodes, progress, env)
-    calibrator: GoalCalibrator | None = None
+    calibrator: GoalCalibrator | GaussianProcessCalibrator | None = None
     figures: dict[str, float] = {"landed": float(len(achieved))}
     if len(achieved) < MIN_EPISODES:  # a policy that never lands: nothing to calibrate
         figures["fitted"] = 0.0
     else:
         indices = goal_spec(cfg, env).indices
-        calibrator = GoalCalibrator(starts.shape[1], indices, config, cfg.seed)
+        calibrator = make_calibrator(starts.shape[1], indices, config, cfg.seed)
         generator = torch.Generator().manual_seed(cfg.seed + 7_002)
         figures["fitted"] = 1.0
         base: Tennis2DEnv = env.unwrapped
@@ -313,7 +319,9 @@ def fit_calibration(
     return figures
 
 
-def load_calibration(cfg: RunConfig, run_dir: Path, obs_dim: int) -> GoalCalibrator | None:
+def load_calibration(
+    cfg: RunConfig, run_dir: Path, obs_dim: int
+) -> GoalCalibrator | GaussianProcessCalibrator | None:
     """The calibrator a run saved (``calibration.pt``); None where its policy landed too
     rarely to fit one (its figures say ``fitted`` 0)."""
     config = calibration_config(cfg)
@@ -321,7 +329,7 @@ def load_calibration(cfg: RunConfig, run_dir: Path, obs_dim: int) -> GoalCalibra
     if blob.get("calibrator") is None:
         return None
     indices = goal_spec(cfg, make_env(cfg, "train")).indices
-    calibrator = GoalCalibrator(obs_dim, indices, config, cfg.seed)
+    calibrator = make_calibrator(obs_dim, indices, config, cfg.seed)
     try:
         calibrator.load_state_dict(blob["calibrator"])
     except (KeyError, RuntimeError) as e:
