@@ -755,7 +755,13 @@ AGENTS: dict[str, Any] = {
              # episodes by an ensemble of five (post hoc it was better on 12 of 15 policies).
              "sac-ours-release-700-calibrated-300-ensemble5": {
                  **SAC_RELEASE, "episodes_factor": 0.7,
-                 "goal_calibration": {"episodes": 300, "ensemble": 5}}},
+                 "goal_calibration": {"episodes": 300, "ensemble": 5}},
+             # The same policies (run dirs copied) and 300 episodes, a Gaussian-process
+             # calibrator (held-out error of the shown target on seed 0's plain play: 0.022
+             # against one MLP's 0.0275 and five's 0.026).
+             "sac-ours-release-700-calibrated-300-gp": {
+                 **SAC_RELEASE, "episodes_factor": 0.7,
+                 "goal_calibration": {"episodes": 300, "model": "gp"}}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
@@ -775,6 +781,10 @@ AGENTS: dict[str, Any] = {
                                                                 "700 episodes, then five goal "
                                                                 "calibrators on 300 (1,000 in "
                                                                 "all)",
+               "sac-ours-release-700-calibrated-300-gp": "SAC, trained on episodes that end "
+                                                         "at the release for 700 episodes, "
+                                                         "then a Gaussian-process goal "
+                                                         "calibrator on 300 (1,000 in all)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
