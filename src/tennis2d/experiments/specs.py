@@ -747,6 +747,14 @@ AGENTS: dict[str, Any] = {
              # it is fitted. The training is sac-ours-release's (a post-training phase is no
              # part of a checkpoint's identity: the run dirs were copied and continued).
              "sac-ours-release-calibrated": {**SAC_RELEASE, "goal_calibration": {"episodes": 1000}},
+             # The same trained policies (release and wide; run dirs copied), calibrated on the
+             # same 1,000 episodes by a Gaussian process (tennis2d calibrate --model gp).
+             "sac-ours-release-calibrated-gp": {
+                 **SAC_RELEASE, "goal_calibration": {"episodes": 1000, "model": "gp"}},
+             "sac-ours-wide-calibrated-gp": {
+                 **OURS_RELABEL, "algo": "sac",
+                 "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]},
+                 "goal_calibration": {"episodes": 1000, "model": "gp"}},
              # The protocol's budget of 1,000 episodes in all: 700 of training, then 300 of
              # calibration (300 calibration episodes gave 86-87 % on two Serve policies).
              "sac-ours-release-700-calibrated-300": {**SAC_RELEASE, "episodes_factor": 0.7,
@@ -772,6 +780,12 @@ AGENTS: dict[str, Any] = {
                                            "(1,000 more episodes of play)",
                "sac-ours-release-calibrated": "SAC, trained on episodes that end at the "
                                               "release, then goal calibration (1,000 more "
+                                              "episodes of play)",
+               "sac-ours-release-calibrated-gp": "SAC, trained on episodes that end at the "
+                                                 "release, then a Gaussian-process goal "
+                                                 "calibrator (1,000 more episodes of play)",
+               "sac-ours-wide-calibrated-gp": "SAC, critics twice as wide, then a "
+                                              "Gaussian-process goal calibrator (1,000 more "
                                               "episodes of play)",
                "sac-ours-release-700-calibrated-300": "SAC, trained on episodes that end at "
                                                       "the release for 700 episodes, then goal "
