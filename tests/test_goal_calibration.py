@@ -126,7 +126,7 @@ def test_the_phase_fits_saves_and_reloads_a_calibrator_of_real_serves(tmp_path):
     # The shipped Serve agent lands nearly every serve: real starts, shown and achieved goals.
     shipped = rl.read_run_config(SHIPPED_SERVE)
     cfg = replace(shipped, goal_calibration={"episodes": 48, "fit_steps": 50})
-    policy, _ = rl.load_run(SHIPPED_SERVE, cfg=shipped)
+    policy, _ = rl.load_run(SHIPPED_SERVE, cfg=replace(shipped, goal_calibration=None))  # plain
     env = rl.make_env(cfg, "train")
     starts, achieved, shown = collect_starts(cfg, policy, 48, env=env)
     assert len(achieved) >= MIN_EPISODES and starts.shape == (len(achieved), 40)
@@ -135,7 +135,9 @@ def test_the_phase_fits_saves_and_reloads_a_calibrator_of_real_serves(tmp_path):
     assert figures["fitted"] == 1.0 and figures["landed"] == len(achieved)
     assert figures["policy_median_error_px"] > 0.0
     calibrator = load_calibration(cfg, tmp_path, 40)
-    assert calibrator is not None
+    assert isinstance(calibrator, GoalCalibrator)
+    # an MLP's settings are saved as before the gp model existed, so older files still match
+    assert "model" not in json.loads(load_checkpoint(tmp_path / CALIBRATION_FILE)["config"])
     again = fit_calibration(cfg, tmp_path / "again", policy, env=env)
     assert again["held_out_median_error_px"] == figures["held_out_median_error_px"]  # seeded
     other = rl.resolve({**cfg.to_dict(), "goal_calibration": {"episodes": 48, "fit_steps": 60}})
@@ -281,10 +283,9 @@ def test_gp_settings_are_checked_and_old_mlp_files_keep_their_settings():
         GoalCalibrationConfig(model="forest")
     with pytest.raises(ValueError, match="ensemble must be 1"):
         GoalCalibrationConfig(model="gp", ensemble=5)
-    # the shipped Serve agent's calibrator was saved before the setting existed: it still loads
-    policy, _ = rl.load_run(SHIPPED_SERVE)
+    policy, _ = rl.load_run(SHIPPED_SERVE)  # the shipped Serve agent plays with a GP
     assert isinstance(policy, CalibratedPolicy)
-    assert isinstance(policy.calibrator, GoalCalibrator)
+    assert isinstance(policy.calibrator, GaussianProcessCalibrator)
     assert rl.resolve({"task": "serve", "goal_calibration": {"model": "gp"}}).goal_calibration == {
         "model": "gp"
     }

@@ -675,8 +675,9 @@ def _add_calibrate(sub: Any) -> None:
                    help="Adam steps (batches of 256) of the calibrator")  # fmt: skip
     c.add_argument("--ensemble", type=int, default=1,
                    help="calibrators fitted alike; the shown target is their mean")  # fmt: skip
-    c.add_argument("--model", choices=("mlp", "gp"), default="mlp",
-                   help="the calibrator: an MLP, or a Gaussian process (--fit-steps and "
+    c.add_argument("--model", choices=("mlp", "gp"), default="gp",
+                   help="the calibrator: a Gaussian process (default; better on 15 of 15 "
+                   "trained policies, results/goal-calibration) or an MLP (--fit-steps and "
                    "--ensemble are the MLP's)")  # fmt: skip
     c.add_argument("--episodes", type=int, default=None,
                    help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
