@@ -157,3 +157,29 @@ def test_calibration_report_reads_each_result_and_means_each_task(tmp_path):
     assert "| serve-b | 1000 | 3 | – | – |" in lines[3] and "(none fitted)" in lines[3]
     # serve: (80 + 80) / 2 → (93.5 + 80) / 2; smash: 50 → 45
     assert lines[-2:] == ["| serve | 2 | 80.0 → 86.8 |", "| smash | 1 | 50.0 → 45.0 |"]
+
+
+def test_calibrator_probe_reads_each_calibrator_on_held_out_episodes():
+    probe = load_script("calibrator_probe")
+    rng = np.random.default_rng(0)
+    n = 400
+    starts = np.repeat(rng.uniform(-1.0, 1.0, (n, 3)), 2, axis=1).astype(np.float32)
+    starts[:, 2] = 0.5  # a constant entry
+    shown = rng.uniform(-0.5, 0.5, n)
+    starts[:, [1, 4]] = shown[:, None]  # the goal, in both frames
+    achieved = shown + 0.3 * starts[:, 0] - 0.2 * starts[:, 3] ** 2  # an aim error of the start
+    x = starts.astype(np.float64)
+    x[:, [1, 4]] = achieved[:, None]
+    assert probe.varying_columns(x) == [0, 1, 3, 5]  # each varying entry once, no constant
+    results = probe.compare(starts, achieved, shown, [1, 4], fit_share=0.5, fit_steps=300)
+    assert set(results) == {"none", "MLP (256, 256)", "five MLPs", "GP, Matérn 5/2",
+                            "gradient boosting", "5 nearest neighbours"}  # fmt: skip
+    none = results["none"]["median"]
+    assert none > 0.1  # the error to undo
+    for name, errors in results.items():
+        assert errors["q90"] >= errors["median"]
+        if name != "none":
+            assert errors["median"] < 0.5 * none, name
+    assert results["GP, Matérn 5/2"]["median"] < 0.05 * none  # a smooth function of the start
+    with pytest.raises(ValueError, match=">= 32 fitted"):
+        probe.compare(starts[:40], achieved[:40], shown[:40], [1, 4], fit_share=0.5)

@@ -21,8 +21,8 @@ scale per input and a white-noise term, fitted by the marginal likelihood (sciki
 optimiser), its prior the policy's own aim (no correction) where it has seen no episode. A few
 hundred episodes of a low-dimensional start are where a GP is at its best: on a 700-episode
 Serve policy's plain play (290 episodes fitted, 676 held out) the MLP's held-out error of the
-shown goal was 0.0275 (median; 0.090 at the 90th percentile), five MLPs' 0.026 (0.088), the
-GP's 0.022 (0.070).
+shown goal was 0.028 (median; 0.100 at the 90th percentile), five MLPs' 0.027 (0.096), the
+GP's 0.022 (0.070) (``scripts/calibrator_probe.py``).
 
 It knows nothing of the task: the goal's observation entries and the episodes' first
 observations, achieved and shown goals are all it is given. It needs ``reset()`` at every
@@ -46,6 +46,7 @@ __all__ = [
     "GoalCalibrationConfig",
     "GoalCalibrator",
     "make_calibrator",
+    "varying_columns",
 ]
 
 MIN_EPISODES = 32  # achieved-goal episodes below which no calibrator is fitted
@@ -84,6 +85,17 @@ class GoalCalibrationConfig:
                 "a gp calibrator is one model: its fit is deterministic, so an "
                 "ensemble of them would be copies (ensemble must be 1)"
             )
+
+
+def varying_columns(x: np.ndarray) -> list[int]:
+    """The columns of ``x`` (rows: episodes) that vary, each once: a reset repeats its
+    observation in every stacked frame, so most of a first observation's entries are copies."""
+    varies = np.asarray(x).std(0) > 1e-6
+    return [
+        j
+        for j in range(x.shape[1])
+        if varies[j] and not any(np.array_equal(x[:, j], x[:, i]) for i in range(j) if varies[i])
+    ]
 
 
 def _checked(
@@ -277,14 +289,7 @@ class GaussianProcessCalibrator:
             fit_rows = fit_rows[keep.numpy()]
         fit_rows = np.sort(fit_rows)  # the fitted episodes in their order of play
         x = self._inputs(first_obs[fit_rows], achieved[fit_rows])
-        # entries that vary, each once: a reset repeats its observation in every stacked frame
-        varies = x.std(0) > 1e-6
-        columns = [
-            j
-            for j in range(self.obs_dim)
-            if varies[j]
-            and not any(np.array_equal(x[:, j], x[:, i]) for i in range(j) if varies[i])
-        ]
+        columns = varying_columns(x)
         x = x[:, columns]
         mean, std = x.mean(0), x.std(0)
         z = (x - mean) / std

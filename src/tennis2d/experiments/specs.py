@@ -766,7 +766,7 @@ AGENTS: dict[str, Any] = {
                  "goal_calibration": {"episodes": 300, "ensemble": 5}},
              # The same policies (run dirs copied) and 300 episodes, a Gaussian-process
              # calibrator (held-out error of the shown target on seed 0's plain play: 0.022
-             # against one MLP's 0.0275 and five's 0.026).
+             # against one MLP's 0.028 and five's 0.027; scripts/calibrator_probe.py).
              "sac-ours-release-700-calibrated-300-gp": {
                  **SAC_RELEASE, "episodes_factor": 0.7,
                  "goal_calibration": {"episodes": 300, "model": "gp"}}},
