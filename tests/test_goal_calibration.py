@@ -283,6 +283,10 @@ def test_gp_settings_are_checked_and_old_mlp_files_keep_their_settings():
         GoalCalibrationConfig(model="forest")
     with pytest.raises(ValueError, match="ensemble must be 1"):
         GoalCalibrationConfig(model="gp", ensemble=5)
+    same = np.zeros((40, 6), np.float32)  # every episode alike: no input varies
+    gp = make_calibrator(6, GOALS, GoalCalibrationConfig(model="gp"))
+    with pytest.raises(ValueError, match="nothing to fit"):
+        gp.fit(same, np.zeros(40), np.full(40, 0.1), torch.Generator().manual_seed(0))
     policy, _ = rl.load_run(SHIPPED_SERVE)  # the shipped Serve agent plays with a GP
     assert isinstance(policy, CalibratedPolicy)
     assert isinstance(policy.calibrator, GaussianProcessCalibrator)

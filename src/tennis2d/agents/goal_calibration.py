@@ -290,6 +290,11 @@ class GaussianProcessCalibrator:
         fit_rows = np.sort(fit_rows)  # the fitted episodes in their order of play
         x = self._inputs(first_obs[fit_rows], achieved[fit_rows])
         columns = varying_columns(x)
+        if not columns:
+            raise ValueError(
+                "no entry of the first observations or achieved goals varies: a GP "
+                "has nothing to fit a correction on"
+            )
         x = x[:, columns]
         mean, std = x.mean(0), x.std(0)
         z = (x - mean) / std
