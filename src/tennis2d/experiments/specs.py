@@ -100,16 +100,26 @@ TABLE_4_1: dict[str, Any] = {
              "rbf": {"reward": "rbf"},
              "rbf-relabel": {"reward": "rbf", "relabel": "future:4"},
              "rbf-sac": {"reward": "rbf", "algo": "sac"},
-             "rbf-sac-relabel": {"reward": "rbf", "algo": "sac", "relabel": "future:4"}},
+             "rbf-sac-relabel": {"reward": "rbf", "algo": "sac", "relabel": "future:4"},
+             # The same with a buffer six times the thesis's 10,000: future:4 stores each
+             # landed episode six times (itself, its landing's copy, four drawn targets), so
+             # this keeps the plain row's memory in episodes (about 330 rather than 55). A
+             # test of why rbf-sac-relabel lost on 4 of 9 seeds; not controlled for what a
+             # bigger buffer does to the plain learner.
+             "rbf-sac-relabel-mem": {"reward": "rbf", "algo": "sac", "relabel": "future:4",
+                                     "agent": {"buffer_size": 60_000}}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
                "rbf-relabel": "RBF + target relabeling (beyond the thesis)",
                "rbf-sac": "RBF, SAC (beyond the thesis)",
                "rbf-sac-relabel": "RBF, SAC + target relabeling (beyond the thesis)",
+               "rbf-sac-relabel-mem": "RBF, SAC + target relabeling, buffer 60,000 (the plain "
+                                      "row's memory in episodes; beyond the thesis)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR"],
     # Issue 10's goal for relabeling: the plain row's final SR in at most half its episodes.
-    "sample_efficiency": {"rbf-relabel": "rbf", "rbf-sac-relabel": "rbf-sac"},
+    "sample_efficiency": {"rbf-relabel": "rbf", "rbf-sac-relabel": "rbf-sac",
+                          "rbf-sac-relabel-mem": "rbf-sac"},
     "figures": {"learning_curves": True, "flights": ["counter", "smash"]},
     "thesis": {
         "serve": {"linear": _m(100.0, 0, 100.0, 0, 84.1, 7.6),
