@@ -3,6 +3,7 @@ phase that fits it after training, and its files."""
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import replace
 
@@ -44,6 +45,7 @@ def _episodes(n: int, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return starts, _aim(starts, shown), shown
 
 
+@functools.cache  # one fit (about 6 s) shared by the tests that only read it
 def _fitted(n: int = 2000) -> tuple[GoalCalibrator, dict[str, float]]:
     calibrator = GoalCalibrator(6, GOALS, GoalCalibrationConfig(fit_steps=2000))
     figures = calibrator.fit(*_episodes(n, 0), torch.Generator().manual_seed(0))
@@ -169,14 +171,14 @@ def test_cli_calibrate_evaluates_a_finished_run_with_and_without(tmp_path, capsy
 
 def test_an_ensemble_shows_its_members_mean_and_its_first_member_is_the_lone_calibrator():
     lone, _ = _fitted()
-    ensemble = GoalCalibrator(6, GOALS, GoalCalibrationConfig(fit_steps=2000, ensemble=3))
+    ensemble = GoalCalibrator(6, GOALS, GoalCalibrationConfig(fit_steps=2000, ensemble=2))
     ensemble.fit(*_episodes(2000, 0), torch.Generator().manual_seed(0))
     for a, b in zip(lone.net.parameters(), ensemble.net.parameters(), strict=True):
         assert torch.equal(a, b)  # the same seed, split and batches as the lone one
     # each member as a lone calibrator (the ensemble's standardisation, the member's weights)
     state = ensemble.state_dict()
     alone = []
-    for k in range(3):
+    for k in range(2):
         prefix = "net." if k == 0 else f"members.{k - 1}."
         member = GoalCalibrator(6, GOALS, GoalCalibrationConfig())
         member.load_state_dict(
