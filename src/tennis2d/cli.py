@@ -676,8 +676,8 @@ def _add_calibrate(sub: Any) -> None:
     c.add_argument("--ensemble", type=int, default=1,
                    help="calibrators fitted alike; the shown target is their mean")  # fmt: skip
     c.add_argument("--model", choices=("mlp", "gp"), default="gp",
-                   help="the calibrator: a Gaussian process (default; better on 15 of 15 "
-                   "trained policies, results/goal-calibration) or an MLP (--fit-steps and "
+                   help="the calibrator: a Gaussian process (default; above one MLP on all 15 "
+                   "trained policies of results/goal-calibration) or an MLP (--fit-steps and "
                    "--ensemble are the MLP's)")  # fmt: skip
     c.add_argument("--episodes", type=int, default=None,
                    help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip

@@ -84,7 +84,8 @@ class GoalCalibrationConfig:
         if self.model == "gp" and int(self.ensemble) != 1:
             raise ValueError(
                 "a gp calibrator is one model: its fit is deterministic, so an "
-                "ensemble of them would be copies (ensemble must be 1)"
+                "ensemble of them would be copies (ensemble must be 1; ensembles are of MLPs, "
+                "model 'mlp')"
             )
 
 
