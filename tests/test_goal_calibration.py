@@ -273,6 +273,8 @@ def test_a_gp_calibrator_saves_and_reloads_and_refuses_what_is_not_its_state(tmp
         )
     with pytest.raises(RuntimeError, match="not finite"):
         loaded.load_state_dict({**state, "alpha": state["alpha"] * np.nan})
+    with pytest.raises(RuntimeError, match="positive"):
+        loaded.load_state_dict({**state, "length_scale": -state["length_scale"]})
     mlp = GoalCalibrator(6, GOALS, GoalCalibrationConfig())
     with pytest.raises(RuntimeError):  # an MLP's file is refused by the GP and back
         loaded.load_state_dict(mlp.state_dict())

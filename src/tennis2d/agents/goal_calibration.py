@@ -13,9 +13,10 @@ inputs and output standardised with the fitting data's moments, held-out error r
 observation it reads the wanted goal from the goal entries, asks the calibrator which goal to
 show, and shows that one in every observation of the episode (every stacked frame's entry).
 
-Two calibrators fit the same inverse. :class:`GoalCalibrator` (``model: "mlp"``, the default)
-is the MLP above. :class:`GaussianProcessCalibrator` (``model: "gp"``) is a Gaussian process
-on the same inputs, stripped of the entries that do not vary and of exact copies (a reset's
+Two calibrators fit the same inverse. :class:`GoalCalibrator` (``model: "mlp"``, the config's
+default, so that files saved before the GP still match) is the MLP above.
+:class:`GaussianProcessCalibrator` (``model: "gp"``) is a Gaussian process on the same inputs,
+stripped of the entries that do not vary and of exact copies (a reset's
 stacked frames), of the *correction* ``shown − achieved``: a Matérn-5/2 kernel with one length
 scale per input and a white-noise term, fitted by the marginal likelihood (scikit-learn's
 optimiser), its prior the policy's own aim (no correction) where it has seen no episode. A few
@@ -374,6 +375,8 @@ class GaussianProcessCalibrator:
         floats = [s[k] for k in self._KEYS if k not in ("goal_index", "columns")]
         if not all(torch.isfinite(t).all() for t in floats):
             raise RuntimeError("the gp calibrator's state is not finite")
+        if not all(bool((s[k] > 0).all()) for k in ("input_std", "length_scale", "amplitude")):
+            raise RuntimeError("the gp calibrator's scales must be positive")
         self._state = {k: v.to(torch.float64) if v.is_floating_point() else v
                        for k, v in s.items()}  # fmt: skip
 
