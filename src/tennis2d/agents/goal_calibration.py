@@ -52,9 +52,9 @@ __all__ = [
 
 MIN_EPISODES = 32  # achieved-goal episodes below which no calibrator is fitted
 MODELS = ("mlp", "gp")
-# A GP's fit is cubic in its episodes: beyond this many it fits a random subset of them (966
-# Serve episodes fitted in 25 s on one core of a 2-core Intel Xeon; 2,000 would take about 8
-# times as long).
+# A GP's fit is cubic in its episodes: beyond this many it fits a random subset of them (the
+# whole calibration phase on 1,000 Serve episodes, play and fit, takes 23-50 s on one core;
+# results/goal-calibration/gp/*/result.json, calibration.seconds).
 GP_MAX_EPISODES = 2000
 
 
