@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # Lint, format check and the test suite (slow checks included, in their reduced form;
-# TENNIS2D_FULL=1 runs them in full). Extra arguments go to pytest.
+# TENNIS2D_FULL=1 runs them in full), spread over every core by pytest-xdist. Extra arguments go
+# to pytest after `-n auto`, so `-n 0` runs it in one process.
 source "$(dirname "$0")/_venv.sh"
-ruff check src tests benchmarks
-ruff format --check src tests benchmarks
+ruff check src tests scripts benchmarks
+ruff format --check src tests scripts benchmarks
 status=0
-python -m pytest "$@" || status=$?
+python -m pytest -n auto "$@" || status=$?
 if [ "$status" -eq 5 ]; then
     echo "error: pytest collected no tests" >&2
 fi
