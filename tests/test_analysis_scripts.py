@@ -183,3 +183,56 @@ def test_calibrator_probe_reads_each_calibrator_on_held_out_episodes():
     assert results["GP, Matérn 5/2"]["median"] < 0.05 * none  # a smooth function of the start
     with pytest.raises(ValueError, match=">= 32 fitted"):
         probe.compare(starts[:40], achieved[:40], shown[:40], [1, 4], fit_share=0.5)
+
+
+def _finished(out_dir, run, extra=None):
+    run_dir = out_dir / "runs" / run.id
+    run_dir.mkdir(parents=True)
+    (run_dir / "evals.csv").write_text("episode,SR\n50,12.0\n")
+    (run_dir / ".lock").write_text("")
+    result = {"id": run.id, "config": run.config, "group": "g", "row": "r", **(extra or {})}
+    (run_dir / "result.json").write_text(json.dumps(result))
+
+
+def test_copy_runs_copies_only_finished_runs_of_the_same_config(tmp_path, capsys):
+    from tennis2d.experiments.runner import load_result
+    from tennis2d.experiments.specs import SPECS
+    from tennis2d.experiments.tables import plan_runs, profile_of
+
+    copy_runs = load_script("copy_runs")
+    src, dst = tmp_path / "calibration", tmp_path / "agents"
+    runs = {
+        r.id: r for r in plan_runs(SPECS["calibration"], profile_of(SPECS["calibration"], "full"))
+    }
+    _finished(src, runs["serve-sac-ours-seed0"], {"evaluations": {"in": {"SR": 71.5}}})
+    _finished(src, runs["counter-sac-ours-seed0"])
+    # A result left by other settings of the same id is not the planned run: not copied.
+    stale = runs["serve-sac-ours-seed1"]
+    _finished(src, type(stale)(stale.id, {**stale.config, "episodes": 10}))
+    (dst / "runs" / "counter-sac-ours-plain-seed0").mkdir(parents=True)  # already there: kept
+    assert copy_runs.main(["calibration", str(src), "agents", str(dst), "--only", "*-plain-*"]) == 0
+    assert (
+        "calibration/serve-sac-ours-seed0 -> agents/serve-sac-ours-plain-seed0"
+        in capsys.readouterr().out
+    )
+    copied = sorted(p.name for p in (dst / "runs").iterdir())
+    assert copied == ["counter-sac-ours-plain-seed0", "serve-sac-ours-plain-seed0"]
+    assert not any((dst / "runs" / "counter-sac-ours-plain-seed0").iterdir())
+    run_dir = dst / "runs" / "serve-sac-ours-plain-seed0"
+    assert sorted(p.name for p in run_dir.iterdir()) == ["COPIED.md", "evals.csv", "result.json"]
+    # The runner reads the copy as the agents table's own finished run, under its own tags.
+    dest = {r.id: r for r in plan_runs(SPECS["agents"], profile_of(SPECS["agents"], "full"))}
+    result = load_result(dst, dest["serve-sac-ours-plain-seed0"])
+    assert result["config"] == dest["serve-sac-ours-plain-seed0"].config
+    assert (result["id"], result["group"], result["row"]) == (
+        "serve-sac-ours-plain-seed0",
+        "serve",
+        "sac-ours-plain",
+    )
+    assert result["evaluations"] == {"in": {"SR": 71.5}}
+    assert "serve-sac-ours-seed0" in (run_dir / "COPIED.md").read_text()
+    # A second pass finds nothing left to copy; an unknown table is a clear error.
+    assert copy_runs.main(["calibration", str(src), "agents", str(dst)]) == 0
+    assert "nothing to copy" in capsys.readouterr().out
+    assert copy_runs.main(["nope", str(src), "agents", str(dst)]) == 2
+    assert "unknown RL table 'nope'" in capsys.readouterr().err

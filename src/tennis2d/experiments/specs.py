@@ -738,6 +738,11 @@ AGENTS: dict[str, Any] = {
                "smash": {"task": "smash"}},
     "rows": {"thesis": {}, "ddpg-ours": OURS_RELABEL, "td3-ours": {**OURS_RELABEL, "algo": "td3"},
              "sac-ours": {**OURS_RELABEL, "algo": "sac"},
+             # The same two learners without target relabeling: what relabeling does at the
+             # settings the learning study picked (the thesis's settings: Table 4.1's rows).
+             # Their Serve and Counter seeds 0-1 are calibration's ddpg-ours and sac-ours runs
+             # (the same config; the run dirs copied by scripts/copy_runs.py).
+             "ddpg-ours-plain": OURS, "sac-ours-plain": {**OURS, "algo": "sac"},
              # The same SAC with critics twice as wide: in the learning study its Serve seed 1
              # was the first run above 90 % (91.1, against 79.4), seed 0 lower (68.7, against
              # 82.3). Its Serve seeds 0-1 have the config of calibration's
@@ -783,6 +788,8 @@ AGENTS: dict[str, Any] = {
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
+               "ddpg-ours-plain": "DDPG, our settings, no relabeling",
+               "sac-ours-plain": "SAC, our settings, no relabeling",
                "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
                "sac-ours-release": "SAC, our settings + relabeling, trained on episodes that "
                                    "end at the release (1.5 updates per step)",
@@ -814,6 +821,7 @@ AGENTS: dict[str, Any] = {
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
     "per_seed": True,
     "curve": "SR",
+    "sample_efficiency": {"ddpg-ours": "ddpg-ours-plain", "sac-ours": "sac-ours-plain"},
     "figures": {"learning_curves": True},
     # The random policy's AR (RBF, d = error / 400), 1,000 episodes: `tennis2d evaluate TASK
     # --policy random --episodes 1000 --seed 0 --json` as it was on 2026-12-13, one random
