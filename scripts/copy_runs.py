@@ -23,9 +23,8 @@ import sys
 from pathlib import Path
 
 from tennis2d.experiments.reports import run_tags
-from tennis2d.experiments.runner import Run, load_result
-from tennis2d.experiments.specs import SPECS
-from tennis2d.experiments.tables import plan_runs, profile_of
+from tennis2d.experiments.runner import Run
+from tennis2d.experiments.tables import finished_result, plan_runs, profile_of, rl_spec
 from tennis2d.files import write_json_atomic
 
 # The runner's own files that a copy must not carry: the lock of the process that ran it.
@@ -34,13 +33,10 @@ _NOT_COPIED = {".lock"}
 
 def _finished_by_config(table: str, out_dir: Path, profile: str) -> dict[str, Run]:
     """The source table's finished runs, keyed by their config (as canonical JSON)."""
-    spec = SPECS[table]
-    found = {}
-    for run in plan_runs(spec, profile_of(spec, profile)):
-        done = load_result(out_dir, run)
-        if done is not None and done.get("config") == run.config:
-            found[json.dumps(run.config, sort_keys=True)] = run
-    return found
+    spec = rl_spec(table)
+    return {json.dumps(run.config, sort_keys=True): run
+            for run in plan_runs(spec, profile_of(spec, profile))
+            if finished_result(out_dir, run) is not None}  # fmt: skip
 
 
 def pairs(
@@ -48,12 +44,8 @@ def pairs(
 ) -> list[tuple[Run, Run]]:
     """(source run, destination run) for each destination run whose config a finished source
     run has exactly, and which the destination does not have yet."""
-    for table in (source, dest):
-        if table not in SPECS or SPECS[table]["kind"] != "rl":
-            known = sorted(k for k, s in SPECS.items() if s["kind"] == "rl")
-            raise ValueError(f"unknown RL table {table!r}; known: {known}")
+    spec = rl_spec(dest)
     finished = _finished_by_config(source, source_out, profile)
-    spec = SPECS[dest]
     out = []
     for run in plan_runs(spec, profile_of(spec, profile)):
         if only is not None and not fnmatch.fnmatchcase(run.id, only):

@@ -739,7 +739,7 @@ AGENTS: dict[str, Any] = {
     "rows": {"thesis": {}, "ddpg-ours": OURS_RELABEL, "td3-ours": {**OURS_RELABEL, "algo": "td3"},
              "sac-ours": {**OURS_RELABEL, "algo": "sac"},
              # The same two learners without target relabeling: what relabeling does at the
-             # settings the learning study picked (the thesis's settings: Table 4.1's rows).
+             # settings the learning study picked (at the thesis's settings: Table 4.1's rows).
              # Their Serve and Counter seeds 0-1 are calibration's ddpg-ours and sac-ours runs
              # (the same config; the run dirs copied by scripts/copy_runs.py).
              "ddpg-ours-plain": OURS, "sac-ours-plain": {**OURS, "algo": "sac"},

@@ -16,7 +16,7 @@ from tennis2d.experiments.reports import run_tags, write_rl_report
 from tennis2d.experiments.runner import Run, load_result, run_all
 from tennis2d.experiments.specs import RL_PROFILES, SPECS
 
-__all__ = ["execute", "plan_runs", "reproduce", "reproduce_all"]
+__all__ = ["execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec"]
 
 
 def profile_of(spec: dict[str, Any], profile_name: str) -> dict[str, Any]:
@@ -25,6 +25,20 @@ def profile_of(spec: dict[str, Any], profile_name: str) -> dict[str, Any]:
         raise ValueError(f"unknown profile {profile_name!r}; known: {sorted(profiles)}")
     p = profiles[profile_name]
     return dict(p[spec["protocol"]]) if "protocol" in spec else dict(p)
+
+
+def rl_spec(name: str) -> dict[str, Any]:
+    """The spec of RL table ``name``; an unknown name is a clear error listing the known ones."""
+    if name not in SPECS or SPECS[name]["kind"] != "rl":
+        rl_tables = sorted(k for k, s in SPECS.items() if s["kind"] == "rl")
+        raise ValueError(f"unknown RL table {name!r}; known: {rl_tables}")
+    return SPECS[name]
+
+
+def finished_result(out_dir: str | Path, run: Run) -> dict | None:
+    """``run``'s result in ``out_dir`` if it finished with ``run``'s config, else None."""
+    done = load_result(out_dir, run)
+    return done if done is not None and done.get("config") == run.config else None
 
 
 def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
@@ -79,10 +93,7 @@ def reproduce(
     ``only``: a glob over run ids (``counter-dynarl-true-seed*``) to run a part of the table —
     a shard for one machine, or the runs that matter first; the report covers every finished run.
     """
-    if name not in SPECS or SPECS[name]["kind"] != "rl":
-        rl_tables = sorted(k for k, s in SPECS.items() if s["kind"] == "rl")
-        raise ValueError(f"unknown RL table {name!r}; known: {rl_tables}")
-    spec = SPECS[name]
+    spec = rl_spec(name)
     profile = profile_of(spec, profile_name)
     runs = plan_runs(spec, profile)
     out_dir = Path(out_dir)
@@ -96,8 +107,8 @@ def reproduce(
     if report_only or only is not None:
         results, failures = {}, {}
         for run in runs:
-            done = load_result(out_dir, run)
-            if done is not None and done.get("config") == run.config:
+            done = finished_result(out_dir, run)
+            if done is not None:
                 results[run.id] = done
             elif run not in todo or report_only:
                 failures[run.id] = "not finished yet"
