@@ -74,6 +74,7 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     assert 9 <= done < 30
     assert main([*args, "--out", str(tmp_path / "k")]) == 0  # resumes from the checkpoint
     ref, k = tmp_path / "ref", tmp_path / "k"
+    assert not list(k.glob("restarted-*"))  # nothing set aside: it continued
     for name in ("episodes.csv", "evals.csv"):
         assert (k / name).read_text() == (ref / name).read_text(), name
     assert _same_weights(ref / "best.pt", k / "best.pt")
@@ -88,6 +89,28 @@ def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
     rl.execute(Run("a", _tiny(episodes=2)), tmp_path)
     with pytest.raises(ValueError, match="other settings"):
         rl.execute(Run("a", _tiny(episodes=2, reward="linear")), tmp_path)
+
+
+def test_logs_without_a_checkpoint_are_kept_and_the_run_starts_again(tmp_path):
+    # A new checkout restores a run's logs but not its git-ignored checkpoint: the restart
+    # from episode 0 must not overwrite what the earlier start logged.
+    run_dir = tmp_path / "runs" / "a"
+    first = rl.execute(Run("a", _tiny(episodes=4)), run_dir)
+    logged = (run_dir / "episodes.csv").read_text()
+    assert tables.unfinished_state(tmp_path, Run("a", _tiny(episodes=8))) == (
+        "not finished yet (checkpoint at episode 4 of 8)"
+    )
+    (run_dir / "checkpoint.pt").unlink()
+    assert "no checkpoint" in tables.unfinished_state(tmp_path, Run("a", _tiny(episodes=8)))
+    with pytest.warns(UserWarning, match=r"no checkpoint.pt but logs .*\(4 episodes"):
+        again = rl.execute(Run("a", _tiny(episodes=4)), run_dir)
+    kept = run_dir / "restarted-1"
+    assert (kept / "episodes.csv").read_text() == logged
+    assert (kept / "best.pt").exists() and (kept / "evals.csv").exists()
+    # It trained again from episode 0, to the same numbers (each episode has its own seed).
+    assert (run_dir / "episodes.csv").read_text() == logged
+    assert again["evaluations"] == first["evaluations"]
+    assert tables.unfinished_state(tmp_path, Run("b", _tiny())) == "not finished yet"
 
 
 def _rewrite_identity(ckpt: Path, change) -> None:

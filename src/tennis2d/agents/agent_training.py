@@ -22,6 +22,10 @@ Files in ``out_dir``:
 
 Episode ``e`` is reset with its own seed, so a run killed at any moment and started again
 continues from its last checkpoint and ends with the same numbers as one never interrupted.
+A directory holding logs or a best model but no ``checkpoint.pt`` (e.g. a new checkout, where
+the git-ignored checkpoint did not travel with the logs) cannot be continued: its files are
+moved to ``restarted-N/`` (kept, not overwritten), a warning says so, and training starts at
+episode 0.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ import io
 import json
 import math
 import time
+import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -45,10 +50,31 @@ from tennis2d.files import load_checkpoint, save_atomic, write_text_atomic
 __all__ = [
     "AgentTraining",
     "AgentTrainingConfig",
+    "checkpointed_episode",
     "joint_policy",
     "store_relabeled",
     "train_agents",
 ]
+
+# What a run writes besides its checkpoint: meaningless without it once training restarts.
+_RUN_LOGS = ("episodes.csv", "evals.csv", "best.pt", "tb")
+
+
+def checkpointed_episode(out_dir: str | Path) -> int | None:
+    """The episode a run in ``out_dir`` would continue from (its last checkpoint), or None if
+    it has no checkpoint. Read from ``episodes.csv``, written with every checkpoint, so the
+    (large) checkpoint itself is not loaded."""
+    out = Path(out_dir)
+    return _logged_episodes(out) if (out / "checkpoint.pt").exists() else None
+
+
+def _logged_episodes(out: Path) -> int:
+    """Rows in ``out/episodes.csv`` (one per episode; 0 if there is none)."""
+    try:
+        with open(out / "episodes.csv", newline="") as f:
+            return max(sum(1 for _ in f) - 1, 0)
+    except FileNotFoundError:
+        return 0
 
 
 @dataclass
@@ -195,6 +221,7 @@ class AgentTraining:
     def restore(self) -> None:
         """Continue from ``checkpoint.pt`` if there is one (refused if its settings differ)."""
         if not self.checkpoint_path.exists():
+            self._set_aside_orphaned_logs()
             return
         ckpt = load_checkpoint(self.checkpoint_path)
         if self._stored_identity(ckpt.get("identity")) != self.identity:
@@ -209,6 +236,26 @@ class AgentTraining:
         self.start = int(ckpt["episode"])
         self.episode_rows, self.eval_rows = json.loads(ckpt["episodes"]), json.loads(ckpt["evals"])
         self.best, self.elapsed = json.loads(ckpt["best"]), float(ckpt["elapsed"])
+
+    def _set_aside_orphaned_logs(self) -> None:
+        """Move logs left without a checkpoint to ``restarted-N/``, so the restart from episode
+        0 does not overwrite them, and say so."""
+        found = [self.out / name for name in _RUN_LOGS if (self.out / name).exists()]
+        if not found:
+            return
+        n = 1
+        while (kept := self.out / f"restarted-{n}").exists():
+            n += 1
+        kept.mkdir()
+        logged = _logged_episodes(self.out)
+        for path in found:
+            path.rename(kept / path.name)
+        warnings.warn(
+            f"{self.out} has no checkpoint.pt but logs of an earlier start ({logged} episodes "
+            f"in episodes.csv): training starts again at episode 0; the earlier files are kept "
+            f"in {kept}",
+            stacklevel=3,
+        )
 
     def _stored_identity(self, identity: Any) -> Any:
         """A checkpoint's identity, its meta brought to today's form by ``upgrade_meta``."""

@@ -34,7 +34,7 @@ from typing import Any
 
 from tennis2d.files import write_json_atomic
 
-__all__ = ["Run", "run_all", "start_local_ray"]
+__all__ = ["Run", "run_all", "run_dir", "start_local_ray"]
 
 
 @dataclass(frozen=True)
@@ -43,8 +43,13 @@ class Run:
     config: dict[str, Any] = field(default_factory=dict)
 
 
+def run_dir(out_dir: str | Path, run: Run) -> Path:
+    """The directory ``run`` trains in (checkpoints, logs) and leaves its ``result.json`` in."""
+    return Path(out_dir) / "runs" / run.id
+
+
 def _result_path(out_dir: Path, run: Run) -> Path:
-    return out_dir / "runs" / run.id / "result.json"
+    return run_dir(out_dir, run) / "result.json"
 
 
 def _one_thread() -> None:
@@ -65,15 +70,15 @@ def _worker_init() -> None:
 
 
 def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
-    run_dir = out_dir / "runs" / run.id
-    run_dir.mkdir(parents=True, exist_ok=True)
-    with open(run_dir / ".lock", "w") as lock:
+    directory = run_dir(out_dir, run)
+    directory.mkdir(parents=True, exist_ok=True)
+    with open(directory / ".lock", "w") as lock:
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             raise RuntimeError(f"run {run.id} is being run by another process") from None
-        _set_aside_if_stale(run_dir, run)
-        result = execute(run, run_dir)
+        _set_aside_if_stale(directory, run)
+        result = execute(run, directory)
         result = {"id": run.id, "config": run.config, **result}
         write_json_atomic(_result_path(out_dir, run), result)
     return result

@@ -11,12 +11,16 @@ import fnmatch
 from pathlib import Path
 from typing import Any
 
+from tennis2d.agents.agent_training import checkpointed_episode
 from tennis2d.experiments import rl
 from tennis2d.experiments.reports import run_tags, write_rl_report
-from tennis2d.experiments.runner import Run, load_result, run_all
+from tennis2d.experiments.runner import Run, load_result, run_all, run_dir
 from tennis2d.experiments.specs import RL_PROFILES, SPECS
 
-__all__ = ["execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec"]
+__all__ = [
+    "execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec",
+    "unfinished_state",
+]  # fmt: skip
 
 
 def profile_of(spec: dict[str, Any], profile_name: str) -> dict[str, Any]:
@@ -39,6 +43,17 @@ def finished_result(out_dir: str | Path, run: Run) -> dict | None:
     """``run``'s result in ``out_dir`` if it finished with ``run``'s config, else None."""
     done = load_result(out_dir, run)
     return done if done is not None and done.get("config") == run.config else None
+
+
+def unfinished_state(out_dir: str | Path, run: Run) -> str:
+    """How far an unfinished ``run`` got, for the report's list of runs not in it."""
+    directory = run_dir(out_dir, run)
+    at = checkpointed_episode(directory)
+    if at is not None:
+        return f"not finished yet (checkpoint at episode {at:,} of {run.config['episodes']:,})"
+    if (directory / "episodes.csv").exists():
+        return "not finished yet (logs but no checkpoint: it starts again at episode 0)"
+    return "not finished yet"
 
 
 def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
@@ -111,7 +126,7 @@ def reproduce(
             if done is not None:
                 results[run.id] = done
             elif run not in todo or report_only:
-                failures[run.id] = "not finished yet"
+                failures[run.id] = unfinished_state(out_dir, run)
         if not report_only:
             new, failed = run_all(
                 [r for r in todo if r.id not in results], execute, out_dir, workers, progress,
