@@ -6,7 +6,14 @@ import pytest
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.experiments import rl
 from tennis2d.experiments.reports import run_metric, stability, write_rl_report
-from tennis2d.metrics import evaluate, landing_metrics, target_bands
+from tennis2d.metrics import (
+    evaluate,
+    landing_metrics,
+    mean_interval,
+    proportion_interval,
+    summarize_rally,
+    target_bands,
+)
 
 
 def test_landing_metrics_count_every_episode_and_quartile_the_landed_ones():
@@ -31,6 +38,56 @@ def test_target_bands_split_episodes_by_the_targets_x():
     assert near["median_error"] == 25.0  # |10| and |-40|; the episode that did not land is out
     assert near["bias"] == -15.0  # short on average
     assert bands["700-800"] == {"episodes": 1, "SR": 100.0, "median_error": 20.0, "bias": -20.0}
+
+
+def test_the_sr_interval_is_wilsons_and_narrows_with_more_episodes():
+    lo, hi = proportion_interval(50, 100)
+    assert lo == pytest.approx(40.38, abs=0.01) and hi == pytest.approx(59.62, abs=0.01)
+    lo0, hi0 = proportion_interval(0, 100)
+    assert lo0 == 0.0 and 3.0 < hi0 < 4.0  # never a negative rate, nor a zero-width one
+    lo_n, hi_n = proportion_interval(500, 1000)
+    assert lo < lo_n < 50.0 < hi_n < hi
+
+
+def test_the_mean_interval_covers_the_true_mean_about_as_often_as_it_says():
+    rng = np.random.default_rng(7)
+    # Skewed like a rally's hits: exponential with mean 10, 60 rallies per evaluation.
+    covered = 0
+    for _ in range(100):
+        lo, hi = mean_interval(list(rng.exponential(10.0, size=60)))
+        covered += lo <= 10.0 <= hi
+    assert 85 <= covered <= 100
+    values = [2.0, 9.0, 3.0, 40.0, 7.0]
+    assert mean_interval(values) == mean_interval(values)  # its own fixed seed
+    lo, hi = mean_interval(values)
+    assert lo < float(np.mean(values)) < hi
+    assert mean_interval([4.0, 4.0, 4.0]) == [4.0, 4.0]
+    with pytest.raises(ValueError, match="no values"):
+        mean_interval([])
+
+
+def test_a_rally_summary_and_a_one_seed_report_row_carry_the_interval(tmp_path):
+    records = [{"hits": h, "returns": {"agent": float(h)}, "length": h, "outcome": "out"}
+               for h in (1, 5, 2, 30, 8, 3)]  # fmt: skip
+    m = summarize_rally(records)
+    lo, hi = m["average_hits_interval"]
+    assert m["average_hits"] == pytest.approx(49 / 6) and lo < m["average_hits"] < hi
+    spec = {"name": "t", "title": "t", "protocol": "rally", "groups": {"rally": {}},
+            "rows": {"sac": {}, "ddpg": {}}, "labels": {"sac": "SAC", "ddpg": "DDPG"},
+            "evaluations": ["in"], "metrics": ["average_hits"]}  # fmt: skip
+    results = {
+        "r0": {"id": "r0", "group": "rally", "row": "sac", "seed": 0, "train": {},
+               "evaluations": {"in": {"average_hits": 8.17, "average_hits_interval": [lo, hi]}}},
+        **{f"d{seed}": {"id": f"d{seed}", "group": "rally", "row": "ddpg", "seed": seed,
+                        "train": {}, "evaluations": {"in": {"average_hits": 2.0 + seed,
+                                                            "average_hits_interval": [1, 9]}}}
+           for seed in (0, 1)},
+    }  # fmt: skip
+    profile = {"seeds": 2, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
+               "final_eval_episodes": 6}  # fmt: skip
+    text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
+    assert f"| SAC (ours, n=1) | 8.17 [{lo:.2f}, {hi:.2f}] |" in text
+    assert "| DDPG (ours, n=2) | 2.50 (0.50) |" in text  # seeds: their spread, no interval
 
 
 def test_evaluation_landing_error_matches_the_episodes_it_played():

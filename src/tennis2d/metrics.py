@@ -19,6 +19,10 @@ Single agent (thesis §4.2.2), over evaluation episodes:
 Rally (thesis §4.3.2): **Average / Max / Min Hits**, the number of returns (hits by the racket
 whose turn it was) per rally, and each agent's average return.
 
+Intervals (ours): ``SR_interval`` (Wilson score) and ``average_hits_interval`` (BCa bootstrap
+of the mean over the rallies), 95 %, in the metric's unit. They say how far the one evaluated
+policy's figure could move with other evaluation episodes, not how far another seed's could.
+
 Episode ``i`` of an evaluation is reset with seed ``seed + i``, so an evaluation is reproducible
 and any two policies evaluated with the same seed face the very same episodes.
 """
@@ -33,6 +37,7 @@ from multiprocessing import get_context
 from typing import Any
 
 import numpy as np
+import scipy.stats
 
 from tennis2d.episodes import SINGLE, is_multi_agent, parallel_policy, parallel_view, play
 
@@ -44,6 +49,8 @@ __all__ = [
     "evaluate_rally",
     "evaluate_single",
     "landing_metrics",
+    "mean_interval",
+    "proportion_interval",
     "summarize_rally",
     "summarize_single",
     "target_bands",
@@ -67,6 +74,31 @@ def landing_metrics(errors: list[float], episodes: int) -> dict[str, Any]:
     else:
         out["landing_error"] = {"median": None, "q25": None, "q75": None, "landed": 0}
     return out
+
+
+INTERVAL_LEVEL = 0.95
+
+
+def proportion_interval(successes: int, n: int, level: float = INTERVAL_LEVEL) -> list[float]:
+    """The Wilson score interval of a rate of ``successes`` in ``n``, in %."""
+    ci = scipy.stats.binomtest(successes, n).proportion_ci(level, method="wilson")
+    return [100.0 * float(ci.low), 100.0 * float(ci.high)]
+
+
+def mean_interval(values: list[float], level: float = INTERVAL_LEVEL) -> list[float]:
+    """A BCa bootstrap interval of the mean of ``values`` (9,999 resamples from a fixed seed,
+    so the same values give the same interval). Values all alike: that value twice (no
+    resample can differ)."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.size == 0:
+        raise ValueError("mean_interval of no values")
+    if np.all(v == v[0]):
+        return [float(v[0]), float(v[0])]
+    ci = scipy.stats.bootstrap(
+        (v,), np.mean, confidence_level=level, n_resamples=9999, method="BCa",
+        rng=np.random.default_rng(0),
+    ).confidence_interval  # fmt: skip
+    return [float(ci.low), float(ci.high)]
 
 
 TARGET_BAND = 100  # px: the width of a ``by_target`` band
@@ -140,6 +172,7 @@ def summarize_single(records: list[dict[str, Any]]) -> dict[str, Any]:
         "HR": 100.0 * sum(r["hit"] for r in records) / n,
         "NPR": 100.0 * sum(r["net_pass"] for r in records) / n,
         "SR": 100.0 * sum(flags) / n,
+        "SR_interval": proportion_interval(sum(flags), len(records)),
         "AR": float(np.mean([r["return"] for r in records])),
         **landing_metrics(errors, len(records)),
         "by_target": target_bands(targets, landings, flags),
@@ -155,6 +188,7 @@ def summarize_rally(records: list[dict[str, Any]]) -> dict[str, Any]:
     return {
         "episodes": len(records),
         "average_hits": float(np.mean(hits)),
+        "average_hits_interval": mean_interval(hits),
         "max_hits": int(np.max(hits)),
         "min_hits": int(np.min(hits)),
         "hits": hits,

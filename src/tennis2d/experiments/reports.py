@@ -70,8 +70,13 @@ def _cell(metric: str, runs: list[dict], evaluation: str) -> str:
         return str(max(e["max_hits"] for e in evals))
     if metric == "min_hits":
         return str(min(e["min_hits"] for e in evals))
-    values = [run_metric(metric, r, evaluation) for r in runs]
-    return _fmt([v for v in values if v is not None], _digits(metric))
+    values = [v for v in (run_metric(metric, r, evaluation) for r in runs) if v is not None]
+    cell = _fmt(values, _digits(metric))
+    interval = evals[0].get(f"{metric}_interval") if len(evals) == len(values) == 1 else None
+    if interval is not None:  # one seed: how far its figure could move with other episodes
+        d = _digits(metric)
+        cell += f" [{interval[0]:.{d}f}, {interval[1]:.{d}f}]"
+    return cell
 
 
 def _thesis_cell(metric: str, value: Any) -> str:
@@ -510,7 +515,9 @@ def write_rl_report(
         f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
         *_own_budgets(runs, profile["episodes"]),
         "",
-        "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*.",
+        "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*. A row of "
+        "one seed gives, where its result has it, the 95 % interval of its figure over its "
+        "evaluation episodes in brackets (SR: Wilson; Average Hits: bootstrap).",
         *_summary_tables(spec, results),
     ]
     if spec.get("per_seed"):
