@@ -42,6 +42,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from tennis2d.agents.base import OffPolicyAgent
 from tennis2d.agents.relabel import GoalRelabeler
 from tennis2d.episodes import SINGLE, Step, is_multi_agent, parallel_view, play
@@ -50,7 +52,9 @@ from tennis2d.files import load_checkpoint, save_atomic, write_text_atomic
 __all__ = [
     "AgentTraining",
     "AgentTrainingConfig",
+    "ObservationRecorder",
     "checkpointed_episode",
+    "evaluation_diagnostics",
     "joint_policy",
     "store_relabeled",
     "train_agents",
@@ -116,6 +120,65 @@ def joint_policy(agents: dict[str, OffPolicyAgent]) -> Callable[[Any], Any]:
         return agents[SINGLE].policy()
     policies = {name: a.policy() for name, a in agents.items()}
     return lambda observations: {name: policies[name](o) for name, o in observations.items()}
+
+
+class ObservationRecorder:
+    """A policy that records what it is asked: every observation, and each episode's first
+    (an episode starts at :meth:`reset`, which ``episodes.play`` calls). ``policy`` maps an
+    observation to an action, or an observations dict to an actions dict; the recorder keeps
+    each player's observations under its name (one agent's under ``SINGLE``)."""
+
+    def __init__(self, policy: Callable[[Any], Any]) -> None:
+        self.policy = policy
+        self.first: dict[str, list[Any]] = {}
+        self.seen: dict[str, list[Any]] = {}
+        self._starting = True
+
+    def reset(self) -> None:
+        if hasattr(self.policy, "reset"):
+            self.policy.reset()
+        self._starting = True
+
+    def __call__(self, observation: Any) -> Any:
+        named = observation if isinstance(observation, dict) else {SINGLE: observation}
+        for name, obs in named.items():
+            self.seen.setdefault(name, []).append(obs)
+            if self._starting:
+                self.first.setdefault(name, []).append(obs)
+        self._starting = False
+        return self.policy(observation)
+
+
+def evaluation_diagnostics(
+    agents: dict[str, OffPolicyAgent], recorder: ObservationRecorder, metrics: dict[str, Any]
+) -> dict[str, float]:
+    """Each distinct agent's :meth:`~OffPolicyAgent.diagnostics` over the observations of its
+    players that ``recorder`` saw, with the episodes' mean return beside ``q_first``
+    (``return_mean``, from the evaluation's ``AR``) and their difference (``q_overestimate``).
+    One agent: plain keys; several: ``<name>/<key>`` under each agent's first player."""
+    out: dict[str, float] = {}
+    returns = metrics.get("AR")
+    unique: dict[int, list[str]] = {}
+    for name, agent in agents.items():
+        unique.setdefault(id(agent), []).append(name)
+    for names in unique.values():
+        players = [n for n in names if recorder.seen.get(n)]
+        if not players:
+            continue
+        first = [o for n in players for o in recorder.first.get(n, [])]
+        seen = [o for n in players for o in recorder.seen[n]]
+        diag = agents[names[0]].diagnostics(np.stack(first), np.stack(seen))
+        if isinstance(returns, dict):  # the rally: each player's return
+            realised = [float(returns[n]) for n in players if n in returns]
+            mean_return = float(np.mean(realised)) if realised else None
+        else:
+            mean_return = None if returns is None else float(returns)
+        if mean_return is not None and "q_first" in diag:
+            diag["return_mean"] = mean_return
+            diag["q_overestimate"] = diag["q_first"] - mean_return
+        prefix = "" if len(agents) == 1 else f"{names[0]}/"
+        out |= {f"{prefix}{k}": v for k, v in diag.items()}
+    return out
 
 
 def store_relabeled(
@@ -313,10 +376,12 @@ class AgentTraining:
         """Score the current policy; keep it (``best.pt``) if it is the best so far."""
         if self.evaluate_fn is None:
             return
-        policy = joint_policy(self.agents)
-        metrics = self.evaluate_fn(policy)
+        recorder = ObservationRecorder(joint_policy(self.agents))
+        metrics = self.evaluate_fn(recorder)
+        policy = recorder.policy
         score = float(metrics[self.score_key])
         row = {"episode": episode, "score": score}
+        row |= evaluation_diagnostics(self.agents, recorder, metrics)
         for k, v in metrics.items():
             if isinstance(v, int | float):
                 row[k] = v

@@ -39,6 +39,7 @@ from torch import nn
 from torch.nn.functional import mse_loss
 
 from tennis2d.agents.buffer import Batch, ReplayBuffer
+from tennis2d.agents.networks import TwinQ
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
 from tennis2d.agents.nstep import NStepQueue, n_step_transitions
 from tennis2d.agents.outcome import OutcomeModel
@@ -61,6 +62,8 @@ def config_from_dict(cls: type, values: dict[str, Any] | None) -> Any:
     for key in ("hidden", "critic_hidden"):
         if key in values:
             values[key] = tuple(int(h) for h in values[key])
+    if "value_bounds" in values:
+        values["value_bounds"] = tuple(float(v) for v in values["value_bounds"])
     if "critic_value_range" in values:
         values["critic_value_range"] = tuple(float(v) for v in values["critic_value_range"])
     return cls(**values)
@@ -79,9 +82,10 @@ def descend(optimiser: torch.optim.Optimizer, loss: torch.Tensor) -> None:
     optimiser.step()
 
 
-def adam(params: Any, lr: float) -> torch.optim.Adam:
-    """Adam with the fused kernel: all parameters at once (CPU and CUDA); deterministic."""
-    return torch.optim.Adam(params, lr=lr, fused=True)
+def adam(params: Any, lr: float, weight_decay: float = 0.0) -> torch.optim.Adam:
+    """Adam with the fused kernel: all parameters at once (CPU and CUDA); deterministic.
+    ``weight_decay``: an L2 penalty added to the gradient (classic L2, not AdamW's)."""
+    return torch.optim.Adam(params, lr=lr, weight_decay=weight_decay, fused=True)
 
 
 class OffPolicyAgent:
@@ -218,6 +222,41 @@ class OffPolicyAgent:
             action = action + self.noise()
         return action
 
+    @torch.inference_mode()
+    def diagnostics(self, first_obs: np.ndarray, obs: np.ndarray) -> dict[str, float]:
+        """How the deterministic policy and its critic stand, read on the observations of
+        played episodes (``first_obs``: each episode's first, ``obs``: every one seen):
+
+        * ``q_first``: the critic's mean value of ``(s_0, μ(s_0))``, what it expects an
+          episode to return (TD3 and SAC: the smaller twin, the value they bootstrap from;
+          absent for an agent without a critic);
+        * ``saturated``: the share of action entries with ``|a| ≥ 0.99`` (where ``tanh`` has
+          almost no gradient left and clipped noise explores nothing);
+        * ``preact_abs``: the mean ``|u|`` of the activation before the ``tanh``.
+
+        Set against the returns the episodes realised, ``q_first`` shows a critic that
+        overestimates before the policy collapses."""
+        net = self.policy_network
+        x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device)
+        if x.ndim != 2 or x.shape[1] != self.obs_dim or len(x) == 0:
+            raise ValueError(f"obs must be (n >= 1, {self.obs_dim}), got {tuple(x.shape)}")
+        u = net.preactivation(x)
+        out = {
+            "saturated": float((torch.tanh(u).abs() >= 0.99).float().mean()),
+            "preact_abs": float(u.abs().mean()),
+        }
+        critic = getattr(self, "critic", None)
+        if critic is not None:
+            x0 = torch.as_tensor(np.asarray(first_obs, dtype=np.float32), device=self.device)
+            if x0.ndim != 2 or x0.shape[1] != self.obs_dim or len(x0) == 0:
+                raise ValueError(
+                    f"first_obs must be (n >= 1, {self.obs_dim}), got {tuple(x0.shape)}"
+                )
+            a0 = net(x0)
+            q = critic.min(x0, a0) if isinstance(critic, TwinQ) else critic(x0, a0)
+            out["q_first"] = float(q.mean())
+        return out
+
     def policy(self) -> Callable[[np.ndarray], np.ndarray]:
         """The deterministic policy, as a function of one observation."""
         return lambda obs: self.act(obs, explore=False)
@@ -310,6 +349,11 @@ class OffPolicyAgent:
         if self.n_step_queue is not None:
             for transition in self.n_step_queue.flush():
                 self.buffer.add(*transition)
+
+    def bounded(self, target: torch.Tensor) -> torch.Tensor:
+        """The critic's TD target clipped to ``config.value_bounds`` (unchanged when unset)."""
+        bounds = getattr(self.config, "value_bounds", ())
+        return target if not bounds else target.clamp(bounds[0], bounds[1])
 
     def bootstrap_discount(self, batch: Batch) -> float | torch.Tensor:
         """The discount of each transition's bootstrapped value: γ, or γ^k for an n-step

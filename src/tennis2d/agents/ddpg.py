@@ -2,7 +2,7 @@
 
 One update, top to bottom:
 
-1. critic: ``y = r + γ(1 − done) Q'(s', μ'(s'))``; minimise ``(Q(s, a) − y)²`` (or, with
+1. critic: ``y = r + γ(1 − done) Q'(s', μ'(s'))`` (clipped to ``value_bounds`` when set); minimise ``(Q(s, a) − y)²`` (or, with
    ``critic_bins``, the cross-entropy of Q's histogram against ``y``'s);
 2. actor: maximise ``Q(s, μ(s))`` (the critic's weights are frozen for this backward pass, so
    no gradient is computed for them: it would be thrown away);
@@ -135,9 +135,30 @@ class DDPGConfig:
     # reward back one step per round of updates. One stream of transitions per agent: not for
     # self-play, where one agent observes both players in turn.
     n_step: int = 1
+    # The range every return lies in, (low, high), or () for none. The critic's TD targets
+    # are clipped to it. The thesis's single tasks pay one terminal reward in [0, 1] at γ = 1,
+    # so no return leaves [0, 1]; an unbounded critic there drifts to values no episode can
+    # pay (its first-step Q reached 1.5 on Serve) and the actor chases them
+    # (results/thesis-ddpg). Beyond the thesis.
+    value_bounds: tuple[float, ...] = ()
+    # L2 penalty on the critic's weights, added to its gradient by Adam (the DDPG paper's
+    # 1e-2; the thesis is silent). 0: none.
+    critic_weight_decay: float = 0.0
 
     def __post_init__(self) -> None:
         check_n_step(self.n_step, self.gamma)
+        if self.value_bounds != ():
+            bounds = tuple(self.value_bounds)
+            if len(bounds) != 2 or not all(math.isfinite(b) for b in bounds) or (
+                bounds[0] >= bounds[1]
+            ):
+                raise ValueError(
+                    f"value_bounds must be () or (low, high) with low < high, got {bounds!r}"
+                )
+        if not (math.isfinite(self.critic_weight_decay) and self.critic_weight_decay >= 0.0):
+            raise ValueError(
+                f"critic_weight_decay must be a finite number >= 0, got {self.critic_weight_decay}"
+            )
         if self.critic_bins != 0:
             if len(self.critic_value_range) != 2:
                 raise ValueError(
@@ -204,7 +225,7 @@ class DDPG(OffPolicyAgent):
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)
-        self.critic_opt = adam(self.critic.parameters(), c.critic_lr)
+        self.critic_opt = adam(self.critic.parameters(), c.critic_lr, c.critic_weight_decay)
 
     def _modules(self) -> dict[str, Any]:
         return {
@@ -219,6 +240,7 @@ class DDPG(OffPolicyAgent):
         with torch.no_grad():
             next_q = self.critic_target(next_obs, self.actor_target(next_obs))
             target = rewards + self.bootstrap_discount(batch) * (1.0 - dones) * next_q
+            target = self.bounded(target)
         critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
 

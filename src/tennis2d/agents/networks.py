@@ -91,6 +91,10 @@ class DeterministicActor(nn.Module):
         u = self.net(obs)
         return torch.tanh(u), u
 
+    def preactivation(self, obs: torch.Tensor) -> torch.Tensor:
+        """``u``, the activation before the squashing: the action is ``tanh(u)``."""
+        return self.net(obs)
+
 
 class QNetwork(nn.Module):
     """``Q(s, a)``; the action joins the state at the input (the thesis's critic).
@@ -182,6 +186,10 @@ class GaussianActor(nn.Module):
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         """The deterministic (mean) action, for evaluation."""
         return torch.tanh(self.distribution(obs)[0])
+
+    def preactivation(self, obs: torch.Tensor) -> torch.Tensor:
+        """The mean before the squashing: the deterministic action is its ``tanh``."""
+        return self.distribution(obs)[0]
 
     def sample(
         self, obs: torch.Tensor, generator: torch.Generator | None = None

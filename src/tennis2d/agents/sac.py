@@ -66,7 +66,7 @@ class SAC(OffPolicyAgent):
             -float(self.act_dim) if c.target_entropy is None else float(c.target_entropy)
         )
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)
-        self.critic_opt = adam(self.critic.parameters(), c.critic_lr)
+        self.critic_opt = adam(self.critic.parameters(), c.critic_lr, c.critic_weight_decay)
         self.alpha_opt = adam([self.log_alpha], c.alpha_lr)
 
     def _modules(self) -> dict[str, Any]:
@@ -102,6 +102,7 @@ class SAC(OffPolicyAgent):
             next_q = self.critic_target.min(next_obs, next_a)
             discount = self.bootstrap_discount(batch)
             target = rewards + discount * (1.0 - dones) * (next_q - alpha * next_logp)
+            target = self.bounded(target)
         critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
 

@@ -40,7 +40,7 @@ class TD3(OffPolicyAgent):
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)
-        self.critic_opt = adam(self.critic.parameters(), c.critic_lr)
+        self.critic_opt = adam(self.critic.parameters(), c.critic_lr, c.critic_weight_decay)
 
     def _modules(self) -> dict[str, Any]:
         # The twin's halves under their own names: checkpoints written before TwinQ still load.
@@ -59,7 +59,7 @@ class TD3(OffPolicyAgent):
             noise = (noise * c.target_noise).clamp(-c.target_noise_clip, c.target_noise_clip)
             next_a = (self.actor_target(next_obs) + noise).clamp(-1.0, 1.0)
             next_q = self.critic_target.min(next_obs, next_a)
-            target = rewards + self.bootstrap_discount(batch) * (1.0 - dones) * next_q
+            target = self.bounded(rewards + self.bootstrap_discount(batch) * (1.0 - dones) * next_q)
         critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
         losses = {"critic_loss": critic_loss.item()}

@@ -34,6 +34,7 @@ from tennis2d.agents.goal_calibration import GoalCalibrationConfig
 from tennis2d.agents.relabel import parse_strategy
 from tennis2d.envs.rally import MAX_CYCLES
 from tennis2d.envs.wrappers import STYLES
+from tennis2d.physics import CourtConfig
 from tennis2d.tasks import TASK_NAMES
 from tennis2d.validation import field_names, refuse_unknown
 
@@ -108,6 +109,10 @@ class Evaluation:
     final_episodes: int = 1000
     dynamics: dict[str, Any] = field(default_factory=lambda: {"in": None})
     confirm_episodes: int = 0
+    # The reset seed of the final evaluation's first episode (then +1, +2, ...). 0: the
+    # protocol's evaluation episodes, which are reported. A study that chooses settings
+    # scores them on a range of its own (e.g. 3·10**6), so the reported episodes stay unseen.
+    final_seed: int = 0
 
 
 _JSON_OF_EVALUATION = {
@@ -117,16 +122,17 @@ _JSON_OF_EVALUATION = {
     "final_eval_episodes": "final_episodes",
     "evaluations": "dynamics",
     "confirm_eval_episodes": "confirm_episodes",
+    "final_eval_seed": "final_seed",
 }
 # Evaluation keys added after v1, written only when they differ from these defaults.
-_EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"confirm_eval_episodes": 0}
+_EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"confirm_eval_episodes": 0, "final_eval_seed": 0}
 
 
 # Keys added after v1, written only when they differ from these defaults, so that the configs
 # (and checkpoints) of earlier runs still match.
 _OMITTED_WHEN_DEFAULT: dict[str, Any] = {
     "mirror": False, "self_play": False, "action_repeat": 1, "release_end": False,
-    "decisive_search": None, "goal_calibration": None,
+    "decisive_search": None, "goal_calibration": None, "court": None,
 }  # fmt: skip
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
@@ -168,6 +174,9 @@ class RunConfig:
     # lands on the one wanted, and play with it (GoalCalibrationConfig's keys).
     goal_calibration: dict[str, Any] | None = None
     agent: dict[str, Any] = field(default_factory=dict)  # the algorithm's config overrides
+    # Overrides of the scene's constants (tennis2d.physics.CourtConfig's fields: the racket's
+    # limits, the control rate, ...), which the thesis does not publish. None: the defaults.
+    court: dict[str, Any] | None = None
     augment: Augment | None = None
     evaluation: Evaluation = field(default_factory=Evaluation)
 
@@ -243,6 +252,19 @@ class RunConfig:
             ):
                 out[key] = value
         return out
+
+    def court_config(self) -> CourtConfig | None:
+        """The scene's constants with ``court``'s overrides (None: no overrides)."""
+        if self.court is None:
+            return None
+        if not isinstance(self.court, dict):
+            raise ValueError(f"run config 'court' must be a dict of CourtConfig fields, got {self.court!r}")
+        refuse_unknown(self.court, field_names(CourtConfig), "court key(s)")
+        values = {k: tuple(v) if isinstance(v, list) else v for k, v in self.court.items()}
+        try:
+            return CourtConfig(**values)
+        except TypeError as e:  # e.g. a string where a number belongs
+            raise ValueError(f"run config 'court': {e}") from None
 
     # -- checks -----------------------------------------------------------------------------
     def _agent_defaults(self) -> dict[str, Any]:
@@ -357,5 +379,11 @@ class RunConfig:
             _positive_int(value, key)
         if ev.confirm_episodes != 0:  # 0: no confirmation
             _positive_int(ev.confirm_episodes, "confirm_eval_episodes")
+        if isinstance(ev.final_seed, bool) or not isinstance(ev.final_seed, int) or (
+            ev.final_seed < 0
+        ):
+            raise ValueError(f"run config 'final_eval_seed' must be an int >= 0, got {ev.final_seed!r}")
+        if self.court is not None:
+            self.court_config()  # unknown fields and impossible values, now
         if not isinstance(ev.dynamics, dict) or not ev.dynamics:
             raise ValueError("run config 'evaluations' must be a non-empty dict name -> dynamics")

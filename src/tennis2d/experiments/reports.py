@@ -31,7 +31,7 @@ def _fmt(values: list[float], digits: int = 1) -> str:
 
 
 def _digits(metric: str) -> int:
-    return 2 if metric in ("AR", "average_hits") else 1
+    return 2 if metric in ("AR", "average_hits", *LATE_INSTRUMENTS) else 1
 
 
 STABILITY_WINDOW = 250  # training episodes at the end of a run whose evaluations' SR spread
@@ -48,11 +48,29 @@ def stability(run: dict, window: int = STABILITY_WINDOW) -> float | None:
     return float(np.std(sr)) if len(sr) >= 2 else None
 
 
+# The learner's instruments, read from the periodic evaluations: mean over the last
+# ``STABILITY_WINDOW`` training episodes (agent_training.evaluation_diagnostics).
+LATE_INSTRUMENTS = {"q_overestimate_late": "q_overestimate", "saturated_late": "saturated",
+                    "preact_abs_late": "preact_abs"}  # fmt: skip
+
+
+def late_mean(run: dict, key: str, window: int = STABILITY_WINDOW) -> float | None:
+    """The mean of periodic entry ``key`` over the last ``window`` training episodes, or None
+    where the run's evaluations do not have it (runs from before the instruments)."""
+    rows = [r for r in run.get("periodic") or [] if key in r]
+    if not rows:
+        return None
+    last = max(r["episode"] for r in rows)
+    return float(np.mean([r[key] for r in rows if r["episode"] >= last - window]))
+
+
 def run_metric(metric: str, run: dict, evaluation: str) -> float | None:
-    """One number of one run: a final-evaluation metric, ``median_error`` (px) or
-    ``stability``; None where the run has none."""
+    """One number of one run: a final-evaluation metric, ``median_error`` (px),
+    ``stability`` or a late instrument (``LATE_INSTRUMENTS``); None where the run has none."""
     if metric == "stability":
         return stability(run)
+    if metric in LATE_INSTRUMENTS:
+        return late_mean(run, LATE_INSTRUMENTS[metric])
     e = run.get("evaluations", {}).get(evaluation)
     if e is None:
         return None
@@ -94,6 +112,9 @@ METRIC_NAMES = {
     "max_hits": "Max Hits", "min_hits": "Min Hits", "median_error": "median error (px)",
     "SR_10": "≤ 10 px", "SR_20": "≤ 20 px", "SR_40": "≤ 40 px", "SR_80": "≤ 80 px",
     "stability": f"SR spread, last {STABILITY_WINDOW} ep.",
+    "q_overestimate_late": f"Q(s₀) − return, last {STABILITY_WINDOW} ep.",
+    "saturated_late": f"saturated actions, last {STABILITY_WINDOW} ep.",
+    "preact_abs_late": f"mean pre-tanh, last {STABILITY_WINDOW} ep.",
 }  # fmt: skip
 EVAL_NAMES = {"in": "in-distribution", "out": "out-of-distribution"}
 
@@ -146,6 +167,51 @@ def _learning_curves(
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=110)
+    plt.close(fig)
+    return True
+
+
+INSTRUMENT_PANELS = (
+    ("SR", "evaluation SR (%)"),
+    ("q_overestimate", "Q(s₀, μ(s₀)) − realised return"),
+    ("saturated", "share of actions at ±1"),
+)
+
+
+def _instruments(spec: dict, group: str, by_row: dict[str, list[dict]], path: Path) -> bool:
+    """The periodic evaluations' instruments beside the SR: one line per row (mean over its
+    seeds), a panel each. False (nothing drawn) where no run has them."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    if not any("q_first" in p for rs in by_row.values() for r in rs for p in r.get("periodic", [])):
+        return False
+    fig, axes = plt.subplots(1, len(INSTRUMENT_PANELS), figsize=(14, 3.8))
+    colours = plt.cm.tab20(np.linspace(0, 1, 20))
+    for i, (row, runs) in enumerate(by_row.items()):
+        for ax, (key, _) in zip(axes, INSTRUMENT_PANELS, strict=True):
+            curves = [{p["episode"]: p[key] for p in r.get("periodic", []) if key in p}
+                      for r in runs]  # fmt: skip
+            curves = [c for c in curves if c]
+            if not curves:
+                continue
+            episodes = sorted(set.intersection(*(set(c) for c in curves)))
+            mean = [float(np.mean([c[e] for c in curves])) for e in episodes]
+            label = f"{spec['labels'].get(row, row)} (n={len(curves)})"
+            ax.plot(episodes, mean, color=colours[i % len(colours)], label=label, lw=1.2)
+    for ax, (_, title) in zip(axes, INSTRUMENT_PANELS, strict=True):
+        ax.set_xlabel("training episode")
+        ax.set_title(title, fontsize=9)
+    axes[1].axhline(0.0, color="k", lw=0.6)
+    handles, names = axes[0].get_legend_handles_labels()
+    fig.legend(handles, names, fontsize=7, loc="center left", bbox_to_anchor=(0.83, 0.5))
+    fig.suptitle(f"{spec['labels'].get(group, group)}: the learner's instruments at each "
+                 "periodic evaluation (mean over seeds)", fontsize=10)  # fmt: skip
+    fig.tight_layout(rect=(0, 0, 0.82, 1))
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=100)
     plt.close(fig)
     return True
 
@@ -432,6 +498,9 @@ def _figures(spec: dict[str, Any], results: dict[str, dict], out_dir: Path) -> l
             name = f"learning-{group}.png"
             if _learning_curves(spec, group, by_row, out_dir, out_dir / name):
                 fig_lines.append(f"![learning curves, {labels.get(group, group)}]({name})")
+            name = f"instruments-{group}.png"
+            if _instruments(spec, group, by_row, out_dir / name):
+                fig_lines.append(f"![instruments, {labels.get(group, group)}]({name})")
         if group in figures.get("flights", []):
             for row, rs in by_row.items():
                 if rs:
@@ -493,6 +562,19 @@ def run_tags(run_id: str) -> tuple[str, str]:
     return group, row
 
 
+def _ranges(profile: dict[str, Any]) -> str:
+    """Which training seeds and which evaluation episodes the report's figures come from."""
+    first = int(profile.get("first_seed", 0))
+    episode = int(profile.get("final_eval_seed", 0))
+    n = int(profile["final_eval_episodes"])
+    return (
+        f"Training seeds {first}–{first + profile['seeds'] - 1}; the final evaluation plays the "
+        f"episodes of reset seeds {episode:,}–{episode + n - 1:,}"
+        + (" (the protocol's evaluation episodes)." if episode == 0 else
+           " (a tuning range of its own: no thesis table reports these episodes).")
+    )
+
+
 def write_rl_report(
     spec: dict[str, Any],
     out_dir: Path,
@@ -513,6 +595,8 @@ def write_rl_report(
         f"episodes, best model (by {profile['eval_episodes']}-episode evaluations every "
         f"{profile['eval_every']} episodes) evaluated on {profile['final_eval_episodes']} "
         f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
+        "",
+        _ranges(profile),
         *_own_budgets(runs, profile["episodes"]),
         "",
         "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*. A row of "

@@ -68,7 +68,9 @@ __all__ = [
 
 PERIODIC_EVAL_SEED = 10**6
 PERIODIC_KEYS = ("episode", "selection_score", "HR", "NPR", "SR", "AR", "SR_40",
-                 "landing_error_median", "average_hits", "confirmed_score")  # fmt: skip
+                 "landing_error_median", "average_hits", "confirmed_score",
+                 # the learner's instruments (agent_training.evaluation_diagnostics)
+                 "q_first", "return_mean", "q_overestimate", "saturated", "preact_abs")  # fmt: skip
 
 
 def resolve(config: dict[str, Any] | RunConfig) -> RunConfig:
@@ -202,12 +204,14 @@ def agents_of(
 def final_evaluation(
     cfg: RunConfig, policy: Any, dynamics: Any, predictor: Any = None, progress: bool = False
 ) -> dict[str, Any]:
-    """The thesis's evaluation of a trained policy: ``final_episodes`` episodes from seed 0
-    (a learnt predictor stays frozen); single tasks add the ball's flight statistics."""
+    """The thesis's evaluation of a trained policy: ``final_episodes`` episodes from seed
+    ``final_seed`` (0, the protocol's episodes, unless a study scores on its own range; a
+    learnt predictor stays frozen); single tasks add the ball's flight statistics."""
     episodes, predictor = cfg.evaluation.final_episodes, predictor or make_predictor(cfg)
+    first = cfg.evaluation.final_seed
     if cfg.rally:
         env = make_env(cfg, dynamics, predictor=predictor)
-        m = evaluate(policy, env, episodes, seed=0, progress=progress)
+        m = evaluate(policy, env, episodes, seed=first, progress=progress)
         m.pop("hits", None)
         return m
     logs: list[FlightLog] = []
@@ -217,7 +221,7 @@ def final_evaluation(
         return logs[-1]
 
     env = make_env(cfg, dynamics, predictor=predictor, inner=log)
-    m = evaluate(policy, env, episodes, seed=0, progress=progress)
+    m = evaluate(policy, env, episodes, seed=first, progress=progress)
     m["flights"] = flight_summary(logs[0].episodes)
     return m
 

@@ -21,8 +21,10 @@ import ctypes
 import fcntl
 import json
 import os
+import platform
 import signal
 import sys
+import time
 import traceback
 import warnings
 from collections.abc import Callable, Sequence
@@ -34,7 +36,7 @@ from typing import Any
 
 from tennis2d.files import write_json_atomic
 
-__all__ = ["Run", "run_all", "run_dir", "start_local_ray"]
+__all__ = ["Run", "cpu_model", "run_all", "run_dir", "start_local_ray"]
 
 
 @dataclass(frozen=True)
@@ -78,10 +80,29 @@ def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
         except BlockingIOError:
             raise RuntimeError(f"run {run.id} is being run by another process") from None
         _set_aside_if_stale(directory, run)
+        wall, cpu = time.perf_counter(), time.process_time()
         result = execute(run, directory)
-        result = {"id": run.id, "config": run.config, **result}
+        compute = {
+            # this process's share (a resumed run's earlier processes are not counted here;
+            # its training seconds over all of them are in the result's ``train``)
+            "wall_seconds": round(time.perf_counter() - wall, 1),
+            "cpu_seconds": round(time.process_time() - cpu, 1),
+            # the same seed trains another agent on another CPU: keep which one it was
+            "cpu_model": cpu_model(),
+            "machine": platform.machine(),
+        }
+        result = {"id": run.id, "config": run.config, **result, "compute": compute}
         write_json_atomic(_result_path(out_dir, run), result)
     return result
+
+
+def cpu_model() -> str:
+    """This machine's CPU model, as the kernel names it (``platform.processor()`` elsewhere)."""
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor() or "unknown"
 
 
 def _set_aside_if_stale(run_dir: Path, run: Run) -> None:

@@ -23,6 +23,7 @@ __all__ = [
     "TABLE_7_1",
     "TABLE_7_2",
     "TABLE_7_3",
+    "THESIS_DDPG",
 ]
 
 TABLE_6_1: dict[str, Any] = {
@@ -840,10 +841,80 @@ AGENTS: dict[str, Any] = {
                "smash": {"thesis": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)}},
 }  # fmt: skip
 
+# Why the thesis's DDPG plays at a fifth of the thesis's level here (issue 32): one factor at a
+# time that the thesis leaves unpublished, never a published setting (actor / critic
+# [512, 256, 128], 4 frames, γ 1, τ 0.01, Adam 1e-4, batch 128, buffer 10,000, OU noise decaying
+# over the episodes, 1,000 episodes). Trained on tuning seeds (100 and up) and scored on
+# tuning episodes (reset seeds 3·10**6 + i) that no report of a thesis table uses; the thesis
+# tables' seeds (0-4) and evaluation episodes (0-999) stay unseen by every choice made here.
+TUNING_SEED, TUNING_EPISODES = 100, 3_000_000
+THESIS_DDPG: dict[str, Any] = {
+    "name": "thesis-ddpg",
+    "kind": "rl",
+    "title": "Diagnosis: the thesis's DDPG, one unpublished detail at a time (RBF reward)",
+    "protocol": "single",
+    "in_all": False,  # a study, not a thesis table
+    "fixed": {"algo": "ddpg", "reward": "rbf", "style": "fe"},
+    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
+               "smash": {"task": "smash"}},
+    "rows": {
+        "thesis": {},
+        # the agent
+        "value-bounds": {"agent": {"value_bounds": [0.0, 1.0]}},  # the return's known range
+        "ou-sigma-0.2": {"agent": {"noise_sigma": 0.2}},  # the DDPG paper's σ (ours: 0.5)
+        "noise-end-0": {"agent": {"noise_end": 0.0}},  # the decay ends at no noise (ours: 0.1)
+        "warmup-0": {"agent": {"random_steps": 0}},  # no uniform warm-up (ours: 1,000 steps)
+        "warmup-5000": {"agent": {"random_steps": 5000}},
+        "critic-l2": {"agent": {"critic_weight_decay": 0.01}},  # the DDPG paper's
+        "no-penalty": {"agent": {"preactivation_penalty": 0.0}},  # our own addition, off
+        "utd-4": {"agent": {"gradient_steps": 4}},  # four updates per step (ours: one)
+        "select-sr": {"select_by": "SR"},  # the best-model rule: SR (ours: AR)
+        # the reward: eq. 4.7's normalised distance (ours: / 400 px, the half court)
+        "scale-100": {"distance_scale": 100.0},
+        # the environment: the racket's limits (ours: 8 rad/s, 60,000 torque units)
+        "angular-speed-5": {"court": {"max_angular_speed": 5.0}},
+        "torque-half": {"court": {"max_torque": 30000.0}},
+    },
+    "labels": {
+        "thesis": "thesis settings (our unpublished details)",
+        "value-bounds": "critic targets clipped to [0, 1]",
+        "ou-sigma-0.2": "OU σ 0.2 (ours 0.5)",
+        "noise-end-0": "noise decays to 0 (ours 0.1)",
+        "warmup-0": "no random warm-up (ours 1,000 steps)",
+        "warmup-5000": "5,000 random warm-up steps",
+        "critic-l2": "critic L2 1e-2",
+        "no-penalty": "no pre-activation penalty (ours 0.01)",
+        "utd-4": "4 updates per step (ours 1)",
+        "select-sr": "best model by SR (ours AR)",
+        "scale-100": "RBF distance / 100 px (ours / 400)",
+        "angular-speed-5": "racket ≤ 5 rad/s (ours 8)",
+        "torque-half": "racket torque halved",
+        "serve": "Serve", "counter": "Counter", "smash": "Smash",
+    },
+    "profiles": {
+        "full": {"single": {"seeds": 2, "first_seed": TUNING_SEED, "episodes": 1000,
+                            "eval_every": 50, "eval_episodes": 100, "final_eval_episodes": 1000,
+                            "final_eval_seed": TUNING_EPISODES}},
+        "quick": {"single": {"seeds": 1, "first_seed": TUNING_SEED, "episodes": 60,
+                             "eval_every": 20, "eval_episodes": 10, "final_eval_episodes": 50,
+                             "final_eval_seed": TUNING_EPISODES}},
+    },
+    "evaluations": ["in"],
+    "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_80", "stability",
+                "q_overestimate_late", "saturated_late"],
+    "per_seed": True,
+    "curve": "SR",
+    "figures": {"learning_curves": True},
+    # Table 4.1's RBF row.
+    "thesis": {"serve": {"thesis": _m(100.0, 0, 100.0, 0, 95.5, 1.4)},
+               "counter": {"thesis": _m(99.8, 0.3, 94.7, 2.4, 37.0, 7.1)},
+               "smash": {"thesis": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)}},
+}  # fmt: skip
+
 SPECS: dict[str, dict[str, Any]] = {
     spec["name"]: spec
     for spec in (
         TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
-        AGENTS,
+        AGENTS, THESIS_DDPG,
     )
 }  # fmt: skip

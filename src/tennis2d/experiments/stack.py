@@ -68,11 +68,11 @@ def make_task_env(cfg: RunConfig, dynamics: Any = "train", render_mode: str | No
     if cfg.rally:
         return RallyEnv(
             reward=cfg.reward, dynamics=dyn, render_mode=render_mode, max_cycles=cfg.max_cycles,
-            mirror=cfg.mirror,
+            mirror=cfg.mirror, court=cfg.court_config(),
         )  # fmt: skip
     return Tennis2DEnv(
         cfg.task, reward=cfg.reward, dynamics=dyn, render_mode=render_mode,
-        distance_scale=cfg.distance_scale,
+        distance_scale=cfg.distance_scale, court=cfg.court_config(),
     )  # fmt: skip
 
 

@@ -61,8 +61,11 @@ def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
     runs = []
     if any("-" in g for g in spec["groups"]):
         raise ValueError(f"{spec['name']}: group names may not contain '-' (they start run ids)")
-    settings = {k: v for k, v in profile.items() if k != "seeds"}
-    for seed in range(profile["seeds"]):
+    # A profile's seeds are ``first_seed`` (default 0) and the next ``seeds - 1``: a study
+    # that chooses settings trains on tuning seeds (100 and up) that no report shows.
+    settings = {k: v for k, v in profile.items() if k not in ("seeds", "first_seed")}
+    first = int(profile.get("first_seed", 0))
+    for seed in range(first, first + profile["seeds"]):
         for group, g in spec["groups"].items():
             for row, r in spec["rows"].items():
                 # A row may set a profile key (e.g. a larger evaluation): the row wins. It may
