@@ -16,13 +16,16 @@ import hashlib
 import json
 import sys
 import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 
 from tennis2d.experiments import rl
+from tennis2d.experiments.config import PRETRAINED
 from tennis2d.experiments.runner import Run
+from tennis2d.files import load_checkpoint
 
 torch.set_num_threads(1)
 
@@ -39,10 +42,14 @@ RUNS = {
     "smash-td3-true": {"task": "smash", "algo": "td3", "augment": {"predictor": "true"}},
     "counter-dm-finetune": {"task": "counter", "augment": {"predictor": "dm", "finetune": True}},
     "rally-ddpg": {"task": "rally", "max_cycles": 200},
+    # the shipped rally's path: one swing per return, one SAC learner for both sides, DynARL
+    "rally-swing-self-play-sac": {"task": "rally", "style": "swing", "self_play": True,
+                                  "algo": "sac", "augment": {"predictor": "true"},
+                                  "max_cycles": 400},
 }
 SHORT = {"episodes": 8, "eval_every": 4, "eval_episodes": 3, "final_eval_episodes": 4,
          "checkpoint_every": 4, "agent": {"random_steps": 60, "batch_size": 16}}  # fmt: skip
-TIMING = {"train_seconds", "seconds", "wall_seconds"}
+TIMING = {"train_seconds", "seconds", "wall_seconds", "cpu_seconds"}
 
 
 def _digest(h: hashlib._Hash, value: object) -> None:
@@ -105,11 +112,40 @@ def training(cfg: dict) -> dict[str, str]:
     return out
 
 
+def calibration(episodes: int = 64, evaluation_episodes: int = 20) -> dict[str, str]:
+    """The shipped Serve agent's path after training: a GP goal calibrator fitted on
+    ``episodes`` of its play, then the calibrated policy evaluated."""
+    run = PRETRAINED / "agents" / "serve"
+    cfg = rl.read_run_config(run)
+    cfg = replace(
+        cfg, goal_calibration={**cfg.goal_calibration, "episodes": episodes},
+        evaluation=replace(cfg.evaluation, final_episodes=evaluation_episodes),
+    )  # fmt: skip
+    (agent,) = rl.agents_of(load_checkpoint(run / "best.pt")).values()
+    with tempfile.TemporaryDirectory() as tmp:
+        figures = rl.calibration_phase(cfg, run, out_dir=Path(tmp))
+        plain, _ = rl.load_run(run, cfg=replace(cfg, goal_calibration=None))
+        calibrated = rl.with_phase(cfg, Path(tmp), plain, agent.obs_dim, agent.act_dim)
+        assert calibrated is not plain, "the calibrator was not fitted"
+        metrics = rl.final_evaluation(cfg, calibrated, None)
+        blob = torch.load(Path(tmp) / "calibration.pt", weights_only=True)
+    out = {}
+    for name, value in (("figures", {k: v for k, v in figures.items() if k not in TIMING}),
+                        ("evaluation", metrics), ("calibration.pt", _tensors(blob))):  # fmt: skip
+        h = hashlib.sha256()
+        _digest(h, value)
+        out[name] = h.hexdigest()
+    return out
+
+
 def _tensors(value: object) -> object:
+    """The saved state's values; an agent's ``config`` (the JSON of its whole config
+    dataclass, defaults included) is left out, so that removing an unused option does not
+    change the digest of what was learnt."""
     if isinstance(value, torch.Tensor):
         return value.detach().cpu().numpy()
     if isinstance(value, dict):
-        return {k: _tensors(v) for k, v in value.items()}
+        return {k: _tensors(v) for k, v in value.items() if k != "config"}
     if isinstance(value, list | tuple):
         return [_tensors(v) for v in value]
     return value
@@ -119,6 +155,7 @@ def main() -> None:
     report = {
         "episodes": {name: episodes(cfg) for name, cfg in ENV_STACKS.items()},
         "training": {name: training(cfg) for name, cfg in RUNS.items()},
+        "calibration": calibration(),
     }
     json.dump(report, sys.stdout, indent=2, sort_keys=True)
     print()

@@ -640,3 +640,68 @@ def test_outcome_steering_waits_for_its_labelled_steps_and_stays_near_the_taken_
         make_agent("sac", 3, 2, {**SMALL, "outcome_radius": -0.1}, device="cpu")
     with pytest.raises(ValueError, match="outcome_starts"):
         make_agent("sac", 3, 2, {**SMALL, "outcome_starts": -1}, device="cpu")
+
+
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_value_bounds_keep_a_bootstrapping_critic_inside_the_returns_range(algo):
+    # Non-terminal steps paying 1 at γ = 1: the unbounded target grows without end (every
+    # value is 1 plus the next), the bounded one cannot leave [0, 1].
+    def critic_values(bounds):
+        agent = make_agent(algo, 4, 2, {**SMALL, "critic_lr": 3e-3, "value_bounds": bounds},
+                           device="cpu")  # fmt: skip
+        rng = np.random.default_rng(0)
+        for _ in range(400):
+            obs = rng.standard_normal(4)
+            agent.observe(obs, agent.act(obs), 1.0, rng.standard_normal(4), False)
+        x = torch.as_tensor(rng.standard_normal((256, 4)), dtype=torch.float32)
+        with torch.no_grad():
+            q = agent.critic.min(x, agent.actor(x)) if isinstance(agent.critic, TwinQ) else (
+                agent.critic(x, agent.actor(x))
+            )
+        return q
+
+    bounded, free = critic_values([0.0, 1.0]), critic_values(())
+    assert float(bounded.max()) < 1.1 and float(bounded.mean()) > 0.7
+    assert float(free.mean()) > 1.5
+
+
+def test_value_bounds_and_critic_weight_decay_are_checked():
+    for bad in ([1.0, 0.0], [0.0], [0.0, math.inf]):
+        with pytest.raises(ValueError, match="value_bounds"):
+            DDPG(4, 2, {**SMALL, "value_bounds": bad})
+    with pytest.raises(ValueError, match="critic_weight_decay"):
+        DDPG(4, 2, {**SMALL, "critic_weight_decay": -1e-2})
+
+
+def test_critic_weight_decay_shrinks_the_critic_and_leaves_the_actor_alone():
+    def norms(decay):
+        agent = DDPG(4, 2, {**SMALL, "critic_weight_decay": decay}, device="cpu")
+        _fill(agent, 300)
+        critic = sum(float(p.detach().pow(2).sum()) for p in agent.critic.parameters())
+        return critic, agent.actor_opt.param_groups[0]["weight_decay"]
+
+    (plain, actor_plain), (decayed, actor_decayed) = norms(0.0), norms(0.1)
+    assert decayed < 0.9 * plain
+    assert actor_plain == actor_decayed == 0.0
+
+
+@pytest.mark.parametrize("algo", RL_ALGOS)
+def test_diagnostics_read_the_critic_the_saturation_and_the_preactivation(algo):
+    agent = make_agent(algo, 4, 2, SMALL, device="cpu")
+    obs = np.random.default_rng(0).standard_normal((50, 4))
+    d = agent.diagnostics(obs[:5], obs)
+    # untrained: the output layers are small (DDPG's ±3e-3; SAC's mean head PyTorch's
+    # default), so nothing saturates, and the critic's ±3e-3 head gives Q ≈ 0
+    assert d["saturated"] == 0.0 and 0.0 < d["preact_abs"] < 0.5
+    assert abs(d["q_first"]) < 0.05
+    # a policy pushed to ±1 saturates: scale the output layer up
+    net = agent.actor.net if algo != "sac" else agent.actor.mean
+    last = net[-1] if isinstance(net, torch.nn.Sequential) else net
+    with torch.no_grad():
+        last.weight.mul_(1e4)
+    if agent.actor_average is not None:
+        agent.actor_average.load_state_dict(agent.actor.state_dict())
+    d = agent.diagnostics(obs[:5], obs)
+    assert d["saturated"] > 0.5 and d["preact_abs"] > 3.0
+    with pytest.raises(ValueError, match="obs must be"):
+        agent.diagnostics(obs[:5], obs[:, :3])

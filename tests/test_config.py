@@ -85,8 +85,40 @@ def test_the_evaluation_keys_map_to_their_part():
         ({"select_by": "HR"}, "unknown select_by"),
         ({"env_version": 0}, "env_version"),
         ({"evaluations": {}}, "non-empty"),
+        ({"court": {"max_speeed": 200.0}}, r"unknown court key\(s\) \['max_speeed'\]"),
+        ({"court": {"max_torque": -1.0}}, "max_torque must be > 0"),
+        ({"court": {"max_torque": "strong"}}, "court"),
+        ({"court": [1, 2]}, "must be a dict"),
+        ({"final_eval_seed": -1}, "final_eval_seed"),
+        ({"final_eval_seed": 1.5}, "final_eval_seed"),
+        ({"agent": {"value_bounds": [1.0, 0.0]}}, "value_bounds"),
     ],
 )
 def test_bad_configs_are_refused_with_a_clear_error(config, message):
     with pytest.raises(ValueError, match=message):
         RunConfig.from_dict(config)
+
+
+def test_court_overrides_reach_the_environment_and_the_json_form():
+    from tennis2d.experiments.stack import make_env
+
+    cfg = RunConfig.from_dict({"task": "serve", "court": {"max_angular_speed": 5.0}})
+    assert make_env(cfg).unwrapped.court.max_angular_speed == 5.0
+    assert cfg.to_dict()["court"] == {"max_angular_speed": 5.0}
+    plain = RunConfig.from_dict({"task": "serve"})
+    assert "court" not in plain.to_dict() and "final_eval_seed" not in plain.to_dict()
+    assert make_env(plain).unwrapped.court.max_angular_speed == 8.0
+
+
+def test_a_study_profile_plans_its_tuning_seeds_and_episodes():
+    spec = SPECS["thesis-ddpg"]
+    runs = tables.plan_runs(spec, tables.profile_of(spec, "full"))
+    seeds = {RunConfig.from_dict(r.config).seed for r in runs}
+    assert seeds == {100, 101}
+    assert {RunConfig.from_dict(r.config).evaluation.final_seed for r in runs} == {3_000_000}
+    assert all(r.id.endswith(("-seed100", "-seed101")) for r in runs)
+    # the thesis tables keep seeds 0-4 and the protocol's evaluation episodes
+    table = SPECS["table-4.1"]
+    runs = tables.plan_runs(table, tables.profile_of(table, "full"))
+    assert {RunConfig.from_dict(r.config).seed for r in runs} == set(range(5))
+    assert {RunConfig.from_dict(r.config).evaluation.final_seed for r in runs} == {0}

@@ -53,6 +53,30 @@ def test_same_seed_same_run_bit_for_bit(tmp_path):
     )
 
 
+def test_every_periodic_evaluation_logs_the_learners_instruments(tmp_path):
+    result = rl.execute(Run("a", _tiny(final_eval_seed=3_000_000)), tmp_path / "a")
+    rows = result["periodic"]
+    assert [r["episode"] for r in rows] == [0, 4, 8]
+    for r in rows:
+        assert r["q_overestimate"] == pytest.approx(r["q_first"] - r["return_mean"])
+        assert r["return_mean"] == pytest.approx(r["AR"])
+        assert 0.0 <= r["saturated"] <= 1.0 and r["preact_abs"] > 0.0
+    assert abs(rows[0]["q_first"]) < 0.05  # untrained: the critic's ±3e-3 head
+    # the final evaluation played the tuning range, not the protocol's episodes 0-4
+    protocol = rl.execute(Run("b", _tiny()), tmp_path / "b")
+    assert protocol["periodic"] == rows  # same training, same periodic episodes
+    assert protocol["evaluations"]["in"]["by_target"] != result["evaluations"]["in"]["by_target"]
+
+
+def test_a_finished_run_records_its_compute_and_cpu_model(tmp_path):
+    results, failures = run_all([Run("r", _tiny(episodes=2, eval_every=0))], rl.execute,
+                                tmp_path, workers=1, progress=False)  # fmt: skip
+    assert not failures and list(results) == ["r"]
+    compute = json.loads((tmp_path / "runs" / "r" / "result.json").read_text())["compute"]
+    assert compute["wall_seconds"] > 0 and compute["cpu_seconds"] > 0
+    assert compute["cpu_model"] and compute["cpu_model"] != "unknown"
+
+
 def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     args = ["train", "counter", "--episodes", "30", "--eval-every", "10", "--eval-episodes", "2",
             "--final-eval-episodes", "5", "--checkpoint-every", "3",
