@@ -99,7 +99,7 @@ def _table(results: dict[str, dict[str, float]], px_per_unit: float) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     from tennis2d.experiments import rl
-    from tennis2d.experiments.decisive import collect_starts, goal_spec
+    from tennis2d.experiments.calibration import collect_starts, goal_spec
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("run", help="a finished single-task run directory (best.pt, run.json)")

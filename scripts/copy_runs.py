@@ -35,7 +35,7 @@ def _finished_by_config(table: str, out_dir: Path, profile: str) -> dict[str, Ru
     """The source table's finished runs, keyed by their config (as canonical JSON)."""
     spec = rl_spec(table)
     return {json.dumps(run.config, sort_keys=True): run
-            for run in plan_runs(spec, profile_of(spec, profile))
+            for run in plan_runs(spec, profile_of(spec, profile), profile)
             if finished_result(out_dir, run) is not None}  # fmt: skip
 
 
@@ -47,7 +47,7 @@ def pairs(
     spec = rl_spec(dest)
     finished = _finished_by_config(source, source_out, profile)
     out = []
-    for run in plan_runs(spec, profile_of(spec, profile)):
+    for run in plan_runs(spec, profile_of(spec, profile), profile):
         if only is not None and not fnmatch.fnmatchcase(run.id, only):
             continue
         if (dest_out / "runs" / run.id).exists():

@@ -43,9 +43,14 @@ RUNS = {
     "counter-dm-finetune": {"task": "counter", "augment": {"predictor": "dm", "finetune": True}},
     "rally-ddpg": {"task": "rally", "max_cycles": 200},
     # the shipped rally's path: one swing per return, one SAC learner for both sides, DynARL
-    "rally-swing-self-play-sac": {"task": "rally", "style": "swing", "self_play": True,
-                                  "algo": "sac", "augment": {"predictor": "true"},
-                                  "max_cycles": 400},
+    "rally-swing-self-play-sac": {
+        "task": "rally",
+        "style": "swing",
+        "self_play": True,
+        "algo": "sac",
+        "augment": {"predictor": "true"},
+        "max_cycles": 400,
+    },
 }
 SHORT = {"episodes": 8, "eval_every": 4, "eval_episodes": 3, "final_eval_episodes": 4,
          "checkpoint_every": 4, "agent": {"random_steps": 60, "batch_size": 16}}  # fmt: skip

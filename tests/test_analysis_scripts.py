@@ -2,138 +2,11 @@
 not tests; what is tested is that they measure what they say)."""
 
 import json
-from types import SimpleNamespace
 
 import numpy as np
 import pytest
-import torch
 
 from conftest import load_script
-from tennis2d.experiments.config import PRETRAINED
-from tennis2d.experiments.rl import agents_of, read_run_config
-from tennis2d.experiments.stack import make_env
-from tennis2d.files import load_checkpoint
-
-
-@pytest.fixture(scope="module")
-def critic_probe():
-    return load_script("critic_probe")
-
-
-def test_agreement_reads_a_perfect_and_an_inverted_critic(critic_probe):
-    dg = np.array([0.05, -0.02, 0.3, -0.4, 0.01])
-    perfect = critic_probe.agreement(dg, 0.5 * dg)  # a critic that sees half of each change
-    assert perfect["slope"] == pytest.approx(0.5)
-    assert perfect["correlation"] == pytest.approx(1.0)
-    assert perfect["sign_agreement"] == 1.0
-    inverted = critic_probe.agreement(dg, -dg)
-    assert inverted["slope"] == pytest.approx(-1.0) and inverted["sign_agreement"] == 0.0
-
-
-def test_twin_figures_tell_a_shared_error_from_independent_noise(critic_probe):
-    rng = np.random.default_rng(0)
-    dg = rng.normal(0.0, 0.1, 4000)
-    shared = rng.normal(0.0, 0.1, 4000)  # the same wrong differences in both twins
-    same = critic_probe.twin_figures(dg, shared, shared.copy())
-    assert same["q1_q2_correlation"] == pytest.approx(1.0)
-    assert abs(same["mean_of_twins"]["correlation"]) < 0.1
-    # Each twin the truth plus its own noise: the twins barely agree, their mean follows the
-    # truth better than either (corr 1/sqrt(1 + 1/2) = 0.82 against 1/sqrt(2) = 0.71).
-    own = critic_probe.twin_figures(
-        dg, dg + rng.normal(0.0, 0.1, 4000), dg + rng.normal(0.0, 0.1, 4000)
-    )
-    assert own["q1_q2_correlation"] == pytest.approx(0.5, abs=0.05)
-    assert own["mean_of_twins"]["correlation"] == pytest.approx(0.82, abs=0.03)
-    assert own["q1"]["correlation"] == pytest.approx(0.71, abs=0.03)
-
-
-def test_probe_replays_each_perturbed_serve_from_the_same_state(critic_probe):
-    # The shipped Serve actor hits the ball; its critic here is untrained (best.pt has none),
-    # which the probe must still read without error. Every perturbed replay first replays the
-    # unperturbed one exactly (the probe raises otherwise).
-    run = PRETRAINED / "agents" / "serve"
-    (agent,) = agents_of(load_checkpoint(run / "best.pt")).values()
-    env = make_env(read_run_config(run), "train")
-    _, actions, episode_return, hit_step = critic_probe.play(env, agent, 0, [], None)
-    assert hit_step is not None and episode_return > 0.5  # it serves over the net
-    # Replaying the recorded actions, then the policy, reproduces the return exactly.
-    assert critic_probe.play(env, agent, 0, actions[:5], actions[5])[2] == episode_return
-    figures = critic_probe.probe(env, agent, episodes=2, stride=6)
-    assert figures["states"] > 0
-    bands = [v["perturbations"] for k, v in figures.items() if k.startswith("|dG| in")]
-    assert sum(bands) == figures["all"]["perturbations"] > 0
-    assert 0.0 <= figures["all"]["sign_agreement"] <= 1.0
-    # SAC's pair of critics: each twin read on the same perturbations.
-    twins = figures["twins"]
-    assert twins["q1"]["perturbations"] == figures["all"]["perturbations"]
-    assert -1.0 <= twins["q1_q2_correlation"] <= 1.0
-
-
-def test_probe_reads_a_critic_that_knows_the_true_return_as_perfect(critic_probe):
-    # A positive control: a "critic" that answers Q(s, a) by replaying the serve from s with
-    # a, so that ΔQ = ΔG exactly. The probe must then read slope 1, correlation 1, every sign
-    # right and the critic's pick always an improving one: its bookkeeping pairs each ΔQ with
-    # its own ΔG.
-    run = PRETRAINED / "agents" / "serve"
-    (agent,) = agents_of(load_checkpoint(run / "best.pt")).values()
-    env = make_env(read_run_config(run), "train")
-    replay_env = make_env(read_run_config(run), "train")
-    where: dict[bytes, tuple[int, list[np.ndarray]]] = {}
-    for seed in range(2):
-        observations, actions, _, _ = critic_probe.play(env, agent, seed, [], None)
-        for t, obs in enumerate(observations):
-            where[np.asarray(obs, np.float32).tobytes()] = (seed, actions[:t])
-
-    class TrueReturn:
-        def min(self, obs: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
-            seed, prefix = where[obs[0].numpy().tobytes()]
-            returns = [
-                critic_probe.play(replay_env, agent, seed, prefix, a.numpy())[2] for a in actions
-            ]
-            return torch.tensor(returns)
-
-    oracle = SimpleNamespace(act=agent.act, act_dim=agent.act_dim, critic=TrueReturn())
-    figures = critic_probe.probe(env, oracle, episodes=2, stride=6)
-    assert figures["states"] > 0
-    assert figures["all"]["slope"] == pytest.approx(1.0, abs=1e-3)
-    assert figures["all"]["correlation"] == pytest.approx(1.0, abs=1e-3)
-    assert figures["all"]["sign_agreement"] == 1.0
-    assert figures["critic_finds_it"] == 1.0
-
-
-def test_landing_fit_tells_a_landing_set_by_the_action_from_one_set_by_the_state():
-    # Landings 300 + 40·a₀ + 20·s₀ px: with the action as an input the fit is close, without
-    # it the action's share (40 px of spread per unit) is left unexplained.
-    landing_fit = load_script("landing_fit_probe")
-    rng = np.random.default_rng(0)
-    observations = rng.uniform(-1, 1, (1500, 6)).astype(np.float32)
-    actions = rng.uniform(-1, 1, (1500, 2)).astype(np.float32)
-    landings = (300 + 40 * actions[:, 0] + 20 * observations[:, 0]).astype(np.float32)
-    with_action, _ = landing_fit.fit_and_test(
-        observations, actions, landings, use_action=True, steps=1500
-    )
-    without, _ = landing_fit.fit_and_test(
-        observations, actions, landings, use_action=False, steps=1500
-    )
-    assert np.median(with_action) < 3.0 < 10.0 < np.median(without)
-
-
-def test_search_report_reads_each_result_and_one_without_a_search(tmp_path):
-    report = load_script("search_report")
-    plain = {"SR": 80.0, "NPR": 99.0, "episodes": 1000, "landing_error": {"median": 16.0}}
-    searched = {**plain, "SR": 88.5, "landing_error": {"median": 11.25}}
-    figures = {"episodes": 1000.0, "labelled": 950.0, "held_out_median_error_px": 8.94}
-    for name, result in (
-        ("a", {"search": figures, "plain": plain, "searched": searched}),
-        ("b", {"search": {"episodes": 1000.0, "labelled": 3.0}, "plain": plain}),
-    ):
-        (tmp_path / name).mkdir()
-        (tmp_path / name / "result.json").write_text(json.dumps(result))
-    lines = report.table(tmp_path).splitlines()
-    assert len(lines) == 4
-    assert lines[2] == ("| a | 1000 | 950 | 8.9 | 1000 | 80.0 → 88.5 | 16.0 → 11.2 | "
-                        "99.0 → 99.0 |")  # fmt: skip
-    assert "| b | 1000 | 3 | – |" in lines[3] and "(none fitted)" in lines[3]
 
 
 def test_calibration_report_reads_each_result_and_means_each_task(tmp_path):
@@ -236,3 +109,13 @@ def test_copy_runs_copies_only_finished_runs_of_the_same_config(tmp_path, capsys
     assert "nothing to copy" in capsys.readouterr().out
     assert copy_runs.main(["nope", str(src), "agents", str(dst)]) == 2
     assert "unknown RL table 'nope'" in capsys.readouterr().err
+
+
+def test_thesis_ar_bounds_the_misses_reward_from_the_thesiss_own_figures():
+    thesis_ar = load_script("thesis_ar")
+    rows = {(t, task, row): misses for t, task, row, _, _, _, misses in thesis_ar.rows()}
+    assert len(rows) == 22  # Table 5.1's four rows, Tables 7.1-7.2's nine each
+    # Table 7.2, vanilla out of distribution: (0.20 - 0.106) / (0.328 - 0.106)
+    assert rows[("table-7.2", "smash", "vanilla (out)")] == pytest.approx(0.094 / 0.222)
+    assert all(0.0 < m < 1.0 for m in rows.values())
+    assert abs(thesis_ar.FLOOR - 0.4449) < 1e-4

@@ -71,17 +71,11 @@ def test_the_evaluation_keys_map_to_their_part():
         ({"task": "rally", "relabel": "final"}, "single-agent tasks"),
         ({"task": "rally", "style": "sfe"}, "unknown style 'sfe' for task 'rally'"),
         ({"task": "counter", "style": "swings"}, "unknown style 'swings' for task 'counter'"),
-        ({"task": "counter", "style": "swing", "algo": "dagger"}, "dagger imitates"),
+        ({"task": "counter", "style": "swing"}, "unknown style 'swing' for task 'counter'"),
+        ({"action_repeat": 2}, r"archived option\(s\) \['action_repeat'\]"),
+        ({"confirm_eval_episodes": 80}, r"archived option\(s\) \['confirm_eval_episodes'\]"),
+        ({"agent": {"n_step": 3}}, r"unknown DDPGConfig key\(s\) \['n_step'\]"),
         ({"task": "rally", "style": "swing"}, "set self_play"),
-        ({"task": "rally", "algo": "dagger", "self_play": True}, "dagger imitates"),
-        ({"task": "rally", "self_play": True, "agent": {"n_step": 3}}, "not with self_play"),
-        ({"task": "serve", "agent": {"n_step": 0}}, "n_step must be an integer"),
-        ({"action_repeat": 0}, "positive integer"),
-        ({"action_repeat": 1.5}, "positive integer"),
-        ({"task": "serve", "style": "sfe", "action_repeat": 2}, "step-by-step style"),
-        ({"task": "serve", "style": "swing", "action_repeat": 2}, "step-by-step style"),
-        ({"task": "rally", "action_repeat": 2}, "step-by-step style"),
-        ({"action_repeat": 2, "augment": {"predictor": "l2cdm"}}, "true dynamics only"),
         ({"select_by": "HR"}, "unknown select_by"),
         ({"env_version": 0}, "env_version"),
         ({"evaluations": {}}, "non-empty"),
@@ -122,3 +116,10 @@ def test_a_study_profile_plans_its_tuning_seeds_and_episodes():
     runs = tables.plan_runs(table, tables.profile_of(table, "full"))
     assert {RunConfig.from_dict(r.config).seed for r in runs} == set(range(5))
     assert {RunConfig.from_dict(r.config).evaluation.final_seed for r in runs} == {0}
+
+
+def test_an_archived_key_at_its_off_value_is_read_as_the_same_run():
+    plain = RunConfig.from_dict({"task": "serve"})
+    old = RunConfig.from_dict({"task": "serve", "action_repeat": 1, "release_end": False,
+                               "decisive_search": None, "confirm_eval_episodes": 0})  # fmt: skip
+    assert old == plain and old.to_dict() == plain.to_dict()

@@ -21,7 +21,7 @@ from tennis2d.agents.goal_calibration import (
 )
 from tennis2d.cli import main
 from tennis2d.experiments import rl
-from tennis2d.experiments.decisive import (
+from tennis2d.experiments.calibration import (
     CALIBRATION_FILE,
     collect_starts,
     fit_calibration,
@@ -114,8 +114,6 @@ def test_bad_calibration_data_and_settings_are_refused():
         GoalCalibrationConfig(episodes=5)
     with pytest.raises(ValueError, match="unknown GoalCalibrationConfig key"):
         rl.resolve({"task": "serve", "goal_calibration": {"epsiodes": 100}})
-    with pytest.raises(ValueError, match="one or the other"):
-        rl.resolve({"task": "serve", "goal_calibration": {}, "decisive_search": {}})
     with pytest.raises(ValueError, match="single-agent tasks"):
         rl.resolve({"task": "rally", "goal_calibration": {}})
     assert "goal_calibration" not in rl.resolve({"task": "serve"}).to_dict()  # old runs unchanged

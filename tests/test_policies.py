@@ -7,8 +7,9 @@ from tennis2d.envs import Tennis2DEnv
 from tennis2d.episodes import play
 from tennis2d.metrics import evaluate
 from tennis2d.physics import Physics
-from tennis2d.policies import CEMPlanner, HeuristicPolicy, RallyHeuristic, RandomPolicy, SwingPlan
+from tennis2d.policies import CEMPlanner, HeuristicPolicy, RallyHeuristic, RandomPolicy
 from tennis2d.rally_v0 import parallel_env
+from tennis2d.swings import SwingPlan
 
 
 @pytest.mark.parametrize(("task", "min_sr"), [("serve", 50.0), ("counter", 30.0), ("smash", 50.0)])

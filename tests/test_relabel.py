@@ -87,68 +87,17 @@ def _served_agent(relabel: str, agent: dict, step_infos: list | None = None) -> 
     return relabeler, learner, episode, info
 
 
-def test_hindsight_demonstrations_are_the_achieved_goal_copies():
-    relabeler, agent, episode, info = _served_agent("future:2", {"hindsight_bc": 1.0})
+def test_store_relabeled_stores_each_copy_of_a_landed_episode_and_none_of_a_miss():
+    relabeler, agent, episode, info = _served_agent("future:2", {})
     assert info["landing_x"] is not None
+    # the copies with the landing and 2 drawn targets as goals, each a whole episode
     assert store_relabeled(agent, relabeler, episode, info) == 3 * len(episode)
-    # Stored: the copies with the landing and 2 drawn targets as goals; demonstrated: the
-    # landing's copy alone, each step's observation (the landing as the goal) and action.
-    assert len(agent.buffer) == 3 * len(episode) and len(agent.demonstrations) == len(episode)
-    goal = relabeler.spec.achieved(info)
+    assert len(agent.buffer) == 3 * len(episode)
     frames = list(relabeler.spec.indices)
-    for i, (obs, action, *_) in enumerate(episode):
-        assert torch.all(agent.demonstrations.obs[i, frames] == torch.tensor(goal))
-        others = np.setdiff1d(np.arange(obs.size), frames)
-        assert np.array_equal(agent.demonstrations.obs[i].numpy()[others], obs[others])
-        assert np.array_equal(agent.demonstrations.actions[i].numpy(), action)
-    # An episode that achieved nothing demonstrates nothing.
+    goal = relabeler.spec.achieved(info)
+    for i, (_, action, *_) in enumerate(episode):  # the first copy: the achieved goal
+        expected = torch.tensor(goal, dtype=torch.float32)
+        assert torch.allclose(agent.buffer.obs[i, frames], expected)
+        assert np.array_equal(agent.buffer.actions[i].numpy(), action)
     assert store_relabeled(agent, relabeler, episode, {"landing_x": None}) == 0
-    assert len(agent.demonstrations) == len(episode)
-    with pytest.raises(ValueError, match="set relabel too"):
-        rl.resolve({"task": "serve", "agent": {"hindsight_bc": 1.0}})
-
-
-def test_outcome_steering_stores_each_real_step_with_the_landing_it_led_to():
-    relabeler, agent, episode, info = _served_agent("final", {"outcome_steer": 0.1})
-    store_relabeled(agent, relabeler, episode, info)
-    # The real steps, not the relabeled copies: each observation (the target as the episode
-    # had it) and action, labelled with where the ball landed, in observation units.
-    assert len(agent.outcomes) == len(episode)
-    assert agent.outcome_goal_index == relabeler.spec.indices[-1]
-    achieved = relabeler.spec.achieved(info)
-    assert torch.allclose(agent.outcomes.rewards[: len(episode)].reshape(-1),
-                          torch.tensor(achieved, dtype=torch.float32))  # fmt: skip
-    for i, (obs, action, *_) in enumerate(episode):
-        assert np.array_equal(agent.outcomes.obs[i].numpy(), obs)
-        assert np.array_equal(agent.outcomes.actions[i].numpy(), action)
-    assert store_relabeled(agent, relabeler, episode, {"landing_x": None}) == 0
-    assert len(agent.outcomes) == len(episode)  # an episode that achieved nothing adds none
-    with pytest.raises(ValueError, match="set relabel too"):
-        rl.resolve({"task": "serve", "agent": {"outcome_steer": 0.1}})
-
-
-def test_decisive_outcome_steps_label_the_hit_alone():
-    infos: list = []
-    relabeler, agent, episode, info = _served_agent(
-        "final", {"outcome_steer": 1.0, "outcome_steps": "decisive"}, infos
-    )
-    hit = next(t for t, step in enumerate(infos) if step["hit"])
-    assert 0 < hit < len(episode) - 1  # the serve is played, then flies on after the hit
-    store_relabeled(agent, relabeler, episode, info, infos)
-    # One labelled step, the hit's: its observation and action, with where the ball landed.
-    assert len(agent.outcomes) == 1
-    assert np.array_equal(agent.outcomes.obs[0].numpy(), episode[hit][0])
-    assert np.array_equal(agent.outcomes.actions[0].numpy(), episode[hit][1])
-    assert float(agent.outcomes.rewards[0]) == pytest.approx(relabeler.spec.achieved(info))
-    # An episode with no hit labels nothing; one without its steps' infos is refused.
-    no_hit = [{**step, "hits": 0} for step in infos]
-    store_relabeled(agent, relabeler, episode, info, no_hit)
-    assert len(agent.outcomes) == 1
-    with pytest.raises(ValueError, match="step_infos"):
-        store_relabeled(agent, relabeler, episode, info)
-    with pytest.raises(ValueError, match="outcome_steps must be one of"):
-        rl.make_agents(
-            rl.resolve({"task": "serve", "relabel": "final",
-                        "agent": {"outcome_steer": 1.0, "outcome_steps": "hit"}}),
-            rl.make_env(rl.resolve({"task": "serve"})), device="cpu",
-        )  # fmt: skip
+    assert len(agent.buffer) == 3 * len(episode)

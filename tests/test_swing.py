@@ -1,5 +1,4 @@
-"""One swing per return (tennis2d.envs.swing): the rally's turns (RallySwings) and the
-single-agent tasks' one swing per episode (TaskSwing)."""
+"""One swing per return (tennis2d.envs.swing): the rally's turns (RallySwings)."""
 
 from __future__ import annotations
 
@@ -9,7 +8,7 @@ import numpy as np
 import pytest
 
 from tennis2d.envs.rally import RallyEnv
-from tennis2d.envs.swing import LATEST_SWING, RallySwings, TaskSwing
+from tennis2d.envs.swing import LATEST_SWING, RallySwings
 from tennis2d.experiments.config import RunConfig
 from tennis2d.experiments.stack import make_env
 from tennis2d.metrics import evaluate
@@ -106,8 +105,8 @@ def test_a_swing_replays_exactly():
 def test_run_config_and_evaluation():
     with pytest.raises(ValueError, match="self_play"):
         RunConfig.from_dict({"task": "rally", "style": "swing"})
-    with pytest.raises(ValueError, match="dagger"):  # its expert is the rally's oracle
-        RunConfig.from_dict({"task": "counter", "style": "swing", "algo": "dagger"})
+    with pytest.raises(ValueError, match="unknown style 'swing' for task 'counter'"):
+        RunConfig.from_dict({"task": "counter", "style": "swing"})
     with pytest.raises(ValueError, match="style"):
         RunConfig.from_dict({"task": "counter", "style": "swings"})
     cfg = RunConfig.from_dict({"task": "rally", "style": "swing", "self_play": True,
@@ -133,33 +132,6 @@ def test_action_of_inverts_swing():
             assert getattr(again, name) == pytest.approx(getattr(plan, name), abs=1e-4)
 
 
-def test_swing_oracle_rallies_and_resumes_exactly():
-    from tennis2d.envs.swing import SwingOracle
-
-    env = RallySwings(RallyEnv(mirror=True, max_cycles=300))
-    oracle = SwingOracle(env, seed=0)
-    hits = []
-    for seed in range(3):
-        obs, _ = env.reset(seed=seed)
-        oracle.reset()
-        while True:
-            obs, reward, terminated, truncated, info = env.step(oracle(obs))
-            if terminated or truncated:
-                break
-        hits.append(info["hits"])
-    # Random swings return about one ball in two rallies; the oracle keeps 20 s rallies going
-    # (the search's float rounding may differ between CPUs, hence a margin, not a count).
-    assert sum(hits) >= 10, hits
-    # Its state (the search's random stream, the last swings) resumes it exactly.
-    env.reset(seed=7)
-    oracle.reset()
-    oracle(None)
-    state = oracle.state_dict()
-    other = SwingOracle(env, seed=99)
-    other.load_state_dict(state)
-    assert other.plan() == oracle.plan()
-
-
 def test_a_recording_has_a_frame_per_control_step(tmp_path):
     from tennis2d.video import record_episode
 
@@ -170,16 +142,14 @@ def test_a_recording_has_a_frame_per_control_step(tmp_path):
     assert out["frames"] == 1 + steps + 8  # the reset, every control step, the held outcome
 
 
-@pytest.mark.parametrize("algo", ["sac", "dagger"])
-def test_a_swing_run_trains_evaluates_and_reloads(algo, tmp_path):
+def test_a_swing_run_trains_evaluates_and_reloads(tmp_path):
     import torch
 
     from tennis2d.experiments import rl
     from tennis2d.experiments.runner import Run
 
-    agent = {"hidden": [16, 16], "batch_size": 4, "learning_starts": 4}
-    agent |= {"expert_episodes": 1} if algo == "dagger" else {"random_steps": 2}
-    cfg = {"task": "rally", "style": "swing", "self_play": True, "algo": algo, "episodes": 2,
+    agent = {"hidden": [16, 16], "batch_size": 4, "learning_starts": 4, "random_steps": 2}
+    cfg = {"task": "rally", "style": "swing", "self_play": True, "algo": "sac", "episodes": 2,
            "eval_every": 1, "eval_episodes": 1, "final_eval_episodes": 2, "max_cycles": 80,
            "agent": agent}  # fmt: skip
     result = rl.execute(Run("r", cfg), tmp_path)
@@ -188,100 +158,8 @@ def test_a_swing_run_trains_evaluates_and_reloads(algo, tmp_path):
     state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
     assert list(state["agents"]) == ["agent"]  # one learner for both rackets
     assert state["agents"]["agent"]["buffer"]["size"] > 0
-    if algo == "dagger":  # the oracle's search stream travels with the run
-        assert "expert" in state["extras"]
     policy, _ = rl.load_run(tmp_path)
     env = make_env(rl.read_run_config(tmp_path))
     obs, _ = env.reset(seed=0)
     action = policy(obs)
     assert action.shape == (6,) and np.all(np.abs(action) <= 1)
-
-
-# -- one swing per episode in the single-agent tasks -------------------------------------------
-def _task_swing(task: str, render_mode: str | None = None) -> TaskSwing:
-    import gymnasium as gym
-
-    from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
-
-    base = Tennis2DEnv(task, render_mode=render_mode)
-    return TaskSwing(gym.wrappers.TimeLimit(base, MAX_EPISODE_STEPS))
-
-
-@pytest.mark.parametrize(("task", "seed"), [("serve", 0), ("serve", 2), ("smash", 1)])
-def test_task_swing_plays_the_heuristic_plan_as_one_step(task, seed):
-    """The heuristic's plan, given as an action, lands where the heuristic's own episode does:
-    the same controller and search box, played out in one agent step."""
-    from tennis2d.policies import HeuristicPolicy
-
-    env = _task_swing(task)
-    plain = env.env  # the task with its time limit, played step by step by the heuristic
-    obs, _ = plain.reset(seed=seed)
-    heuristic = HeuristicPolicy(plain, seed=seed)
-    total = 0.0
-    while True:
-        obs, reward, terminated, truncated, info = plain.step(heuristic(obs))
-        total += reward
-        if terminated or truncated:
-            break
-    plan, steps = heuristic._plan, plain.unwrapped.elapsed_steps
-    landing, success = info["landing_x"], info["success"]
-    obs, _ = env.reset(seed=seed)
-    obs, reward, terminated, truncated, info = env.step(env.action_of(plan))
-    assert (terminated, truncated) == (True, False)
-    assert info["control_steps"] == steps and info["success"] == success
-    # The action is float32: the plan's x and angle differ by ~1e-5, the landing by < 0.01 px.
-    # (Whether the heuristic's search lands this serve may differ between CPUs; that the swing
-    # replays its episode does not.)
-    assert (info["landing_x"] is None) == (landing is None)
-    if landing is not None:
-        assert info["landing_x"] == pytest.approx(landing, abs=0.01)
-    assert reward == pytest.approx(total, abs=1e-4)
-
-
-@pytest.mark.filterwarnings("ignore:.*different from the unwrapped version")  # it is a wrapper
-def test_task_swing_api_and_bad_actions():
-    from gymnasium.utils.env_checker import check_env
-
-    env = _task_swing("counter")
-    check_env(env, skip_render_check=True)
-    env.reset(seed=0)
-    for bad in (np.zeros(5), [0, 0, math.nan, 0, 0, 0]):
-        with pytest.raises(ValueError, match="action"):
-            env.step(bad)
-    obs, reward, terminated, truncated, info = env.step(np.zeros(6))  # still playable
-    assert terminated and obs.shape == env.observation_space.shape
-    with pytest.raises(RuntimeError, match="reset"):
-        env.step(np.zeros(6))
-    # Random swings mostly miss: the reward is the task's, 0 unless the ball lands over.
-    rng = np.random.default_rng(0)
-    rewards = []
-    for seed in range(30):
-        env.reset(seed=seed)
-        rewards.append(env.step(rng.uniform(-1, 1, 6))[1])
-    assert all(0.0 <= r <= 1.0 for r in rewards) and min(rewards) == 0.0
-
-
-def test_a_task_swing_run_relabels_trains_and_records(tmp_path):
-    import torch
-
-    from tennis2d.experiments import rl
-    from tennis2d.experiments.runner import Run
-    from tennis2d.video import record_episode
-
-    cfg = {"task": "serve", "style": "swing", "algo": "sac", "episodes": 6, "relabel": "final",
-           "eval_every": 3, "eval_episodes": 2, "final_eval_episodes": 3,
-           "agent": {"hidden": [16, 16], "batch_size": 4, "learning_starts": 4}}  # fmt: skip
-    run_cfg = RunConfig.from_dict(cfg)
-    assert run_cfg.agent["random_steps"] == 40  # one agent step per episode: warm up in episodes
-    env = make_env(run_cfg)
-    assert env.action_space.shape == (6,)
-    result = rl.execute(Run("s", cfg), tmp_path)
-    assert result["evaluations"]["in"]["episodes"] == 3
-    state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
-    # One transition per episode, and its relabeled copy where the ball landed over the net.
-    assert 6 <= state["agents"]["agent"]["buffer"]["size"] <= 12
-    policy, _ = rl.load_run(tmp_path)
-    env = make_env(rl.read_run_config(tmp_path), render_mode="rgb_array")
-    out = record_episode(env, policy, tmp_path / "s.gif", scale=4)
-    # The reset, every control step of the swing, the held outcome.
-    assert out["frames"] == 1 + env.unwrapped.elapsed_steps + 8

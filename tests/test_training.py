@@ -290,67 +290,6 @@ def test_cli_errors_are_clear(tmp_path, capsys):
     assert "not a readable tennis2d checkpoint" in capsys.readouterr().err
 
 
-def test_a_candidate_best_is_kept_only_if_its_confirmation_still_beats_the_best(tmp_path):
-    # Scripted scores make the rule visible: periodic readings and what more episodes say.
-    from tennis2d.agents.agent_training import AgentTrainingConfig, train_agents
-
-    cfg = rl.resolve(_tiny(episodes=8, eval_every=2))
-    env = rl.make_env(cfg, learn=True, training=True)
-    agents = rl.make_agents(cfg, env, "cpu")
-    periodic = iter([0.1, 0.5, 0.3, 0.6, 0.9])  # evaluations at episodes 0, 2, 4, 6, 8
-    confirmed = iter([0.1, 0.2, 0.25, 0.1, 0.3])  # consumed only by candidates
-    asked = []
-
-    def confirm(policy, metrics):
-        asked.append(metrics["score"])
-        return next(confirmed)
-
-    training = AgentTrainingConfig(episodes=8, eval_every=2, checkpoint_every=2,
-                                   tensorboard=False, progress=False)  # fmt: skip
-    summary = train_agents(env, agents, training, tmp_path, lambda p: {"score": next(periodic)},
-                           "score", confirm_fn=confirm)  # fmt: skip
-    # 0.6 at episode 6 beat the best (0.25) but confirmed at 0.1: episode 8 is kept, at 0.3
-    assert asked == [0.1, 0.5, 0.3, 0.6, 0.9]
-    assert (summary["best_episode"], summary["best_score"]) == (8, 0.3)
-    rows = (tmp_path / "evals.csv").read_text().splitlines()
-    assert rows[0].split(",")[-1] == "confirmed_score" and rows[4].endswith(",0.6,0.1")
-
-
-def test_the_confirmed_score_is_the_score_of_one_longer_evaluation():
-    from tennis2d.cli import make_env
-
-    env = make_env("counter", None, None, None)
-    weights = np.random.default_rng(3).normal(size=(2, env.observation_space.shape[0]))
-
-    def policy(obs):  # stateless and deterministic: an episode depends on its seed alone
-        return np.tanh(weights @ obs).astype(np.float32)
-
-    whole = evaluate(policy, env, 10, seed=rl.PERIODIC_EVAL_SEED)
-    first = evaluate(policy, env, 4, seed=rl.PERIODIC_EVAL_SEED)
-    more = evaluate(policy, env, 6, seed=rl.PERIODIC_EVAL_SEED + 4)
-    assert whole["AR"] > 0 and first["AR"] != more["AR"]  # a real pooling, not a copy
-    for select_by in ("SR", "AR"):
-        pooled = rl.pooled_selection_score(first, 4, more, 6, select_by)
-        assert pooled == pytest.approx(rl.selection_score(whole, select_by), abs=1e-12)
-
-
-def test_a_run_with_confirmation_keeps_a_best_that_its_longer_evaluation_scores(tmp_path):
-    # The rally in swings: its returns per rally are rarely all zero, even untrained.
-    cfg = {"task": "rally", "style": "swing", "self_play": True, "mirror": True, "algo": "sac",
-           "episodes": 6, "eval_every": 2, "eval_episodes": 3, "final_eval_episodes": 3,
-           "checkpoint_every": 2, "agent": TINY_AGENT, "confirm_eval_episodes": 4}  # fmt: skip
-    result = rl.execute(Run("c", cfg), tmp_path)
-    run = rl.read_run_config(tmp_path)
-    assert run.evaluation.confirm_episodes == 4
-    assert "confirm_eval_episodes" not in rl.resolve(_tiny()).to_dict()  # old runs unchanged
-    policy, _ = rl.load_run(tmp_path)
-    again = evaluate(policy, rl.make_env(run, learn=False), 3 + 4, seed=rl.PERIODIC_EVAL_SEED)
-    assert result["train"]["best_score"] == pytest.approx(again["average_hits"], abs=1e-12)
-    assert "confirmed_score" in (tmp_path / "evals.csv").read_text().splitlines()[0]
-    with pytest.raises(ValueError, match="confirm_eval_episodes"):
-        rl.resolve(_tiny(confirm_eval_episodes=-2))
-
-
 def test_a_finished_run_given_a_post_training_phase_continues_without_training_again(tmp_path):
     first = rl.execute(Run("a", _tiny(episodes=4)), tmp_path)
     episodes, best = (tmp_path / "episodes.csv").read_text(), (tmp_path / "best.pt").read_bytes()

@@ -367,14 +367,11 @@ def cmd_train(args: argparse.Namespace) -> int:
         "seed": args.seed,
     }  # fmt: skip
     for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes",
-                "confirm_eval_episodes", "checkpoint_every", "distance_scale", "select_by",
-                "relabel", "action_repeat"):  # fmt: skip
+                "checkpoint_every", "distance_scale", "select_by", "relabel"):  # fmt: skip
         if getattr(args, key) is not None:
             config[key] = getattr(args, key)
     if args.self_play:
         config["self_play"] = True
-    if args.release_end:
-        config["release_end"] = True
     if args.augment:
         config["augment"] = {"predictor": args.augment, "finetune": bool(args.finetune)}
     elif args.finetune:
@@ -396,27 +393,6 @@ def cmd_train(args: argparse.Namespace) -> int:
     m = result["evaluations"]["in"]
     print(metrics_table([(args.task, f"{args.algo} ({out.name})", {"task": args.task, **m})]))
     print(f"best model: {out / 'best.pt'}; logs: {out}/episodes.csv, evals.csv, tb/")
-    return 0
-
-
-def cmd_search(args: argparse.Namespace) -> int:
-    from tennis2d.experiments import rl
-
-    search = {"episodes": args.search_episodes, "radius": args.radius, "gate": args.gate,
-              "fit_steps": args.fit_steps, "ensemble": args.ensemble}  # fmt: skip
-    progress = sys.stderr.isatty()
-    r = rl.searched_evaluation(Path(args.run), Path(args.out), search, args.episodes, progress)
-    rows = [(Path(args.run).name, name, r[name]) for name in ("plain", "searched") if name in r]
-    print(metrics_table(rows))
-    figures = r["search"]
-    if figures.get("fitted"):
-        print(
-            f"search fitted on {figures['labelled']:.0f} landed hits of "
-            f"{figures['episodes']:.0f} serves: held-out landing error (median) "
-            f"{figures['held_out_median_error_px']:.1f} px; written to {args.out}"
-        )
-    else:
-        print(f"too few landed hits ({figures['labelled']:.0f}) to fit a search: none fitted")
     return 0
 
 
@@ -523,12 +499,12 @@ def _add_evaluate(sub: Any) -> None:
 def _add_train(sub: Any) -> None:
     t = sub.add_parser("train", help="train an agent (resumes an interrupted run in --out)")
     t.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
-    t.add_argument("--algo", choices=["ddpg", "td3", "sac", "dagger"], default="ddpg")
+    t.add_argument("--algo", choices=["ddpg", "td3", "sac"], default="ddpg")
     t.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
     t.add_argument(
         "--style", choices=["fe", "he", "sfe", "she", "swing"], default="fe",
-        help="planning style (chapter 5), or swing: one swing per episode (per return in the "
-        "rally); the rally's: fe or swing",
+        help="planning style (chapter 5) of the single tasks; the rally's: fe, or swing (one "
+        "swing per return, with --self-play)",
     )  # fmt: skip
     t.add_argument("--dynamics", help="training dynamics (as for evaluate)")
     t.add_argument("--episodes", type=int, default=1000)
@@ -536,11 +512,6 @@ def _add_train(sub: Any) -> None:
     t.add_argument("--eval-every", type=int, help="episodes between evaluations (default 50)")
     t.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 50)")
     t.add_argument("--final-eval-episodes", type=int, help="of the best model (default 1000)")
-    t.add_argument(
-        "--confirm-eval-episodes", type=int,
-        help="more episodes for an evaluation that beats the best: kept only if it still does "
-        "over all of them (default 0: none)",
-    )  # fmt: skip
     t.add_argument("--checkpoint-every", type=int, help="episodes between checkpoints (25)")
     t.add_argument(
         "--distance-scale",
@@ -548,15 +519,6 @@ def _add_train(sub: Any) -> None:
         help="px: the reward's d = |x_target - x_drop| / SCALE (default 400)",
     )
     t.add_argument("--relabel", help="target relabeling (hindsight): final | future:K")
-    t.add_argument(
-        "--action-repeat", type=int,
-        help="control steps each action is held (single tasks, styles fe / he; default 1)",
-    )  # fmt: skip
-    t.add_argument(
-        "--release-end", action="store_true",
-        help="single tasks: each training episode ends once the ball is out of the racket's "
-        "reach for good, paid its free flight's landing (evaluations unchanged)",
-    )  # fmt: skip
     t.add_argument(
         "--select-by",
         choices=["AR", "SR", "average_hits"],
@@ -644,29 +606,6 @@ def _add_reproduce(sub: Any) -> None:
     rp.set_defaults(func=cmd_reproduce)
 
 
-def _add_search(sub: Any) -> None:
-    sr = sub.add_parser(
-        "search",
-        help="fit a search at the hit on a finished single-task run and evaluate it with and "
-        "without (beyond the thesis; tennis2d.experiments.decisive)",
-    )
-    sr.add_argument("run", help="a finished `tennis2d train --out` or table run directory")
-    sr.add_argument("--out", required=True, help="search.pt and result.json go here")
-    sr.add_argument("--search-episodes", type=int, default=1000,
-                    help="serves of the trained policy to fit the search on")  # fmt: skip
-    sr.add_argument("--radius", type=float, default=0.5,
-                    help="max-norm distance of candidates from the policy's action")  # fmt: skip
-    sr.add_argument("--gate", choices=["hit", "landed"], default="hit",
-                    help="search where the classifier reads a hit, or one that lands")  # fmt: skip
-    sr.add_argument("--fit-steps", type=int, default=4000,
-                    help="Adam steps (batches of 256) of each model")  # fmt: skip
-    sr.add_argument("--ensemble", type=int, default=1,
-                    help="regressions; a candidate is scored by the worst of them")  # fmt: skip
-    sr.add_argument("--episodes", type=int, default=None,
-                    help="evaluation episodes (default: the run's final evaluation's)")  # fmt: skip
-    sr.set_defaults(func=cmd_search)
-
-
 def _add_calibrate(sub: Any) -> None:
     c = sub.add_parser(
         "calibrate",
@@ -698,7 +637,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"tennis2d {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for add in (_add_evaluate, _add_train, _add_record_play_watch, _add_demo_and_dynamics,
-                _add_reproduce, _add_search, _add_calibrate):  # fmt: skip
+                _add_reproduce, _add_calibrate):  # fmt: skip
         add(sub)
     return p
 
@@ -706,7 +645,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     for name in ("episodes", "rally_episodes", "gif_episodes", "scale", "trajectories", "workers",
-                 "search_episodes", "fit_steps", "ensemble"):  # fmt: skip
+                 "fit_steps", "ensemble"):  # fmt: skip
         value = getattr(args, name, 1)
         if value is not None and value < 1:  # (None: the option's default is the run's)
             print(f"tennis2d: error: --{name.replace('_', '-')} must be >= 1", file=sys.stderr)

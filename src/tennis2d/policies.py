@@ -24,12 +24,19 @@ import copy
 import dataclasses
 import functools
 import math
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from tennis2d.physics import Physics, free_flight_until_contact
+from tennis2d.swings import (
+    SwingPlan,
+    free_flight_to_reach,
+    own_frame_racket,
+    reach_zone,
+    swing_bounds,
+    within_reach,
+)
 from tennis2d.tasks import LEFT, RIGHT
 
 PLAN_HORIZON = 90  # control steps a candidate swing is simulated for (6 s)
@@ -41,12 +48,6 @@ __all__ = [
     "KeyboardPolicy",
     "RallyHeuristic",
     "RandomPolicy",
-    "SwingPlan",
-    "free_flight_to_reach",
-    "own_frame_racket",
-    "racketless_copy",
-    "reach_zone",
-    "within_reach",
 ]
 
 
@@ -63,108 +64,6 @@ class RandomPolicy:
 
     def reset(self) -> None:
         pass
-
-
-@dataclass(frozen=True)
-class SwingPlan:
-    """Parameters of one swing, in the racket's own frame (the left racket's frame)."""
-
-    x_ready: float  # pivot x to hold before the swing, px from the own baseline
-    angle_ready: float  # racket angle to hold before the swing, rad (0 = at the net)
-    t_swing: int  # control step (from the plan's start) at which the swing starts
-    direction: int  # +1 clockwise (a top-down swing), -1 counter-clockwise (bottom-up)
-    torque: float  # torque fraction during the swing, (0, 1]
-    force: float  # force fraction during the swing, [-1, 1] (+ towards the net)
-
-    # PD gains for the ready pose, normalised by the action limits (see module doc).
-    KP_X, KD_X = 0.018, 0.006  # ≈ 6 rad/s natural frequency at 2000 px/s² per unit force
-    KP_A, KD_A = 0.68, 0.17  # ≈ 8 rad/s natural frequency at 93.75 rad/s² per unit torque
-
-    def action(self, step: int, x: float, vx: float, angle: float, w: float) -> tuple[float, float]:
-        """(torque, force) in the own frame at plan step ``step`` for the racket state given.
-
-        Rounded to float32, the precision the action reaches the environment with, so a
-        simulated plan and the executed one see the very same numbers.
-        """
-        if step >= self.t_swing:
-            return _f32(self.direction * self.torque), _f32(self.force)
-        force = self.KP_X * (self.x_ready - x) - self.KD_X * vx
-        ccw = self.KP_A * (self.angle_ready - angle) - self.KD_A * w
-        return _f32(_clip(-ccw)), _f32(_clip(force))
-
-
-def _clip(v: float) -> float:
-    return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
-
-
-def _f32(v: float) -> float:
-    return float(np.float32(v))
-
-
-def _swing_bounds(court: Any, last_swing_step: int) -> dict[str, tuple[float, float]]:
-    """The search box of :class:`SwingPlan` parameters for a racket of ``court``."""
-    lo, hi = court.left_range
-    lim = court.angle_limit
-    return {
-        "x_ready": (lo, hi),
-        "angle_ready": (-lim, lim),
-        "t_swing": (0, last_swing_step),
-        "torque": (0.3, 1.0),
-        "force": (-1.0, 1.0),
-    }
-
-
-def own_frame_racket(physics: Physics, index: int) -> tuple[float, float, float, float]:
-    """Racket ``index``'s state in its own frame (the right racket mirrored to the left)."""
-    x, vx, angle, w = physics.racket_values(index)
-    if index == RIGHT:
-        # The right racket's angle is already measured from the net; mirroring x flips the
-        # sense of rotation.
-        return physics.court.width - x, -vx, -angle, -w
-    return x, vx, angle, w
-
-
-def reach_zone(court: Any, index: int) -> tuple[float, float, float, float]:
-    """Where a ball centre can touch racket ``index`` of ``court`` wherever the racket stands,
-    as ``(x0, x1, y, radius)``: within a racket length, plus its half-thickness and the ball's
-    radius, of the line ``y`` its pivot slides on from ``x0`` to ``x1``."""
-    lo, hi = court.left_range if index == LEFT else court.right_range
-    reach = court.racket_length + court.racket_half_thickness + court.ball_radius
-    return lo, hi, court.racket_line_y, reach
-
-
-def within_reach(court: Any, index: int, x: float, y: float) -> bool:
-    """Whether a ball centred at (x, y) lies in racket ``index``'s :func:`reach_zone`."""
-    lo, hi, line_y, reach = reach_zone(court, index)
-    dx = lo - x if x < lo else (x - hi if x > hi else 0.0)
-    return dx * dx + (y - line_y) ** 2 <= reach * reach
-
-
-def racketless_copy(physics: Physics) -> Physics:
-    """A fresh world placed exactly like ``physics``, its rackets detached from it: the ball's
-    free flight, which is its flight wherever no racket can reach it."""
-    world = Physics(physics.court, physics.params, n_rackets=len(physics.rackets))
-    world.restore(physics.snapshot())
-    for index in range(len(world.rackets)):
-        world.detach_racket(index)
-    return world
-
-
-def free_flight_to_reach(
-    physics: Physics, rackets: tuple[int, ...], horizon: int
-) -> tuple[int, int, float] | None:
-    """``(steps, racket, x)``: control steps until the ball, flying free of both rackets, first
-    comes within reach of one of ``rackets`` (checked in that order), that racket and the
-    ball's x then; None if it reaches none within ``horizon`` steps."""
-    court = physics.court
-    world = racketless_copy(physics)
-    for step in range(horizon):
-        x, y = world.ball_values()[:2]
-        for index in rackets:
-            if within_reach(court, index, x, y):
-                return step, index, x
-        world.step()
-    return None
 
 
 def _to_world(index: int, torque: float, force: float) -> tuple[float, float]:
@@ -308,7 +207,7 @@ class HeuristicPolicy:
     def __call__(self, observation: Any) -> np.ndarray:
         env = self.env
         if env.elapsed_steps == 0 or self._plan is None:
-            bounds = _swing_bounds(env.court, 30)
+            bounds = swing_bounds(env.court, 30)
             # CEM can settle on a poor basin: search afresh (up to ``restarts`` more times)
             # while the best plan lands over ``restart_above`` px from the target centre (a
             # likely miss: the ball touches the target up to 30 px away), keeping the best.
@@ -504,7 +403,7 @@ class RallyHeuristic:
         whole box."""
         search = functools.partial(
             self.planners[index].plan, self.env.physics, self._score_for(index),
-            _swing_bounds(self.env.court, latest_swing), self.tolerance,
+            swing_bounds(self.env.court, latest_swing), self.tolerance,
             give_up_above=_NO_TOUCH if self.give_up else math.inf,
         )  # fmt: skip
         if start is not None and near:

@@ -1,12 +1,10 @@
-"""Off-policy agents that see vectors, not tennis: DDPG (the thesis's), TD3 and SAC, and DAgger
-(imitation of an expert, which shares their buffer and checkpoints)."""
+"""Off-policy agents that see vectors, not tennis: DDPG (the thesis's), TD3 and SAC."""
 
 from __future__ import annotations
 
 from typing import Any
 
 from tennis2d.agents.base import OffPolicyAgent
-from tennis2d.agents.dagger import DAgger, DAggerConfig
 from tennis2d.agents.ddpg import DDPG, DDPGConfig
 from tennis2d.agents.sac import SAC, SACConfig
 from tennis2d.agents.td3 import TD3, TD3Config
@@ -16,8 +14,6 @@ __all__ = [
     "DDPG",
     "SAC",
     "TD3",
-    "DAgger",
-    "DAggerConfig",
     "DDPGConfig",
     "OffPolicyAgent",
     "SACConfig",
@@ -25,13 +21,13 @@ __all__ = [
     "make_agent",
 ]
 
-ALGOS: dict[str, type[OffPolicyAgent]] = {"ddpg": DDPG, "td3": TD3, "sac": SAC, "dagger": DAgger}
+ALGOS: dict[str, type[OffPolicyAgent]] = {"ddpg": DDPG, "td3": TD3, "sac": SAC}
 
 
 def make_agent(
     algo: str, obs_dim: int, act_dim: int, config: Any = None, seed: int = 0, device: str = "auto"
 ) -> OffPolicyAgent:
-    """An agent by name (``ddpg``, ``td3``, ``sac``, ``dagger``) with a config dataclass or dict."""
+    """An agent by name (``ddpg``, ``td3``, ``sac``) with a config dataclass or dict."""
     try:
         cls = ALGOS[algo]
     except KeyError:

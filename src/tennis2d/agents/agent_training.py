@@ -8,10 +8,6 @@ transitions in its one buffer). Episodes are played by
 :func:`tennis2d.episodes.play`. ``evaluate_fn(policy) -> dict`` is given by the caller and scores
 a policy; ``score_key`` names the entry that picks the best model.
 
-``confirm_fn(policy, metrics) -> score``, if given, re-scores a candidate: an evaluation whose
-score beats the best so far is kept only if its confirmed score does too (the caller plays more
-episodes), and every best score is then a confirmed one.
-
 Files in ``out_dir``:
 
 * ``checkpoint.pt``: everything needed to continue (agents with buffers, optimisers and RNG
@@ -182,34 +178,13 @@ def evaluation_diagnostics(
 
 
 def store_relabeled(
-    agent: OffPolicyAgent,
-    relabeler: GoalRelabeler,
-    episode: list,
-    last_info: dict[str, Any],
-    step_infos: list[dict[str, Any]] | None = None,
+    agent: OffPolicyAgent, relabeler: GoalRelabeler, episode: list, last_info: dict[str, Any]
 ) -> int:
     """Store the relabeled copies of a finished ``episode`` (its transitions in order) in
-    ``agent``'s buffer, and, if it keeps demonstrations, the copy with the achieved goal as
-    demonstrations too; if it steers by outcomes, the episode's own steps labelled with the
-    goal they achieved (with ``outcome_steps="decisive"`` only the step that decided it, found
-    in ``step_infos``, each step's info in order). Returns the number of copies stored."""
+    ``agent``'s buffer; returns the number of transitions stored."""
     extra = relabeler.relabel(episode, last_info)
-    copy_length = max(len(episode), 1)  # (an empty episode has no copies)
-    for start in range(0, len(extra), copy_length):  # one copy of the episode at a time
-        agent.store_episode(extra[start : start + copy_length])
-    if agent.demonstrations is not None and extra:  # the achieved goal's copy comes first
-        for obs, action, *_ in extra[: len(episode)]:
-            agent.store_demonstration(obs, action)
-    if agent.outcomes is not None and extra:  # the real steps, labelled with what they achieved
-        achieved = float(relabeler.spec.achieved(last_info))
-        labelled = episode
-        if getattr(agent.config, "outcome_steps", "all") == "decisive":
-            if step_infos is None or len(step_infos) != len(episode):
-                raise ValueError("outcome_steps='decisive' needs each step's info (step_infos)")
-            t = relabeler.spec.decisive_step(step_infos)
-            labelled = [] if t is None else [episode[t]]
-        for obs, action, *_ in labelled:
-            agent.store_outcome(obs, action, achieved, relabeler.spec.indices[-1])
+    for transition in extra:
+        agent.store(*transition)
     return len(extra)
 
 
@@ -238,10 +213,8 @@ class AgentTraining:
         extras: dict[str, Any] | None = None,
         relabelers: dict[str, GoalRelabeler] | None = None,
         upgrade_meta: Callable[[Any], Any] | None = None,
-        confirm_fn: Callable[[Callable, dict[str, Any]], float] | None = None,
     ) -> None:
         self.upgrade_meta = upgrade_meta
-        self.confirm_fn = confirm_fn
         self.relabelers = relabelers or {}
         self.extras = {**(extras or {}), **{f"relabel/{n}": r for n, r in self.relabelers.items()}}
         self.out = Path(out_dir)
@@ -260,12 +233,6 @@ class AgentTraining:
         for name, agent in self.agents.items():
             if all(agent is not a for a in self.unique.values()):
                 self.unique[name] = agent
-            elif getattr(agent, "n_step", 1) != 1:
-                # Its one queue would chain one player's steps onto the other's.
-                raise ValueError(
-                    "n_step > 1 needs one stream of transitions per agent: not for self-play, "
-                    "where one agent plays several players"
-                )
         self.config, self.evaluate_fn, self.score_key = config, evaluate_fn, score_key
         self.identity = json.dumps(
             {"config": dataclasses.asdict(config) | {"progress": None}, "meta": meta or {}},
@@ -335,7 +302,6 @@ class AgentTraining:
         for agent in self.unique.values():
             agent.start_episode(episode, self.config.episodes)
         played: dict[str, list] = {name: [] for name in self.relabelers}
-        played_infos: dict[str, list] = {name: [] for name in self.relabelers}
 
         def act(observations: dict[str, Any]) -> dict[str, Any]:
             return {name: agents[name].act(o) for name, o in observations.items()}
@@ -349,16 +315,10 @@ class AgentTraining:
                 agent.observe(*transition)
                 if name in played:
                     played[name].append(transition)
-                    played_infos[name].append(step.infos.get(name, {}))
 
         result = play(self.env, act, _episode_seed(self.config.seed, episode), on_step=observe)
-        for agent in self.unique.values():
-            agent.end_episode()
         for name, relabeler in self.relabelers.items():
-            store_relabeled(
-                agents[name], relabeler, played[name], result.infos.get(name, {}),
-                played_infos[name],
-            )  # fmt: skip
+            store_relabeled(agents[name], relabeler, played[name], result.infos.get(name, {}))
         return result.length, result.returns
 
     def log_episode(self, episode: int, length: int, returns: dict[str, float]) -> None:
@@ -378,7 +338,6 @@ class AgentTraining:
             return
         recorder = ObservationRecorder(joint_policy(self.agents))
         metrics = self.evaluate_fn(recorder)
-        policy = recorder.policy
         score = float(metrics[self.score_key])
         row = {"episode": episode, "score": score}
         row |= evaluation_diagnostics(self.agents, recorder, metrics)
@@ -387,9 +346,6 @@ class AgentTraining:
                 row[k] = v
             elif isinstance(v, dict):  # e.g. landing_error's quartiles: landing_error_median
                 row |= {f"{k}_{sk}": sv for sk, sv in v.items() if isinstance(sv, int | float)}
-        if self.confirm_fn is not None and score > self.best["score"]:
-            score = float(self.confirm_fn(policy, metrics))
-            row["confirmed_score"] = score
         self.eval_rows.append(row)
         self._scalars("eval", row, episode)
         if score > self.best["score"]:
@@ -480,7 +436,6 @@ def train_agents(
     extras: dict[str, Any] | None = None,
     relabelers: dict[str, GoalRelabeler] | None = None,
     upgrade_meta: Callable[[Any], Any] | None = None,
-    confirm_fn: Callable[[Callable, dict[str, Any]], float] | None = None,
 ) -> dict[str, Any]:
     """Train (or continue training) ``agents`` on ``env``; return a summary of the run.
 
@@ -492,10 +447,9 @@ def train_agents(
     extra transitions are stored after each episode (checkpointed with the run).
     ``upgrade_meta``: maps a checkpoint's stored ``meta`` to the form ``meta`` has today (a
     checkpoint from before a config key was added is then continued, not refused).
-    ``confirm_fn``: re-scores an evaluation that beats the best (see the module docstring).
     """
     training = AgentTraining(
         env, agents, config, out_dir, evaluate_fn, score_key, meta, extras, relabelers,
-        upgrade_meta, confirm_fn,
+        upgrade_meta,
     )  # fmt: skip
     return training.run()

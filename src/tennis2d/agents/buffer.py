@@ -21,7 +21,6 @@ class Batch(NamedTuple):
     rewards: torch.Tensor  # (B,)
     next_obs: torch.Tensor  # (B, obs_dim)
     dones: torch.Tensor  # (B,) 1.0 where the episode terminated (not truncated)
-    horizons: torch.Tensor  # (B,) steps from obs to next_obs: 1, or k of an n-step transition
 
 
 class ReplayBuffer:
@@ -41,7 +40,6 @@ class ReplayBuffer:
         self.rewards = torch.zeros(capacity)
         self.next_obs = torch.zeros(capacity, obs_dim)
         self.dones = torch.zeros(capacity)
-        self.horizons = torch.ones(capacity)
         self.pos = 0
         self.size = 0
         self.generator = torch.Generator().manual_seed(int(seed))
@@ -56,7 +54,6 @@ class ReplayBuffer:
         reward: float,
         next_obs: np.ndarray,
         terminated: bool,
-        horizon: int = 1,
     ) -> None:
         i = self.pos
         self.obs[i] = torch.from_numpy(np.asarray(obs, dtype=np.float32))
@@ -64,7 +61,6 @@ class ReplayBuffer:
         self.rewards[i] = float(reward)
         self.next_obs[i] = torch.from_numpy(np.asarray(next_obs, dtype=np.float32))
         self.dones[i] = float(terminated)
-        self.horizons[i] = float(horizon)
         self.pos = (i + 1) % self.capacity
         self.size = min(self.size + 1, self.capacity)
 
@@ -72,7 +68,7 @@ class ReplayBuffer:
         if self.size == 0:
             raise RuntimeError("cannot sample from an empty replay buffer")
         idx = torch.randint(self.size, (batch_size,), generator=self.generator)
-        fields = (self.obs, self.actions, self.rewards, self.next_obs, self.dones, self.horizons)
+        fields = (self.obs, self.actions, self.rewards, self.next_obs, self.dones)
         batch = Batch(*(f.index_select(0, idx) for f in fields))
         if self.device.type != "cpu":
             batch = Batch(*(t.to(self.device, non_blocking=True) for t in batch))
@@ -90,7 +86,6 @@ class ReplayBuffer:
             "rewards": self.rewards[:n].clone(),
             "next_obs": self.next_obs[:n].clone(),
             "dones": self.dones[:n].clone(),
-            "horizons": self.horizons[:n].clone(),
             "generator": self.generator.get_state(),
         }
 
@@ -100,9 +95,15 @@ class ReplayBuffer:
                 f"checkpoint buffer capacity {state['capacity']} != configured {self.capacity}"
             )
         n = int(state["size"])
-        if "horizons" not in state:  # a checkpoint from before n-step returns: all one-step
-            state = {**state, "horizons": torch.ones(n)}
-        for name in ("obs", "actions", "rewards", "next_obs", "dones", "horizons"):
+        # Checkpoints written while n-step returns existed (docs/ARCHIVED.md) keep each
+        # transition's horizon: all one-step ones are ordinary transitions.
+        horizons = state.get("horizons")
+        if horizons is not None and bool((horizons != 1).any()):
+            raise ValueError(
+                "checkpoint buffer holds n-step transitions: n-step returns are archived "
+                "(docs/ARCHIVED.md)"
+            )
+        for name in ("obs", "actions", "rewards", "next_obs", "dones"):
             src, dst = state[name], getattr(self, name)
             if src.shape[1:] != dst.shape[1:] or src.shape[0] != n:
                 raise ValueError(f"checkpoint buffer field {name!r} has shape {tuple(src.shape)}")

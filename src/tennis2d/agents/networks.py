@@ -3,28 +3,20 @@ the twin critic pair of TD3 and SAC."""
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Sequence
 
 import torch
 from torch import nn
 
-from tennis2d.agents.value_histogram import ValueHistogram
-
-__all__ = ["DenseMLP", "DeterministicActor", "GaussianActor", "QNetwork", "TwinQ", "mlp"]
+__all__ = ["DeterministicActor", "GaussianActor", "QNetwork", "TwinQ", "mlp"]
 
 LOG_STD_MIN, LOG_STD_MAX = -5.0, 2.0
 
 
 def mlp(
-    in_dim: int,
-    hidden: Sequence[int],
-    out_dim: int,
-    final_scale: float | None = None,
-    layer_norm: bool = False,
+    in_dim: int, hidden: Sequence[int], out_dim: int, final_scale: float | None = None
 ) -> nn.Sequential:
-    """Linear → ReLU blocks (Linear → LayerNorm → ReLU with ``layer_norm``), then a linear
-    output layer.
+    """Linear → ReLU blocks, then a linear output layer.
 
     ``final_scale`` draws the output layer from U(−s, s) (DDPG's 3e-3) so that the first
     actions and Q values are near zero rather than saturated.
@@ -32,7 +24,7 @@ def mlp(
     layers: list[nn.Module] = []
     last = in_dim
     for h in hidden:
-        layers += [nn.Linear(last, h), *([nn.LayerNorm(h)] if layer_norm else []), nn.ReLU()]
+        layers += [nn.Linear(last, h), nn.ReLU()]
         last = h
     out = nn.Linear(last, out_dim)
     if final_scale is not None:
@@ -40,40 +32,6 @@ def mlp(
         nn.init.uniform_(out.bias, -final_scale, final_scale)
     layers.append(out)
     return nn.Sequential(*layers)
-
-
-class DenseMLP(nn.Module):
-    """An MLP whose every hidden layer after the first also takes the network's input
-    (D2RL, Sinha et al., 2020): ``h_{i+1} = relu(W_i [h_i, x])``. A critic built so sees the
-    action at every depth rather than only at its first layer.
-
-    The same initialisation and ``final_scale`` / ``layer_norm`` as :func:`mlp`.
-    """
-
-    def __init__(
-        self,
-        in_dim: int,
-        hidden: Sequence[int],
-        out_dim: int,
-        final_scale: float | None = None,
-        layer_norm: bool = False,
-    ) -> None:
-        super().__init__()
-        widths = [in_dim, *(h + in_dim for h in hidden[:-1])]
-        self.hidden = nn.ModuleList(
-            nn.Sequential(nn.Linear(w, h), *([nn.LayerNorm(h)] if layer_norm else []), nn.ReLU())
-            for w, h in zip(widths, hidden, strict=True)
-        )
-        self.out = nn.Linear(hidden[-1], out_dim)
-        if final_scale is not None:
-            nn.init.uniform_(self.out.weight, -final_scale, final_scale)
-            nn.init.uniform_(self.out.bias, -final_scale, final_scale)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        h = self.hidden[0](x)
-        for layer in self.hidden[1:]:
-            h = layer(torch.cat((h, x), dim=-1))
-        return self.out(h)
 
 
 class DeterministicActor(nn.Module):
@@ -97,37 +55,18 @@ class DeterministicActor(nn.Module):
 
 
 class QNetwork(nn.Module):
-    """``Q(s, a)``; the action joins the state at the input (the thesis's critic).
-    ``layer_norm`` normalises each hidden layer and ``dense`` feeds the state and action to
-    every hidden layer (:class:`DenseMLP`); with a ``histogram`` the network outputs one logit
-    per bin, its value is the histogram's mean and :meth:`loss` is a cross-entropy
-    (:class:`~tennis2d.agents.value_histogram.ValueHistogram`). All three beyond the thesis,
-    see ``DDPGConfig``."""
+    """``Q(s, a)``; the action joins the state at the input (the thesis's critic)."""
 
-    def __init__(
-        self,
-        obs_dim: int,
-        act_dim: int,
-        hidden: Sequence[int],
-        layer_norm: bool = False,
-        dense: bool = False,
-        histogram: ValueHistogram | None = None,
-    ) -> None:
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
         super().__init__()
-        build = DenseMLP if dense else mlp
-        out = 1 if histogram is None else histogram.bins
-        self.net = build(obs_dim + act_dim, hidden, out, final_scale=3e-3, layer_norm=layer_norm)
-        self.histogram = histogram
+        self.net = mlp(obs_dim + act_dim, hidden, 1, final_scale=3e-3)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> torch.Tensor:
-        out = self.net(torch.cat((obs, action), dim=-1))
-        return out.squeeze(-1) if self.histogram is None else self.histogram.mean(out)
+        return self.net(torch.cat((obs, action), dim=-1)).squeeze(-1)
 
     def loss(self, obs: torch.Tensor, action: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
-        """Squared error against ``target``, or the histogram's cross-entropy."""
-        if self.histogram is None:
-            return nn.functional.mse_loss(self(obs, action), target)
-        return self.histogram.loss(self.net(torch.cat((obs, action), dim=-1)), target)
+        """Squared error against ``target``."""
+        return nn.functional.mse_loss(self(obs, action), target)
 
 
 class TwinQ(nn.Module):
@@ -137,20 +76,10 @@ class TwinQ(nn.Module):
     pair is the target pair.
     """
 
-    def __init__(
-        self,
-        obs_dim: int,
-        act_dim: int,
-        hidden: Sequence[int],
-        layer_norm: bool = False,
-        dense: bool = False,
-        histogram: ValueHistogram | None = None,
-    ) -> None:
+    def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
         super().__init__()
-        # Each half gets its own copy of the (weightless) histogram: no module is shared.
-        second = None if histogram is None else copy.deepcopy(histogram)
-        self.q1 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense, histogram)
-        self.q2 = QNetwork(obs_dim, act_dim, hidden, layer_norm, dense, second)
+        self.q1 = QNetwork(obs_dim, act_dim, hidden)
+        self.q2 = QNetwork(obs_dim, act_dim, hidden)
 
     def forward(self, obs: torch.Tensor, action: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         return self.q1(obs, action), self.q2(obs, action)
@@ -165,22 +94,18 @@ class TwinQ(nn.Module):
 
 
 class GaussianActor(nn.Module):
-    """A tanh-squashed Gaussian policy (SAC); ``sample`` returns the action and its log-density.
-
-    ``log_std_max`` (a plain attribute, not a weight) bounds the log of the pre-tanh standard
-    deviation from above; SAC may lower it as training goes on (``SACConfig.std_max_end``)."""
+    """A tanh-squashed Gaussian policy (SAC); ``sample`` returns the action and its log-density."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden: Sequence[int]) -> None:
         super().__init__()
         self.trunk = mlp(obs_dim, hidden[:-1], hidden[-1])
         self.mean = nn.Linear(hidden[-1], act_dim)
         self.log_std = nn.Linear(hidden[-1], act_dim)
-        self.log_std_max = LOG_STD_MAX
 
     def distribution(self, obs: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The pre-tanh Gaussian's mean and log standard deviation at ``obs``."""
         h = torch.relu(self.trunk(obs))
-        log_std = self.log_std(h).clamp(LOG_STD_MIN, self.log_std_max)
+        log_std = self.log_std(h).clamp(LOG_STD_MIN, LOG_STD_MAX)
         return self.mean(h), log_std
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:

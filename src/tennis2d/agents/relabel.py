@@ -41,15 +41,6 @@ class GoalSpec:
     achieved: Callable[[dict[str, Any]], float | None]  # last info -> achieved goal, or None
     reward: Callable[[float, float], float]  # (achieved, desired) -> the last step's reward
     sample: Callable[[np.random.Generator], float]  # a goal from the task's distribution
-    # a step's info -> whether that step decided the achieved goal (the first such step of an
-    # episode is the one); None: the task names no such step
-    decisive: Callable[[dict[str, Any]], bool] | None = None
-
-    def decisive_step(self, infos: list[dict[str, Any]]) -> int | None:
-        """The index of the first step whose info :attr:`decisive` marks, or None."""
-        if self.decisive is None:
-            raise ValueError("this GoalSpec names no decisive step (GoalSpec.decisive is None)")
-        return next((t for t, info in enumerate(infos) if self.decisive(info)), None)
 
 
 def parse_strategy(strategy: str) -> int:

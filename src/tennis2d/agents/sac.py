@@ -7,7 +7,6 @@ defaults are the thesis's, exploration comes from the stochastic policy itself (
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -17,8 +16,7 @@ import torch
 from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.ddpg import DDPGConfig, freeze
-from tennis2d.agents.networks import LOG_STD_MAX, LOG_STD_MIN, GaussianActor, TwinQ
-from tennis2d.agents.noise import linear_decay
+from tennis2d.agents.networks import GaussianActor, TwinQ
 
 __all__ = ["SAC", "SACConfig"]
 
@@ -34,22 +32,6 @@ class SACConfig(DDPGConfig):
     noise_sigma: float = 0.0
     noise_theta: float = 0.0
     noise_end: float = 1.0
-    # Upper bound on the policy's pre-tanh standard deviation at the last episode (0: no bound
-    # beyond the usual e^2). When > 0 the bound falls log-linearly from e^2 at the first
-    # episode to this at the last, as DDPG's noise decays. Our learnt Serve policy keeps a
-    # std of about 0.6 at 1,000 episodes although its temperature has fallen to ~0.002: the
-    # critic is too flat in one step's action to pull it in, so the learner trains on, and its
-    # critic values, a far noisier policy than the deterministic one it is evaluated as (81.5 %
-    # SR for the mean action, 69.0 % sampled: scripts/policy_spread.py, docs/design.md).
-    std_max_end: float = 0.0
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        low, high = math.exp(LOG_STD_MIN), math.exp(LOG_STD_MAX)
-        if self.std_max_end != 0.0 and not low <= self.std_max_end <= high:
-            raise ValueError(
-                f"std_max_end must be 0 (off) or in [{low:.4g}, {high:.4g}], got {self.std_max_end}"
-            )
 
 
 class SAC(OffPolicyAgent):
@@ -59,7 +41,7 @@ class SAC(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = GaussianActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic = TwinQ(self.obs_dim, self.act_dim, **c.critic_architecture).to(dev)
+        self.critic = TwinQ(self.obs_dim, self.act_dim, c.hidden).to(dev)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.log_alpha = torch.nn.Parameter(torch.tensor(float(np.log(c.init_alpha)), device=dev))
         self.target_entropy = (
@@ -79,13 +61,6 @@ class SAC(OffPolicyAgent):
             "alpha_opt": self.alpha_opt,
         }  # fmt: skip
 
-    def start_episode(self, episode: int, episodes: int) -> None:
-        super().start_episode(episode, episodes)
-        if self.config.std_max_end > 0.0:
-            self.actor.log_std_max = linear_decay(
-                episode, episodes, LOG_STD_MAX, math.log(self.config.std_max_end)
-            )
-
     @torch.inference_mode()
     def _explore_action(self, obs: np.ndarray) -> np.ndarray:
         if self.steps < self.config.random_steps:
@@ -95,21 +70,19 @@ class SAC(OffPolicyAgent):
 
     def update(self, batch: Batch) -> dict[str, float]:
         c = self.config
-        obs, actions, rewards, next_obs, dones, _ = batch
+        obs, actions, rewards, next_obs, dones = batch
         alpha = self.log_alpha.detach().exp()
         with torch.no_grad():
             next_a, next_logp = self.actor.sample(next_obs, self.generator)
             next_q = self.critic_target.min(next_obs, next_a)
-            discount = self.bootstrap_discount(batch)
-            target = rewards + discount * (1.0 - dones) * (next_q - alpha * next_logp)
+            target = rewards + c.gamma * (1.0 - dones) * (next_q - alpha * next_logp)
             target = self.bounded(target)
         critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
 
         freeze(self.critic, True)
         new_a, logp = self.actor.sample(obs, self.generator)
-        # The hindsight terms (hindsight_bc, outcome_steer) are on the mean action.
-        actor_loss = self.with_hindsight_terms((alpha * logp - self.critic.min(obs, new_a)).mean())
+        actor_loss = (alpha * logp - self.critic.min(obs, new_a)).mean()
         descend(self.actor_opt, actor_loss)
         freeze(self.critic, False)
 

@@ -36,7 +36,7 @@ class TD3(OffPolicyAgent):
     def _build(self) -> None:
         c, dev = self.config, self.device
         self.actor = DeterministicActor(self.obs_dim, self.act_dim, c.hidden).to(dev)
-        self.critic = TwinQ(self.obs_dim, self.act_dim, **c.critic_architecture).to(dev)
+        self.critic = TwinQ(self.obs_dim, self.act_dim, c.hidden).to(dev)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
         self.actor_opt = adam(self.actor.parameters(), c.actor_lr)
@@ -53,13 +53,13 @@ class TD3(OffPolicyAgent):
 
     def update(self, batch: Batch) -> dict[str, float]:
         c = self.config
-        obs, actions, rewards, next_obs, dones, _ = batch
+        obs, actions, rewards, next_obs, dones = batch
         with torch.no_grad():
             noise = torch.randn(actions.shape, generator=self.generator, device=actions.device)
             noise = (noise * c.target_noise).clamp(-c.target_noise_clip, c.target_noise_clip)
             next_a = (self.actor_target(next_obs) + noise).clamp(-1.0, 1.0)
             next_q = self.critic_target.min(next_obs, next_a)
-            target = self.bounded(rewards + self.bootstrap_discount(batch) * (1.0 - dones) * next_q)
+            target = self.bounded(rewards + c.gamma * (1.0 - dones) * next_q)
         critic_loss = self.critic.loss(obs, actions, target)
         descend(self.critic_opt, critic_loss)
         losses = {"critic_loss": critic_loss.item()}
@@ -67,9 +67,7 @@ class TD3(OffPolicyAgent):
         if (self.updates + 1) % c.policy_delay == 0:
             q1 = self.critic.q1  # the actor follows the first critic (as in the TD3 paper)
             freeze(q1, True)
-            actor_loss = self.with_hindsight_terms(
-                actor_objective(self.actor, q1, obs, c.preactivation_penalty)
-            )
+            actor_loss = actor_objective(self.actor, q1, obs, c.preactivation_penalty)
             descend(self.actor_opt, actor_loss)
             freeze(q1, False)
             soft_update(self.actor_target, self.actor, c.tau)

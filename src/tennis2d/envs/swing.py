@@ -1,5 +1,4 @@
-"""One swing per return: the rally as a turn-based, cooperative view of self-play, and the
-single-agent tasks as a bandit over swings.
+"""One swing per return: the rally as a turn-based, cooperative view of self-play.
 
 ::
 
@@ -17,7 +16,7 @@ Beyond the thesis. The thesis's rally agents send a torque and a force at every 
 (15 per second) and learn, from a reward given once the other racket answers, which of some
 forty steps' actions made a return. Here the agent's one decision per incoming ball is a
 *swing*: the same parametric controller the heuristic oracle plans with
-(:class:`~tennis2d.policies.SwingPlan`) — hold the pivot at ``x_ready`` and the angle at
+(:class:`~tennis2d.swings.SwingPlan`) — hold the pivot at ``x_ready`` and the angle at
 ``angle_ready`` until ``t_swing`` control steps after the decision, then rotate with torque
 fraction ``torque`` in direction ``direction`` while pushing with force fraction ``force`` —
 and the environment plays it out step by step. The rally's physics, rules and per-step
@@ -52,15 +51,10 @@ observations are unchanged; only the decisions are fewer.
   (``hits``, ``outcome``, ...) plus ``mover`` and ``control_steps`` (steps this turn took).
   The episode ends when the rally does (``terminated``) or at its ``max_cycles``
   (``truncated``).
-
-:class:`TaskSwing` gives a single-agent task (Serve, Counter, Smash) the same decision: one
-swing per episode, from the first observation, with the task's own reward (a bandit).
 """
 
 from __future__ import annotations
 
-import dataclasses
-import json
 import math
 from typing import Any, ClassVar
 
@@ -68,24 +62,19 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from tennis2d.policies import (
-    RallyHeuristic,
+from tennis2d.swings import (
     SwingPlan,
-    free_flight_to_reach,
     own_frame_racket,
     racketless_copy,
     within_reach,
 )
 from tennis2d.tasks import LEFT, RIGHT
 
-__all__ = ["LATEST_SWING", "RallySwings", "SwingOracle", "TaskSwing", "swing_action", "swing_plan"]
+__all__ = ["LATEST_SWING", "RallySwings", "swing_action", "swing_plan"]
 
 LATEST_SWING = 30  # control steps: the oracle's returns come 17-25 steps after the other's
 FLIGHT_HORIZON = 90  # control steps a return's free flight is followed for (6 s)
 _AGENTS = ("player_0", "player_1")
-# The swing oracle's searches around its shifted anchor, nearest first (fractions of each
-# parameter's range), before a search of the whole box.
-NEAR_SPREADS = (0.02, 0.05, 0.1, 0.2, 0.4)
 
 
 def swing_plan(action: Any, court: Any, latest_swing: int = LATEST_SWING) -> SwingPlan:
@@ -262,133 +251,3 @@ class RallySwings(gym.Env):
 
     def close(self) -> None:
         self.rally.close()
-
-
-class TaskSwing(gym.Wrapper):
-    """A single-agent task (Serve, Counter, Smash) played as one swing per episode.
-
-    Beyond the thesis, like :class:`RallySwings`: the agent's one decision, from the first
-    observation, is a swing in ``[-1, 1]^6`` (:func:`swing_plan`: the heuristic oracle's
-    controller and search box), and the wrapper plays it out control step by control step
-    until the episode ends. The episode is a bandit, one step long for the agent (as in the
-    thesis's single-step styles, whose one action is a torque and a force held to the end):
-    its reward is the sum of the task's rewards over the control steps (the terminal reward),
-    and it always ends ``terminated``. ``info`` is the task's last step's, plus
-    ``control_steps``. Wrap the task env with its time limit: the swing is played until the
-    inner env ends. ``on_control_step``, if set, is called after every inner step (e.g. to
-    record frames).
-    """
-
-    def __init__(self, env: gym.Env, latest_swing: int = LATEST_SWING) -> None:
-        if int(latest_swing) != latest_swing or latest_swing < 1:
-            raise ValueError(f"latest_swing must be a positive integer, got {latest_swing!r}")
-        super().__init__(env)
-        self.latest_swing = int(latest_swing)
-        self.action_space = spaces.Box(-1.0, 1.0, (6,), np.float32)
-        self.on_control_step: Any = None
-        self._playing = False  # between a reset and the one step that ends the episode
-
-    def swing(self, action: Any) -> SwingPlan:
-        """The :class:`SwingPlan` an action stands for (see :func:`swing_plan`)."""
-        return swing_plan(action, self.env.unwrapped.court, self.latest_swing)
-
-    def action_of(self, plan: SwingPlan) -> np.ndarray:
-        """The action that stands for ``plan`` (see :func:`swing_action`)."""
-        return swing_action(plan, self.env.unwrapped.court, self.latest_swing)
-
-    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
-        obs, info = self.env.reset(**kwargs)
-        self._playing = True
-        return obs, info
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        if not self._playing:
-            raise RuntimeError("step() called on a finished episode; call reset() first")
-        plan = self.swing(action)
-        physics = self.env.unwrapped.physics
-        total, steps = 0.0, 0
-        while True:
-            torque, force = plan.action(steps, *physics.racket_values(0))
-            obs, reward, terminated, truncated, info = self.env.step(
-                np.array((torque, force), dtype=np.float32)
-            )
-            total += float(reward)
-            steps += 1
-            if self.on_control_step is not None:
-                self.on_control_step()
-            if terminated or truncated:
-                break
-        self._playing = False
-        return obs, total, True, False, {**info, "control_steps": steps}
-
-
-class SwingOracle:
-    """The heuristic oracle in swing space: at each turn it searches a swing for the mover
-    from the world's state then (:meth:`tennis2d.policies.RallyHeuristic.search_swing`, the
-    CEM planner in a copy of the world, privileged like every heuristic) and plays it as an
-    action of :class:`RallySwings`.
-
-    Many swings return a ball, and a search returns whichever it meets first, so two near
-    states may get far-apart swings: no function of the state to imitate. So the oracle
-    anchors its swings: the first good swing it finds (a search of the whole box) becomes
-    its *anchor*, with the ball's predicted arrival at the racket's reach (steps ahead, x);
-    for every later ball it starts from the anchor shifted by how much later and further
-    along this ball arrives, and takes the first good swing of searches ever wider around
-    that (``NEAR_SPREADS``; the whole box if none). Its swings then vary with the ball's
-    arrival, smoothly but for the searches' small spread, which is what imitation from it
-    (:class:`tennis2d.agents.DAgger`) needs: it labels any state a learner reaches.
-    """
-
-    def __init__(self, env: RallySwings, seed: int = 0, tolerance: float = 60.0) -> None:
-        self.env = env
-        self.planner = RallyHeuristic(env.base, seed=seed, tolerance=tolerance)
-        self.anchor: tuple[SwingPlan, int, float] | None = None  # (swing, steps ahead, own x)
-
-    def reset(self) -> None:
-        """Nothing to reset between rallies: the anchor is kept for the oracle's lifetime."""
-
-    def state_dict(self) -> dict[str, Any]:
-        """Its search's random stream and anchor (plain values), so that a run that learns
-        from it continues exactly after a restart."""
-        rng = self.planner.planners[0].rng  # one generator, shared by both sides' planners
-        anchor = None
-        if self.anchor is not None:
-            plan, steps, x = self.anchor
-            anchor = [dataclasses.asdict(plan), steps, x]
-        return {"rng": json.dumps(rng.bit_generator.state), "anchor": json.dumps(anchor)}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        self.planner.planners[0].rng.bit_generator.state = json.loads(state["rng"])
-        anchor = json.loads(state["anchor"])
-        self.anchor = None if anchor is None else (SwingPlan(**anchor[0]), anchor[1], anchor[2])
-
-    def plan(self) -> tuple[SwingPlan, float]:
-        """The mover's swing for the world's state now, and its planning cost (under 1000:
-        the ball lands on the other side)."""
-        index, latest = self.env.mover, self.env.latest_swing
-        arrival = self._arrival(index)
-        if self.anchor is None or arrival is None:
-            plan, cost = self.planner.search_swing(index, latest)
-            if self.anchor is None and arrival is not None and cost < 1000.0:
-                self.anchor = (plan, *arrival)
-            return plan, cost
-        anchor, steps_then, x_then = self.anchor
-        start = dataclasses.replace(
-            anchor,
-            x_ready=anchor.x_ready + arrival[1] - x_then,
-            t_swing=min(max(anchor.t_swing + arrival[0] - steps_then, 0), latest),
-        )
-        return self.planner.search_swing(index, latest, start=start, near=NEAR_SPREADS)
-
-    def _arrival(self, index: int) -> tuple[int, float] | None:
-        """Control steps until the ball, flying free of both rackets, comes within racket
-        ``index``'s reach, and its x then in the racket's own frame (None: not within 6 s)."""
-        reached = free_flight_to_reach(self.env.base.physics, (index,), FLIGHT_HORIZON)
-        if reached is None:
-            return None
-        step, _, x = reached
-        return step, (x if index == LEFT else self.env.base.court.width - x)
-
-    def __call__(self, observation: Any, proposal: Any = None) -> np.ndarray:
-        """The oracle's action (``proposal``, a learner's action, is not used)."""
-        return self.env.action_of(self.plan()[0])

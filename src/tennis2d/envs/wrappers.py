@@ -20,13 +20,10 @@
   style never loses return; an episode that ends before the agent's first step (a serve that
   never crosses the net) ends on that first step with its outcome in ``info``.
 
-* :class:`ActionRepeat` (beyond the thesis) holds each of the agent's actions for ``k`` control
-  steps, summing their rewards: ``k`` times fewer, ``k`` times weightier decisions.
 * :class:`DynamicsAugment` / :class:`RallyDynamicsAugment` (DynARL, chapter 7) append the
   ball's next ``k`` predicted states to the observation.
 
-Apply :class:`PlanningStyle` first, :class:`ActionRepeat` and :class:`FrameStack` around it and
-the augmentation last
+Apply :class:`PlanningStyle` first, :class:`FrameStack` around it and the augmentation last
 (``tennis2d.experiments.stack.make_env`` does), so the stack holds only what the agent observed.
 
 They read the world through the environments' public API only: ``physics.ball_values()``,
@@ -46,7 +43,6 @@ from tennis2d.envs.common import BALL_MIRROR, OBS_BOUND, ObservationUnits
 
 __all__ = [
     "STYLES",
-    "ActionRepeat",
     "DynamicsAugment",
     "FrameStack",
     "PlanningStyle",
@@ -184,29 +180,6 @@ class PlanningStyle(gym.Wrapper):
         return obs, total, terminated, truncated, info
 
 
-class ActionRepeat(gym.Wrapper):
-    """Each action held for ``k`` control steps (fewer at the episode's end), their rewards
-    summed; the observation and ``info`` are those of the last of them. The tasks' ``info``
-    counters (``hits``, ``ever_net_pass``) and the landing's keys, given on the episode's last
-    step, lose nothing; the per-step event flags of the steps in between are not seen."""
-
-    def __init__(self, env: gym.Env, k: int) -> None:
-        if isinstance(k, bool) or not isinstance(k, int) or k < 1:
-            raise ValueError(f"action_repeat must be an integer >= 1, got {k!r}")
-        super().__init__(env)
-        self.k = k
-
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        total = 0.0
-        for _ in range(self.k):
-            obs, reward, terminated, truncated, info = self.env.step(action)
-            total += float(reward)
-            if terminated or truncated:
-                break
-        return obs, total, terminated, truncated, info
-
-
-# -- DynARL (thesis chapter 7) ---------------------------------------------------------------
 def _ball_state(base: Any) -> np.ndarray:
     return np.array(base.physics.ball_values()[:4], dtype=np.float64)
 

@@ -17,7 +17,12 @@ part                 fields
 
 JSON keys of the evaluation: ``eval_every``, ``eval_episodes``, ``select_by``,
 ``final_eval_episodes``, ``evaluations`` (name → dynamics of each final evaluation),
-``confirm_eval_episodes`` (a candidate best model's extra episodes; 0, the default, none).
+``final_eval_seed`` (the reset seed of the final evaluation's first episode; 0, the default,
+the protocol's episodes).
+
+Keys of options that were measured and removed (docs/ARCHIVED.md) are read only at the value
+that meant "off" (``ARCHIVED_KEYS``), so a run written before keeps its identity; a config that
+used one is refused, naming it.
 """
 
 from __future__ import annotations
@@ -29,7 +34,6 @@ from typing import Any
 
 from tennis2d.agents import ALGOS
 from tennis2d.agents.base import config_from_dict
-from tennis2d.agents.decisive_search import DecisiveSearchConfig
 from tennis2d.agents.goal_calibration import GoalCalibrationConfig
 from tennis2d.agents.relabel import parse_strategy
 from tennis2d.envs.rally import MAX_CYCLES
@@ -38,7 +42,9 @@ from tennis2d.physics import CourtConfig
 from tennis2d.tasks import TASK_NAMES
 from tennis2d.validation import field_names, refuse_unknown
 
-__all__ = ["ENV_VERSION", "PRETRAINED", "SELECT_BY", "Augment", "Evaluation", "RunConfig"]
+__all__ = [
+    "ARCHIVED_KEYS", "ENV_VERSION", "PRETRAINED", "SELECT_BY", "Augment", "Evaluation", "RunConfig",
+]  # fmt: skip
 
 # The environments' rules version (the ``-v1`` of the Gymnasium ids). The table specs put it in
 # every run's config, so the runner sets aside runs made under other rules instead of mixing
@@ -94,21 +100,13 @@ class Augment:
 class Evaluation:
     """Periodic evaluations (every ``every`` episodes, ``episodes`` each, from seed 10**6),
     the best-model rule (``select_by``) and the final evaluations of the best model
-    (``final_episodes`` from seed 0, under each named dynamics of ``dynamics``).
-
-    ``confirm_episodes`` > 0: a periodic evaluation that beats the best so far is a candidate,
-    not yet the best. Its policy plays that many more episodes (the periodic ones' seeds
-    continued) and is kept only if its score over all of them still beats the best's, which
-    was scored the same way. A small periodic sample otherwise keeps its luckiest reading for
-    good: the rally's returns are all or nothing, and a 20-rally evaluation that read 53.75
-    returns kept a policy that returns 24.4 on 100 rallies."""
+    (``final_episodes`` from seed 0, under each named dynamics of ``dynamics``)."""
 
     every: int = 50
     episodes: int = 50
     select_by: str | None = None  # AR | SR (ties by AR) | average_hits; None: the task's default
     final_episodes: int = 1000
     dynamics: dict[str, Any] = field(default_factory=lambda: {"in": None})
-    confirm_episodes: int = 0
     # The reset seed of the final evaluation's first episode (then +1, +2, ...). 0: the
     # protocol's evaluation episodes, which are reported. A study that chooses settings
     # scores them on a range of its own (e.g. 3·10**6), so the reported episodes stay unseen.
@@ -121,24 +119,26 @@ _JSON_OF_EVALUATION = {
     "select_by": "select_by",
     "final_eval_episodes": "final_episodes",
     "evaluations": "dynamics",
-    "confirm_eval_episodes": "confirm_episodes",
     "final_eval_seed": "final_seed",
 }
 # Evaluation keys added after v1, written only when they differ from these defaults.
-_EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"confirm_eval_episodes": 0, "final_eval_seed": 0}
+_EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"final_eval_seed": 0}
+# Keys of archived options (docs/ARCHIVED.md) with their "off" values.
+ARCHIVED_KEYS: dict[str, Any] = {
+    "action_repeat": 1, "release_end": False, "decisive_search": None, "confirm_eval_episodes": 0,
+}  # fmt: skip
 
 
 # Keys added after v1, written only when they differ from these defaults, so that the configs
 # (and checkpoints) of earlier runs still match.
 _OMITTED_WHEN_DEFAULT: dict[str, Any] = {
-    "mirror": False, "self_play": False, "action_repeat": 1, "release_end": False,
-    "decisive_search": None, "goal_calibration": None, "court": None,
+    "mirror": False, "self_play": False, "goal_calibration": None, "court": None,
 }  # fmt: skip
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
 RALLY_STYLES = {"fe": "Full-Episode", "swing": "One swing per return"}
-# The single-agent tasks' styles: the thesis's four, and one swing per episode (beyond it).
-TASK_STYLES = {**STYLES, "swing": "One swing per episode"}
+# The single-agent tasks' styles: the thesis's four.
+TASK_STYLES = STYLES
 
 
 @dataclass(frozen=True)
@@ -158,20 +158,12 @@ class RunConfig:
     max_cycles: int = MAX_CYCLES  # rally only
     checkpoint_every: int = 25
     relabel: str | None = None  # target relabeling: None, "final" or "future:K" (single tasks)
-    # Beyond the thesis, single tasks in a step-by-step style: control steps each action holds.
-    action_repeat: int = 1
-    # Beyond the thesis, single tasks, training only: each training episode ends once the ball
-    # is out of the racket's reach for good, paid its free flight's landing
-    # (tennis2d.envs.release.ReleaseEnd). Evaluations play the unchanged task.
-    release_end: bool = False
     # The rally only, beyond the thesis: player_1 in its reflected frame; one shared learner.
     mirror: bool = False
     self_play: bool = False
-    # Single tasks in a step-by-step style, beyond the thesis: after training, fit a search at
-    # the hit and play with it (tennis2d.experiments.decisive; DecisiveSearchConfig's keys).
-    decisive_search: dict[str, Any] | None = None
-    # The same tasks and styles: after training, fit the target to show the policy so that it
-    # lands on the one wanted, and play with it (GoalCalibrationConfig's keys).
+    # Single tasks in a step-by-step style (fe, he), beyond the thesis: after training, fit the
+    # target to show the policy so that it lands on the one wanted, and play with it
+    # (tennis2d.experiments.calibration; GoalCalibrationConfig's keys).
     goal_calibration: dict[str, Any] | None = None
     agent: dict[str, Any] = field(default_factory=dict)  # the algorithm's config overrides
     # Overrides of the scene's constants (tennis2d.physics.CourtConfig's fields: the racket's
@@ -215,6 +207,13 @@ class RunConfig:
             return config
         if not isinstance(config, dict):
             raise ValueError(f"a run config is a dict, got {type(config).__name__}")
+        used = sorted(k for k, off in ARCHIVED_KEYS.items() if k in config and config[k] != off)
+        if used:
+            raise ValueError(
+                f"run config uses archived option(s) {used} (docs/ARCHIVED.md): run it with the "
+                "tennis2d commit that ARCHIVED.md names"
+            )
+        config = {k: v for k, v in config.items() if k not in ARCHIVED_KEYS}
         refuse_unknown(config, cls.keys(), "run config key(s)")
         top = {k: v for k, v in config.items() if k not in _JSON_OF_EVALUATION}
         evaluation = {n: config[k] for k, n in _JSON_OF_EVALUATION.items() if k in config}
@@ -258,7 +257,9 @@ class RunConfig:
         if self.court is None:
             return None
         if not isinstance(self.court, dict):
-            raise ValueError(f"run config 'court' must be a dict of CourtConfig fields, got {self.court!r}")
+            raise ValueError(
+                f"run config 'court' must be a dict of CourtConfig fields, got {self.court!r}"
+            )
         refuse_unknown(self.court, field_names(CourtConfig), "court key(s)")
         values = {k: tuple(v) if isinstance(v, list) else v for k, v in self.court.items()}
         try:
@@ -274,7 +275,7 @@ class RunConfig:
         has = field_names(ALGOS[self.algo].config_class) if self.algo in ALGOS else set()
         if self.rally and "tau" not in agent and "tau" in has:
             agent["tau"] = 0.001  # the thesis's rally setting
-        single_step = self.style in ("sfe", "she", "swing") and not self.rally
+        single_step = self.style in ("sfe", "she") and not self.rally
         if single_step and "random_steps" not in agent and "random_steps" in has:
             # One agent step per episode: warm up for 40 episodes, as 1,000 steps are in FE play.
             agent["random_steps"] = 40
@@ -299,10 +300,6 @@ class RunConfig:
         if ev.select_by not in SELECT_BY or (self.rally != (ev.select_by == "average_hits")):
             known = ["average_hits"] if self.rally else ["AR", "SR"]
             raise ValueError(f"unknown select_by {ev.select_by!r} for this task; known: {known}")
-        if float(self.agent.get("hindsight_bc", 0.0)) > 0.0 and self.relabel is None:
-            raise ValueError("hindsight_bc learns from relabeled episodes: set relabel too")
-        if float(self.agent.get("outcome_steer", 0.0)) > 0.0 and self.relabel is None:
-            raise ValueError("outcome_steer learns from the achieved goals: set relabel too")
         if self.relabel is not None:
             if self.rally:
                 raise ValueError("relabel is for the single-agent tasks (the rally has no target)")
@@ -317,37 +314,6 @@ class RunConfig:
             raise ValueError(
                 f"run config 'distance_scale' must be a positive number, got {scale!r}"
             )
-        if self.action_repeat != 1:
-            _positive_int(self.action_repeat, "action_repeat")
-            if self.rally or self.style not in ("fe", "he"):
-                raise ValueError(
-                    "action_repeat is for the single-agent tasks in a step-by-step style "
-                    f"(fe, he), not {self.task!r} in {self.style!r}"
-                )
-            if self.augment is not None and self.augment.predictor != "true":
-                # A learnt predictor reads the previous control step's ball state (and fine-
-                # tunes on one-step transitions); the augmentation sees every k-th one.
-                raise ValueError(
-                    "action_repeat > 1 works with the true dynamics only, not a "
-                    f"learnt predictor ({self.augment.predictor!r})"
-                )
-        if not isinstance(self.release_end, bool):
-            raise ValueError(
-                f"run config 'release_end' must be true or false, got {self.release_end!r}"
-            )
-        if self.release_end and self.rally:
-            raise ValueError("release_end is for the single-agent tasks, not the rally")
-        if self.decisive_search is not None:
-            if not isinstance(self.decisive_search, dict):
-                raise ValueError(
-                    f"run config 'decisive_search' must be a dict, got {self.decisive_search!r}"
-                )
-            if self.rally or self.style not in ("fe", "he"):
-                raise ValueError(
-                    "decisive_search is for the single-agent tasks in a step-by-step style "
-                    f"(fe, he), not {self.task!r} in {self.style!r}"
-                )
-            config_from_dict(DecisiveSearchConfig, self.decisive_search)  # bad keys, now
         if self.goal_calibration is not None:
             if not isinstance(self.goal_calibration, dict):
                 raise ValueError(
@@ -358,31 +324,23 @@ class RunConfig:
                     "goal_calibration is for the single-agent tasks in a step-by-step style "
                     f"(fe, he), not {self.task!r} in {self.style!r}"
                 )
-            if self.decisive_search is not None:
-                raise ValueError("goal_calibration and decisive_search: one or the other")
             config_from_dict(GoalCalibrationConfig, self.goal_calibration)  # bad keys, now
         if (self.mirror or self.self_play) and not self.rally:
             raise ValueError("mirror and self_play are for the rally (two players, one court)")
-        if self.self_play and self.agent.get("n_step", 1) != 1:
-            raise ValueError(
-                "n_step > 1 needs one stream of transitions per agent: not with self_play"
-            )
         if self.rally and self.style == "swing" and not self.self_play:
             raise ValueError("the swing style plays both rackets with one policy: set self_play")
-        if self.algo == "dagger" and not (self.rally and self.style == "swing"):
-            raise ValueError(
-                "dagger imitates the swing oracle: it needs task 'rally', style 'swing'"
-            )
         for key, value in (("episodes", self.episodes), ("frame_stack", self.frame_stack),
                            ("final_eval_episodes", ev.final_episodes),
                            ("eval_episodes", ev.episodes)):  # fmt: skip
             _positive_int(value, key)
-        if ev.confirm_episodes != 0:  # 0: no confirmation
-            _positive_int(ev.confirm_episodes, "confirm_eval_episodes")
-        if isinstance(ev.final_seed, bool) or not isinstance(ev.final_seed, int) or (
-            ev.final_seed < 0
+        if (
+            isinstance(ev.final_seed, bool)
+            or not isinstance(ev.final_seed, int)
+            or (ev.final_seed < 0)
         ):
-            raise ValueError(f"run config 'final_eval_seed' must be an int >= 0, got {ev.final_seed!r}")
+            raise ValueError(
+                f"run config 'final_eval_seed' must be an int >= 0, got {ev.final_seed!r}"
+            )
         if self.court is not None:
             self.court_config()  # unknown fields and impossible values, now
         if not isinstance(ev.dynamics, dict) or not ev.dynamics:

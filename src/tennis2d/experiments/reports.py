@@ -570,8 +570,11 @@ def _ranges(profile: dict[str, Any]) -> str:
     return (
         f"Training seeds {first}–{first + profile['seeds'] - 1}; the final evaluation plays the "
         f"episodes of reset seeds {episode:,}–{episode + n - 1:,}"
-        + (" (the protocol's evaluation episodes)." if episode == 0 else
-           " (a tuning range of its own: no thesis table reports these episodes).")
+        + (
+            " (the protocol's evaluation episodes)."
+            if episode == 0
+            else " (a tuning range of its own: no thesis table reports these episodes)."
+        )
     )
 
 

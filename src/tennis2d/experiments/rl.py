@@ -21,46 +21,33 @@ from typing import Any
 
 from tennis2d.agents import make_agent
 from tennis2d.agents.agent_training import AgentTrainingConfig, joint_policy, train_agents
-from tennis2d.agents.decisive_search import SearchedPolicy
-from tennis2d.agents.goal_calibration import CalibratedPolicy
+from tennis2d.agents.base import saved_config
 from tennis2d.agents.relabel import GoalRelabeler
 from tennis2d.episodes import is_multi_agent
+from tennis2d.experiments.calibration import PHASES, goal_spec
 from tennis2d.experiments.config import ENV_VERSION, PRETRAINED, RunConfig
-from tennis2d.experiments.decisive import (
-    CALIBRATION_FILE,
-    SEARCH_FILE,
-    fit_calibration,
-    fit_search,
-    goal_spec,
-    load_calibration,
-    load_search,
-)
 from tennis2d.experiments.flights import FlightLog, flight_summary
 from tennis2d.experiments.runner import Run
-from tennis2d.experiments.stack import make_env, make_expert, make_predictor
+from tennis2d.experiments.stack import make_env, make_predictor
 from tennis2d.files import load_checkpoint, write_json_atomic
 from tennis2d.metrics import evaluate
 
 __all__ = [
     "ENV_VERSION",
-    "POST_TRAINING_KEYS",
     "PRETRAINED",
     "agents_of",
     "calibration_phase",
     "execute",
     "final_evaluation",
+    "fit_phase",
     "load_run",
     "make_agents",
     "make_env",
     "make_predictor",
     "make_relabelers",
-    "phase_figures_key",
-    "pooled_selection_score",
     "post_hoc_evaluation",
     "read_run_config",
     "resolve",
-    "search_phase",
-    "searched_evaluation",
     "selection_score",
     "training_identity",
     "with_phase",
@@ -68,7 +55,7 @@ __all__ = [
 
 PERIODIC_EVAL_SEED = 10**6
 PERIODIC_KEYS = ("episode", "selection_score", "HR", "NPR", "SR", "AR", "SR_40",
-                 "landing_error_median", "average_hits", "confirmed_score",
+                 "landing_error_median", "average_hits",
                  # the learner's instruments (agent_training.evaluation_diagnostics)
                  "q_first", "return_mean", "q_overestimate", "saturated", "preact_abs")  # fmt: skip
 
@@ -85,18 +72,6 @@ def selection_score(metrics: dict[str, Any], select_by: str) -> float:
     if select_by == "SR":
         return float(metrics["SR"]) + float(metrics["AR"]) / 1000.0
     return float(metrics[select_by])
-
-
-def pooled_selection_score(
-    first: dict[str, Any], n_first: int, more: dict[str, Any], n_more: int, select_by: str
-) -> float:
-    """The selection score over two evaluations' episodes together (``n_first`` and
-    ``n_more`` of them): the scores' metrics (SR, AR, average_hits) are per-episode means, so
-    their pooled values are the episode-weighted means."""
-    keys = ("SR", "AR") if select_by == "SR" else (select_by,)
-    total = n_first + n_more
-    pooled = {k: (float(first[k]) * n_first + float(more[k]) * n_more) / total for k in keys}
-    return selection_score(pooled, select_by)
 
 
 def _spaces(env: Any) -> dict[str, tuple[int, int]]:
@@ -124,7 +99,7 @@ def make_agents(cfg: RunConfig, env: Any, device: str = "auto") -> dict[str, Any
 
 def make_relabelers(cfg: RunConfig, env: Any) -> dict[str, GoalRelabeler]:
     """The run's target relabeler (empty without ``relabel``), told the task's goal as
-    :func:`~tennis2d.experiments.decisive.goal_spec` gives it."""
+    :func:`~tennis2d.experiments.calibration.goal_spec` gives it."""
     if cfg.relabel is None:
         return {}
     spec = goal_spec(cfg, env)
@@ -160,22 +135,18 @@ def load_run(
         predictor.load_state_dict(blob["extras"]["predictor"])
     agents = agents_of(blob, device)
     policy = joint_policy(agents)
-    if which == "best":  # the policy with its search or calibrated goal, if the run has one
+    if which == "best":  # the policy with its calibrated goal, if the run has one
         (agent, *_) = agents.values()
         policy = with_phase(cfg, run_dir, policy, agent.obs_dim, agent.act_dim)
     return policy, predictor
 
 
 def with_phase(cfg: RunConfig, phase_dir: Path, policy: Any, obs_dim: int, act_dim: int) -> Any:
-    """``policy`` with what the run's post-training phase fitted (``search.pt`` or
-    ``calibration.pt`` in ``phase_dir``), or as it is where the run has none (or the phase
-    fitted nothing)."""
-    if cfg.decisive_search is not None:
-        searcher = load_search(cfg, phase_dir, obs_dim, act_dim)
-        return policy if searcher is None else SearchedPolicy(policy, searcher)
-    if cfg.goal_calibration is not None:
-        calibrator = load_calibration(cfg, phase_dir, obs_dim)
-        return policy if calibrator is None else CalibratedPolicy(policy, calibrator)
+    """``policy`` with what the run's post-training phase fitted (its file in ``phase_dir``),
+    or as it is where the run has none (or the phase fitted nothing)."""
+    for phase in PHASES.values():
+        if getattr(cfg, phase.key) is not None:
+            return phase.wrap(cfg, phase_dir, policy, obs_dim)
     return policy
 
 
@@ -191,7 +162,11 @@ def agents_of(
     policies = blob.get("agents", blob)
     for name, s in policies.items():  # a checkpoint's agent state holds its policy state too
         agent = make_agent(
-            s["algo"], s["obs_dim"], s["act_dim"], json.loads(s["config"]), device=device
+            s["algo"],
+            s["obs_dim"],
+            s["act_dim"],
+            saved_config(json.loads(s["config"])),
+            device=device,
         )
         if training_state:
             agent.load_state_dict(s)
@@ -226,49 +201,26 @@ def final_evaluation(
     return m
 
 
-def search_phase(
+def fit_phase(
+    key: str,
     cfg: RunConfig,
     run_dir: Path,
     device: str = "cpu",
     progress: bool = False,
     out_dir: Path | None = None,
 ) -> dict[str, float]:
-    """Fit the search of a trained run (``search.pt`` in ``out_dir``, default the run's own
-    directory) unless it is there; its figures. The best policy plays half the episodes, the
-    last checkpoint's agent (its exploration) the other half."""
-    return _post_training_phase("decisive_search", cfg, run_dir, device, progress, out_dir)
-
-
-def _post_training_phase(
-    key: str, cfg: RunConfig, run_dir: Path, device: str, progress: bool, out_dir: Path | None
-) -> dict[str, float]:
-    """The phase named by its config ``key`` fitted (and saved in ``out_dir``, default the
-    run's directory), or the figures of the one saved there."""
+    """The post-training phase ``key`` of a trained run fitted (and saved in ``out_dir``,
+    default the run's directory) unless it is there; its figures. The best policy plays, as
+    it is evaluated."""
+    phase = PHASES[key]
     out = Path(run_dir if out_dir is None else out_dir)
-    saved = out / (SEARCH_FILE if key == "decisive_search" else CALIBRATION_FILE)
+    saved = out / phase.file
     if saved.exists():
         return dict(load_checkpoint(saved)["figures"])
     # The best policy as the run evaluates it: with its learnt predictor's state, if any.
     policy, predictor = load_run(run_dir, device=device, cfg=replace(cfg, **{key: None}))
     env = make_env(cfg, "train", predictor=predictor)
-    if key == "goal_calibration":
-        return fit_calibration(cfg, out, policy, progress, env)
-    last = load_checkpoint(Path(run_dir) / "checkpoint.pt")
-    (explorer,) = agents_of(last, device, training_state=True).values()
-    return fit_search(cfg, out, policy, explorer, progress, env)
-
-
-# The config keys of what follows training (its phases): not part of what training is, so a
-# finished run given a phase afterwards continues from its checkpoint instead of training anew.
-POST_TRAINING_KEYS = ("decisive_search", "goal_calibration")
-
-
-def training_identity(config: Any) -> Any:
-    """A run config's JSON form (or a stored one) without its post-training keys: what the
-    training checkpoint is checked against."""
-    if not isinstance(config, dict):
-        return config
-    return {k: v for k, v in config.items() if k not in POST_TRAINING_KEYS}
+    return phase.fit(cfg, out, policy, progress, env)
 
 
 def calibration_phase(
@@ -278,16 +230,17 @@ def calibration_phase(
     progress: bool = False,
     out_dir: Path | None = None,
 ) -> dict[str, float]:
-    """Fit the goal calibration of a trained run (``calibration.pt`` in ``out_dir``, default
-    the run's own directory) unless it is there; its figures. The best policy plays, as it is
-    evaluated."""
-    return _post_training_phase("goal_calibration", cfg, run_dir, device, progress, out_dir)
+    """Fit the goal calibration of a trained run (``calibration.pt``; see :func:`fit_phase`)."""
+    return fit_phase("goal_calibration", cfg, run_dir, device, progress, out_dir)
 
 
-# A post-training phase fitted afterwards on a finished run: its config key, its fitting
-# function, and the name of the policy it plays in the result.
-_POST_HOC = {"decisive_search": (search_phase, "searched"),
-             "goal_calibration": (calibration_phase, "calibrated")}  # fmt: skip
+def training_identity(config: Any) -> Any:
+    """A run config's JSON form (or a stored one) without its post-training keys: what the
+    training checkpoint is checked against (a finished run given a phase afterwards continues
+    from its checkpoint instead of training anew)."""
+    if not isinstance(config, dict):
+        return config
+    return {k: v for k, v in config.items() if k not in PHASES}
 
 
 def post_hoc_evaluation(
@@ -299,35 +252,30 @@ def post_hoc_evaluation(
     progress: bool = False,
 ) -> dict[str, Any]:
     """A post-training phase fitted afterwards on a finished single-task run (``tennis2d
-    search``, ``tennis2d calibrate``; ``phase``: ``decisive_search`` or ``goal_calibration``,
-    ``settings`` its keys): the run's best policy on its final evaluation's episodes
-    (``episodes`` of them, default the run's count), alone and with what the phase fitted, and
-    the phase's figures; the fitted file and ``result.json`` written to ``out_dir``, nothing
-    into the run."""
-    if phase not in _POST_HOC:
-        raise ValueError(f"unknown phase {phase!r}; known: {sorted(_POST_HOC)}")
+    calibrate``; ``phase``: a key of ``PHASES``, ``settings`` its keys): the run's best policy
+    on its final evaluation's episodes (``episodes`` of them, default the run's count), alone
+    and with what the phase fitted, and the phase's figures; the fitted file and
+    ``result.json`` written to ``out_dir``, nothing into the run."""
+    if phase not in PHASES:
+        raise ValueError(f"unknown phase {phase!r}; known: {sorted(PHASES)}")
     cfg = read_run_config(run_dir)
-    for key in _POST_HOC:
+    for key in PHASES:
         if getattr(cfg, key) is not None:
             raise ValueError(f"{run_dir} already plays with its own {key}")
-    # the search's explorer is the last checkpoint's agent; the calibration plays best.pt alone
-    needs = ("best.pt", "checkpoint.pt") if phase == "decisive_search" else ("best.pt",)
-    for name in needs:
-        if not (Path(run_dir) / name).exists():
-            raise FileNotFoundError(f"no {name} in {run_dir}: is it a finished run's directory?")
+    if not (Path(run_dir) / "best.pt").exists():
+        raise FileNotFoundError(f"no best.pt in {run_dir}: is it a finished run's directory?")
     fitted = replace(cfg, **{phase: dict(settings)})
     if episodes is not None:
         final = replace(cfg.evaluation, final_episodes=int(episodes))
         fitted = replace(fitted, evaluation=final)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    fit, name = _POST_HOC[phase]
-    figures = fit(fitted, Path(run_dir), progress=progress, out_dir=out)
+    figures = fit_phase(phase, fitted, Path(run_dir), progress=progress, out_dir=out)
     (agent,) = agents_of(load_checkpoint(Path(run_dir) / "best.pt")).values()
     plain, predictor = load_run(run_dir, cfg=cfg)
     wrapped = with_phase(fitted, out, plain, agent.obs_dim, agent.act_dim)
-    policies = {"plain": plain} | ({} if wrapped is plain else {name: wrapped})
-    result: dict[str, Any] = {"run": str(run_dir), phase_figures_key(phase): figures}
+    policies = {"plain": plain} | ({} if wrapped is plain else {PHASES[phase].policy_name: wrapped})
+    result: dict[str, Any] = {"run": str(run_dir), PHASES[phase].figures_key: figures}
     dynamics = fitted.evaluation.dynamics.get("in", "train")  # the run's own final one
     for policy_name, policy in policies.items():
         metrics = final_evaluation(fitted, policy, dynamics, predictor, progress)
@@ -336,23 +284,6 @@ def post_hoc_evaluation(
     result["config"] = fitted.to_dict()
     write_json_atomic(out / "result.json", result)
     return result
-
-
-def phase_figures_key(phase: str) -> str:
-    """Where a run's result keeps a phase's figures: ``search`` or ``calibration``."""
-    return {"decisive_search": "search", "goal_calibration": "calibration"}[phase]
-
-
-def searched_evaluation(
-    run_dir: Path,
-    out_dir: Path,
-    search: dict[str, Any],
-    episodes: int | None = None,
-    progress: bool = False,
-) -> dict[str, Any]:
-    """:func:`post_hoc_evaluation` of a search (``tennis2d search``; ``search``:
-    ``decisive_search`` keys)."""
-    return post_hoc_evaluation(run_dir, out_dir, "decisive_search", search, episodes, progress)
 
 
 def periodic(run_dir: Path) -> list[dict[str, float]]:
@@ -375,15 +306,10 @@ def execute(
     write_json_atomic(run_dir / "run.json", cfg.to_dict())
     meta = training_identity(cfg.to_dict())
     predictor = make_predictor(cfg)
-    env = make_env(cfg, predictor=predictor, learn=True, training=True)
+    env = make_env(cfg, predictor=predictor, learn=True)
     eval_env = make_env(cfg, predictor=predictor, learn=False)
     agents = make_agents(cfg, env, device)
     extras = {"predictor": predictor} if hasattr(predictor, "observe") else {}
-    if cfg.algo == "dagger":  # imitation: every agent asks the env's oracle for its labels
-        expert = make_expert(cfg, env)
-        for agent in agents.values():
-            agent.expert = expert
-        extras["expert"] = expert
     ev = cfg.evaluation
 
     def evaluate_fn(policy: Any) -> dict[str, Any]:
@@ -391,14 +317,6 @@ def execute(
         m.pop("hits", None)
         m["selection_score"] = selection_score(m, ev.select_by)
         return m
-
-    def confirm_fn(policy: Any, metrics: dict[str, Any]) -> float:
-        # the periodic episodes' seeds continued: the pooled score is the score of one
-        # evaluation of episodes + confirm_episodes episodes
-        more = evaluate(
-            policy, eval_env, ev.confirm_episodes, seed=PERIODIC_EVAL_SEED + ev.episodes
-        )
-        return pooled_selection_score(metrics, ev.episodes, more, ev.confirm_episodes, ev.select_by)
 
     training = AgentTrainingConfig(
         episodes=cfg.episodes, eval_every=ev.every, checkpoint_every=cfg.checkpoint_every,
@@ -408,14 +326,12 @@ def execute(
         env, agents, training, run_dir, evaluate_fn, "selection_score", meta=meta,
         extras=extras, relabelers=make_relabelers(cfg, env),
         upgrade_meta=lambda stored: training_identity(RunConfig.upgrade(stored)),
-        confirm_fn=confirm_fn if ev.confirm_episodes else None,
     )  # fmt: skip
     if "predictor" in extras:
         summary["predictor_updates"] = predictor.updates
-    if cfg.decisive_search is not None:
-        summary["search"] = search_phase(cfg, run_dir, device, progress)
-    if cfg.goal_calibration is not None:
-        summary["calibration"] = calibration_phase(cfg, run_dir, device, progress)
+    for key, phase in PHASES.items():
+        if getattr(cfg, key) is not None:
+            summary[phase.figures_key] = fit_phase(key, cfg, run_dir, device, progress)
     policy, best_predictor = load_run(run_dir, device=device, cfg=cfg)
     evaluations = {
         name: final_evaluation(cfg, policy, dyn, best_predictor, progress)

@@ -108,7 +108,7 @@ TABLE_4_1: dict[str, Any] = {
              # test of why rbf-sac-relabel lost on 4 of 9 seeds; not controlled for what a
              # bigger buffer does to the plain learner.
              "rbf-sac-relabel-mem": {"reward": "rbf", "algo": "sac", "relabel": "future:4",
-                                     "agent": {"buffer_size": 60_000}}},
+                                     "agent": {"buffer_size": 60_000}, "profiles": ["full"]}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
                "rbf-relabel": "RBF + target relabeling (beyond the thesis)",
                "rbf-sac": "RBF, SAC (beyond the thesis)",
@@ -148,19 +148,6 @@ SWING_SAC: dict[str, Any] = {
               "tau": 0.005, "random_steps": 2000, "init_alpha": 0.01, "alpha_lr": 1e-3,
               "gradient_steps": 2},
 }  # fmt: skip
-# The rally's periodic evaluations are 20 rallies (the thesis's), and its rallies all or
-# nothing: the best-model rule kept the DynARL + true long row's reading of 53.75 at rally
-# 20,100, a policy that returns 24.4 per rally over 100. Rows run since then confirm a
-# candidate best on 80 more rallies (Evaluation.confirm_episodes): 100, as the final one.
-CONFIRM_RALLIES = 80
-# Imitation (beyond the thesis): DAgger from the swing oracle (tennis2d.envs.swing.SwingOracle);
-# the oracle plays the first 30 rallies, the learner after, the oracle labelling its states.
-# Each swing asks the oracle for a search, so a fifth of the protocol's episodes (400 at full).
-SWING_DAGGER: dict[str, Any] = {
-    "algo": "dagger", "self_play": True, "style": "swing", "episodes_factor": 0.2,
-    "agent": {"expert_episodes": 30, "gradient_steps": 8},
-}  # fmt: skip
-
 TABLE_4_2: dict[str, Any] = {
     "name": "table-4.2",
     "kind": "rl",
@@ -182,28 +169,15 @@ TABLE_4_2: dict[str, Any] = {
              "swing-self-play-sac": SWING_SAC,
              # Its two 20,000-rally seeds were still improving at the end (periodic
              # evaluations of 10-12 returns): the same learner, twice as long.
-             "swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20},
-             # Its seed 0 returns 46.2 balls per rally, but 56 of its 100 rallies end on the
-             # first swing, the serve's return: one transition per rally in its buffer, beside
-             # up to ~200 exchanges. A quarter of every batch from the rallies' first swings.
-             # A candidate best is confirmed on 80 more rallies (CONFIRM_RALLIES).
-             "swing-self-play-sac-starts": {**SWING_SAC, "episodes_factor": 20,
-                                            "confirm_eval_episodes": CONFIRM_RALLIES,
-                                            "agent": {**SWING_SAC["agent"],
-                                                      "start_fraction": 0.25}},
-             "swing-dagger": SWING_DAGGER},
+             "swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20,
+                                          "profiles": ["full"]}},
     "labels": {"drop": "Drop", "counter_hit": "Counter-hit", "rally": "Multi-agent",
                "counter_hit-sac": "Counter-hit, independent SAC (beyond the thesis)",
                "counter_hit-self-play-sac": "Counter-hit, SAC self-play (beyond the thesis)",
                "drop-self-play-sac": "Drop, SAC self-play (beyond the thesis)",
                "swing-self-play-sac": "One swing per return, SAC self-play (beyond the thesis)",
                "swing-self-play-sac-long": "One swing per return, SAC self-play, 40,000 "
-                                           "rallies (beyond the thesis)",
-               "swing-self-play-sac-starts": "One swing per return, SAC self-play, a quarter "
-                                             "of each batch from serve returns, 40,000 "
-                                             "rallies (beyond the thesis)",
-               "swing-dagger": "One swing per return, DAgger from the swing oracle "
-                               "(imitation; beyond the thesis)"},
+                                           "rallies (beyond the thesis)"},
     "evaluations": ["in"],
     "metrics": ["average_hits", "max_hits", "min_hits"],
     "figures": {"learning_curves": True},
@@ -259,17 +233,12 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
          # The plain swing learner went from 8.42 returns per rally at 20,000 rallies to 46.2
          # at 40,000 (Table 4.2, seed 0): DynARL's, twice as long.
          "dynarl-true-swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20,
-                                                  "augment": {"predictor": "true"}},
+                                                  "augment": {"predictor": "true"},
+                                                  "profiles": ["full"]},
          # The thesis's best rally row is DynARL with a learnt model (L2CDM, 76.3): the same
          # swing learner with each learnt predictor, at the swing rows' 20,000 rallies.
          "dynarl-dm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "dm"}},
-         "dynarl-l2cdm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "l2cdm"}},
-         # Table 4.2's serve-return mix (start_fraction; its seed 0 was 2.2x the plain row's
-         # periodic returns at 12,000 rallies), with DynARL.
-         "dynarl-true-swing-self-play-sac-starts": {
-             **SWING_SAC, "episodes_factor": 20, "augment": {"predictor": "true"},
-             "confirm_eval_episodes": CONFIRM_RALLIES,
-             "agent": {**SWING_SAC["agent"], "start_fraction": 0.25}}}
+         "dynarl-l2cdm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "l2cdm"}}}
         if rally
         else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"}}
     )  # fmt: skip
@@ -305,8 +274,6 @@ DYNARL_LABELS = {
     "(beyond the thesis)",
     "dynarl-l2cdm-swing-self-play-sac": "DynARL + L2CDM, one swing per return, SAC self-play "
     "(beyond the thesis)",
-    "dynarl-true-swing-self-play-sac-starts": "DynARL + True Dynamics, one swing per return, SAC "
-    "self-play, a quarter of each batch from serve returns, 40,000 rallies (beyond the thesis)",
 }
 
 
@@ -461,169 +428,10 @@ CALIBRATION: dict[str, Any] = {
                                        "agent": {**OURS["agent"], "init_alpha": 0.01}},
         # Two of five Serve seeds are still rising at 1,000 episodes: is it the budget?
         "sac-ours-relabel-2000ep": {**OURS_RELABEL, "algo": "sac", "episodes": 2000},
-        # Nor the budget: its periodic SR still swings between 27 and 87 % over the last 1,000
-        # episodes, and the five agents' seeds by up to 60 points between two evaluations. The
-        # policy does not settle: evaluate (and keep) a moving average of the actor's weights
-        # over about its last 1,000 updates (~25 Serve episodes) instead of the actor itself.
-        "sac-ours-relabel-avg": {**OURS_RELABEL, "algo": "sac",
-                                 "agent": {**OURS["agent"], "policy_average": 0.001}},
-        # Seed 0: 83.9 % against 82.3 %, its periodic SR smoother but no higher. What is left is
-        # precision: the critic's gradient is flat near the target (a 25-px miss earns 0.94 of
-        # a hit). Every relabeled landing is an exact demonstration of where its actions land:
-        # the actor also regresses on them (weight 1; "goal-conditioned supervised learning").
-        "sac-ours-relabel-hbc": {**OURS_RELABEL, "algo": "sac",
-                                 "agent": {**OURS["agent"], "hindsight_bc": 1.0}},
-        # Seed 0: 48.1 %, far below. Its demonstrations hold every landing since the start,
-        # most of them of a policy still exploring widely (α 0.1 at first), and at weight 1
-        # they outweigh the critic. A tenth of the weight, and only the last 10,000
-        # demonstrations (about 260 Serve episodes).
-        "sac-ours-relabel-hbc-recent": {**OURS_RELABEL, "algo": "sac",
-                                        "agent": {**OURS["agent"], "hindsight_bc": 0.1,
-                                                  "demonstrations_size": 10_000}},
-        # None of these lifts the precision of the step-by-step learner. The heuristic's
-        # swings land every Serve target: give the learner that decision instead, one swing
-        # per episode from the first observation (tennis2d.envs.swing.TaskSwing, a bandit).
-        # One agent step per episode, so 3× the episodes at about the same number of updates
-        # (4 per swing), 500 random swings first.
-        "sac-swing-relabel": {**OURS_RELABEL, "algo": "sac", "style": "swing", "episodes": 3000,
-                              "agent": {**OURS["agent"], "gradient_steps": 4,
-                                        "random_steps": 500}},
-        # It fails (9.3 %): the toss-to-swing map is sharp. Back to the step-by-step learner,
-        # whose policy still swings by tens of SR points between evaluations late in training:
-        # anneal every learning rate linearly to a tenth by the last episode.
-        "sac-ours-relabel-lr-anneal": {**OURS_RELABEL, "algo": "sac",
-                                       "agent": {**OURS["agent"], "lr_end": 0.1}},
-        # Seeds 0-1: 85.0 and 75.0 % (baseline 82.3, 79.4); seed 1 settled, lower. The critic:
-        # LayerNorm on its hidden layers, which keeps its features and values in scale.
-        "sac-ours-relabel-layernorm": {**OURS_RELABEL, "algo": "sac",
-                                       "agent": {**OURS["agent"], "critic_layer_norm": True}},
-        # Seeds 0-1: 68.5 and 76.9 %: earlier, lower. The target: the landing's reward comes
-        # 20-40 steps after the first action, at γ = 1, and a one-step target carries it back
-        # one step per round of updates. 5-step returns (tennis2d.agents.nstep).
-        "sac-ours-relabel-nstep5": {**OURS_RELABEL, "algo": "sac",
-                                    "agent": {**OURS["agent"], "n_step": 5}},
-        # Seeds 0-1: 75.0 and 54.7 %: earlier, lower. The exploration: the shipped Serve policy
-        # (seed 0 of sac-ours-relabel) still has a pre-tanh std of ~0.6 at episode 1,000 while
-        # α has fallen to 0.002, and sampled it lands 69.0 % against its mean action's 81.5 % (200
-        # episodes): it learns from, and its critic values, a far noisier policy than the one
-        # evaluated. Narrow it as DDPG's noise decays: the std's bound falls log-linearly from
-        # e^2 to 0.05 by the last episode.
-        "sac-ours-relabel-std-anneal": {**OURS_RELABEL, "algo": "sac",
-                                        "agent": {**OURS["agent"], "std_max_end": 0.05}},
-        # Seeds 0-1: 73.2 and 73.5 %: earlier, lower, and less steady; the noise is what gives
-        # this critic its action gradient.
-        # So give each action more weight instead: hold it for 2 control steps (half the
-        # decisions per serve, each moving the outcome twice as much), with 2 updates per
-        # decision and a 500-decision warm-up, so updates and warm-up match the baseline's.
-        "sac-ours-relabel-repeat2": {**OURS_RELABEL, "algo": "sac", "action_repeat": 2,
-                                     "agent": {**OURS["agent"], "gradient_steps": 2,
-                                               "random_steps": 500}},
-        # Seeds 0-1: 84.0 and 65.0 % (baseline 82.3, 79.4). Twice as far: 4 control steps per
-        # decision (about 10 per serve), 4 updates per decision, a 250-decision warm-up.
-        "sac-ours-relabel-repeat4": {**OURS_RELABEL, "algo": "sac", "action_repeat": 4,
-                                     "agent": {**OURS["agent"], "gradient_steps": 4,
-                                               "random_steps": 250}},
-        # Seeds 0-1: 54.3 and 52.1 %, still rising at 1,000: coarser control costs more than
-        # the weightier decision gains.
-        # The critic, then: the policy keeps a pre-tanh std of ~0.6 because the critic barely
-        # tells nearby actions apart. Twice as wide in every layer (1024, 512, 256: about 4x
-        # its weights); the actor unchanged.
-        "sac-ours-relabel-wide-critic": {**OURS_RELABEL, "algo": "sac",
-                                         "agent": {**OURS["agent"],
-                                                   "critic_hidden": [1024, 512, 256]}},
-        # Seeds 0-1: 68.7 and 91.1 % (baseline 82.3, 79.4): seed 1 the first run above 90 %,
-        # the mean (79.9) level with the baseline's (80.8). scripts/critic_probe.py
-        # reads our trained critics nearly blind to one step's action (results/critic-probe):
-        # a one-step change that moves a serve's true return by more than 0.1 moves the
-        # critic's value 6-66x less, and at the precision that decides a hit the critic gets
-        # the direction right about half the time. The action enters only at the critic's
-        # first layer: feed the state and action to every hidden layer (D2RL, Sinha et al.,
-        # 2020).
-        "sac-ours-relabel-dense-critic": {**OURS_RELABEL, "algo": "sac",
-                                          "agent": {**OURS["agent"], "critic_dense": True}},
-        # Seeds 0-1: 74.2 and 80.0 % (mean 77.1): earlier, no higher.
-        # Width and inputs did not sharpen it; the loss might: a histogram critic learnt by
-        # classification (HL-Gauss, Farebrother et al., 2024), 151 bins of 0.02 on [-1, 2]
-        # (early soft values reach ~1.4 with the entropy bonus), smoothed over 0.75 bins.
-        "sac-ours-relabel-hist-critic": {**OURS_RELABEL, "algo": "sac",
-                                         "agent": {**OURS["agent"], "critic_bins": 151,
-                                                   "critic_value_range": [-1.0, 2.0]}},
-        # Seeds 0-1: 70.4 and 88.3 % (mean 79.3), its critics as blind in the probe. What the
-        # critic has to learn, then: with one-step targets the landing's value crosses the
-        # 10-20 control steps of free flight after the hit, in which no action matters, before
-        # it reaches the actions that decided it. End each training episode at the release
-        # (tennis2d.envs.release.ReleaseEnd), paid exactly the landing its free flight makes.
-        "sac-ours-relabel-release": {**OURS_RELABEL, "algo": "sac", "release_end": True},
-        # Seeds 0-1: 72.5 and 54.8 %, later and lower; but its episodes are shorter, so it
-        # made 27,003 and 29,750 updates against the baseline's 38,077 and 37,222. The same
-        # with 1.5 updates per step (3 every 2 steps), about the baseline's count.
-        "sac-ours-relabel-release-utd1.5": {**OURS_RELABEL, "algo": "sac", "release_end": True,
-                                            "agent": {**OURS["agent"], "gradient_steps": 3,
-                                                      "train_freq": 2}},
-        # Seeds 0-1: 77.3 and 88.9 % (mean 83.1); seeds 2-4 in the agents table (row
-        # sac-ours-release): 72.0, 65.9, 73.9, a five-seed mean of 75.6, level with SAC's.
-        # Every critic lever reads the same: the critic's gradient is noise at the precision
-        # that decides a hit. The thesis's batch of 128 is half SAC's usual; four times it
-        # halves the noise of every update's gradient, at the same number of updates.
+        # Beyond the thesis's batch of 128 (half SAC's usual): four times it, at the same number
+        # of updates (docs/learning-study.md has its result).
         "sac-ours-relabel-batch512": {**OURS_RELABEL, "algo": "sac",
                                       "agent": {**OURS["agent"], "batch_size": 512}},
-        # Seeds 0-1: 80.5 and 70.2 % (mean 75.4); seed 0's periodic SR reached 85-89 % over
-        # its last 150 episodes, but its 1,000 final episodes read 80.5.
-        # The best combination: of the single levers only the release with 1.5 updates per
-        # step raised the pair's mean (83.1 against 80.0 on the same machine); annealing the
-        # learning rates steadied the policy where it stood (seed 1's SR spread 2.1 points).
-        # Both together.
-        "sac-ours-relabel-release-anneal": {**OURS_RELABEL, "algo": "sac", "release_end": True,
-                                            "agent": {**OURS["agent"], "gradient_steps": 3,
-                                                      "train_freq": 2, "lr_end": 0.1}},
-        # Seeds 0-1: 78.8 and 82.2 % (mean 80.5, the release alone 83.1), the steadiest pair
-        # of the study (SR spread 2.1 and 6.0 points), its near-net band at 55.5 %.
-        # The critic's blindness is shared by both twins (results/critic-probe): not noise an
-        # ensemble would average out. A supervised fit of the landing on the hit step's
-        # observation and action reaches ~7 px held out: steer the actor through such a model
-        # of each real episode's landing (tennis2d.agents.outcome), weight 1.
-        "sac-ours-relabel-outcome": {**OURS_RELABEL, "algo": "sac",
-                                     "agent": {**OURS["agent"], "outcome_steer": 1.0}},
-        # Seeds 0-1 stop hitting the ball (HR 7-50 % in the periodic evaluations from episode
-        # 250): the actor exploits a model fitted on the few landed episodes of the start,
-        # far from the actions it was fitted on. Guarded: no steering before 5,000 labelled
-        # steps (~150 landed serves), and only where μ(s) is within 0.2 of the action taken;
-        # at weights 0.1 and 1.
-        "sac-ours-relabel-outcome-guarded": {
-            **OURS_RELABEL, "algo": "sac",
-            "agent": {**OURS["agent"], "outcome_steer": 0.1, "outcome_starts": 5000,
-                      "outcome_radius": 0.2}},
-        "sac-ours-relabel-outcome-guarded-w1": {
-            **OURS_RELABEL, "algo": "sac",
-            "agent": {**OURS["agent"], "outcome_steer": 1.0, "outcome_starts": 5000,
-                      "outcome_radius": 0.2}},
-        # Seeds 0-1: 83.7 and 76.7 % (weight 0.1, mean 80.2), 77.7 and 85.4 % (weight 1, mean
-        # 81.6); the baseline on the same machine 80.0. Near-net band 58 and 59 %.
-        # Fitted on every step, the model's landing at the hit step was 18.7 px (median) from
-        # the true one on seed 0 of weight 1, worse than the policy's own 16 px; fitted on hit
-        # steps alone, ~7 px, and a search over actions within 0.5 of the policy's at the hit,
-        # through such a model, lifted that policy from 81.6 to 87.6 % (500 serves; one-off
-        # probe, 2026-12-15). So: the same guarded steering, weight 1, on hit steps alone
-        # (~150 of them before the term starts).
-        "sac-ours-relabel-outcome-hit": {
-            **OURS_RELABEL, "algo": "sac",
-            "agent": {**OURS["agent"], "outcome_steer": 1.0, "outcome_steps": "decisive",
-                      "outcome_starts": 150, "outcome_radius": 0.2}},
-        # Seeds 0-1: 82.3 and 77.0 % (mean 79.7): no lift. Its online model, fitted on the
-        # run's ~900 hits of a policy still changing, reads the final policy's hits 16.6 and
-        # 12.2 px off (median); a fit on 1,000 hits of the final policy alone, 8.9 px, and a
-        # search through it at the hit lifted that policy from 81.6 to 89.2 % (radius 0.5,
-        # 500 serves; scripts/hit_search_probe.py at eeaf782, since replaced by `tennis2d
-        # search`). So: no steering; after training, 1,000
-        # more serves of the trained policy to fit a search at the hit, which it then plays
-        # with (tennis2d.experiments.decisive). Its budget: 1,000 training episodes + 1,000.
-        "sac-ours-relabel-search": {**OURS_RELABEL, "algo": "sac",
-                                    "decisive_search": {"episodes": 1000}},
-        # Seeds 0-1: 71.2 and 84.4 % (mean 77.8), the same policies alone 74.6 and 85.3 (its
-        # training replays the baseline's on this machine exactly): no lift. The search's
-        # models read the landing 12.5 and 9.8 px off held out, against the policies' own
-        # 15.7 and 13.7 px; the search gains only where its model is well ahead of the
-        # policy (results/search).
     },
     "labels": {
         "thesis": "DDPG, thesis settings",
@@ -645,42 +453,7 @@ CALIBRATION: dict[str, Any] = {
         "sac-sharp-relabel": "SAC, all four changes, d = error / 40, relabeling",
         "sac-ours-relabel-alpha0.01": "SAC, all four + relabeling, initial α 0.01",
         "sac-ours-relabel-2000ep": "SAC, all four + relabeling, 2,000 episodes",
-        "sac-ours-relabel-avg": "SAC, all four + relabeling, policy = weight average (0.001)",
-        "sac-ours-relabel-hbc": "SAC, all four + relabeling, regression on hindsight demos (1.0)",
-        "sac-ours-relabel-hbc-recent": "SAC, all four + relabeling, regression on the last "
-                                       "10,000 hindsight demos (0.1)",
-        "sac-swing-relabel": "SAC, one swing per episode + relabeling, 3,000 episodes",
-        "sac-ours-relabel-lr-anneal": "SAC, all four + relabeling, learning rates annealed "
-                                      "to a tenth",
-        "sac-ours-relabel-layernorm": "SAC, all four + relabeling, LayerNorm in the critics",
-        "sac-ours-relabel-nstep5": "SAC, all four + relabeling, 5-step returns",
-        "sac-ours-relabel-std-anneal": "SAC, all four + relabeling, policy std bound annealed "
-                                       "to 0.05",
-        "sac-ours-relabel-repeat2": "SAC, all four + relabeling, each action held 2 steps",
-        "sac-ours-relabel-repeat4": "SAC, all four + relabeling, each action held 4 steps",
-        "sac-ours-relabel-wide-critic": "SAC, all four + relabeling, critics twice as wide",
-        "sac-ours-relabel-dense-critic": "SAC, all four + relabeling, state and action fed to "
-                                         "every critic layer",
-        "sac-ours-relabel-hist-critic": "SAC, all four + relabeling, histogram critics "
-                                        "(HL-Gauss, 151 bins)",
-        "sac-ours-relabel-release": "SAC, all four + relabeling, training episodes end at "
-                                    "the release",
-        "sac-ours-relabel-release-utd1.5": "SAC, all four + relabeling, training episodes end "
-                                           "at the release, 1.5 updates per step",
         "sac-ours-relabel-batch512": "SAC, all four + relabeling, batches of 512",
-        "sac-ours-relabel-release-anneal": "SAC, all four + relabeling, training episodes end "
-                                           "at the release, 1.5 updates per step, learning "
-                                           "rates annealed to a tenth",
-        "sac-ours-relabel-outcome": "SAC, all four + relabeling, steered by a model of each "
-                                    "episode's landing (weight 1)",
-        "sac-ours-relabel-outcome-guarded": "SAC, all four + relabeling, steered by a model of "
-                                            "each episode's landing (weight 0.1, guarded)",
-        "sac-ours-relabel-outcome-guarded-w1": "SAC, all four + relabeling, steered by a model "
-                                               "of each episode's landing (weight 1, guarded)",
-        "sac-ours-relabel-outcome-hit": "SAC, all four + relabeling, steered by a model of "
-                                        "the landing fitted on hit steps (weight 1, guarded)",
-        "sac-ours-relabel-search": "SAC, all four + relabeling, then a search at the hit "
-                                   "fitted on 1,000 more episodes",
         "serve": "Serve", "counter": "Counter",
     },
     "profiles": {
@@ -694,36 +467,10 @@ CALIBRATION: dict[str, Any] = {
     "per_seed": True,
     "curve": "SR",  # the learning curves show the periodic evaluations' SR
     "sample_efficiency": {"ddpg-ours-relabel": "ddpg-ours", "sac-ours-relabel": "sac-ours",
-                          "sac-ours-relabel-nstep5": "sac-ours-relabel",
-                          "sac-ours-relabel-std-anneal": "sac-ours-relabel",
-                          "sac-ours-relabel-repeat2": "sac-ours-relabel",
-                          "sac-ours-relabel-repeat4": "sac-ours-relabel",
-                          "sac-ours-relabel-wide-critic": "sac-ours-relabel",
-                          "sac-ours-relabel-dense-critic": "sac-ours-relabel",
-                          "sac-ours-relabel-hist-critic": "sac-ours-relabel",
-                          "sac-ours-relabel-release": "sac-ours-relabel",
-                          "sac-ours-relabel-release-utd1.5": "sac-ours-relabel",
-                          "sac-ours-relabel-batch512": "sac-ours-relabel",
-                          "sac-ours-relabel-release-anneal": "sac-ours-relabel",
-                          "sac-ours-relabel-outcome": "sac-ours-relabel",
-                          "sac-ours-relabel-outcome-guarded": "sac-ours-relabel",
-                          "sac-ours-relabel-outcome-guarded-w1": "sac-ours-relabel",
-                          "sac-ours-relabel-outcome-hit": "sac-ours-relabel",
-                          "sac-ours-relabel-search": "sac-ours-relabel"},
+                          "sac-ours-relabel-batch512": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
 }  # fmt: skip
-
-# The agents table's SAC trained on episodes that end at the release, 1.5 updates per step:
-# the learning study's best Serve pair (77.3 and 88.9 %, against 74.6 and 85.3 for its
-# baseline on the same machine). Its Serve seeds 0-1 are calibration's
-# sac-ours-relabel-release-utd1.5 runs (the same config; the run dirs copied).
-SAC_RELEASE: dict[str, Any] = {
-    **OURS_RELABEL,
-    "algo": "sac",
-    "release_end": True,
-    "agent": {**OURS["agent"], "gradient_steps": 3, "train_freq": 2},
-}
 
 # Our agents against the thesis's DDPG on the three tasks (beyond the thesis): five seeds, so
 # that a seed that never scores shows in "Each run". Rows: the thesis's DDPG settings, and the
@@ -743,80 +490,12 @@ AGENTS: dict[str, Any] = {
              # settings the learning study picked (at the thesis's settings: Table 4.1's rows).
              # Their Serve and Counter seeds 0-1 are calibration's ddpg-ours and sac-ours runs
              # (the same config; the run dirs copied by scripts/copy_runs.py).
-             "ddpg-ours-plain": OURS, "sac-ours-plain": {**OURS, "algo": "sac"},
-             # The same SAC with critics twice as wide: in the learning study its Serve seed 1
-             # was the first run above 90 % (91.1, against 79.4), seed 0 lower (68.7, against
-             # 82.3). Its Serve seeds 0-1 have the config of calibration's
-             # sac-ours-relabel-wide-critic exactly (the run dirs were copied from there).
-             "sac-ours-wide": {**OURS_RELABEL, "algo": "sac",
-                               "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]}},
-             # The same trained policies, then calibrated, as sac-ours-release-calibrated's.
-             "sac-ours-wide-calibrated": {**OURS_RELABEL, "algo": "sac",
-                                          "agent": {**OURS["agent"],
-                                                    "critic_hidden": [1024, 512, 256]},
-                                          "goal_calibration": {"episodes": 1000}},
-             # The same SAC trained on episodes that end at the release (SAC_RELEASE).
-             "sac-ours-release": SAC_RELEASE,
-             # sac-ours-release's trained policies, then calibrated
-             # (tennis2d.agents.goal_calibration):
-             # each plays 1,000 more episodes, without learning, from which the target to show
-             # it is fitted. The training is sac-ours-release's (a post-training phase is no
-             # part of a checkpoint's identity: the run dirs were copied and continued).
-             "sac-ours-release-calibrated": {**SAC_RELEASE, "goal_calibration": {"episodes": 1000}},
-             # The same trained policies (release and wide; run dirs copied), calibrated on the
-             # same 1,000 episodes by a Gaussian process (tennis2d calibrate --model gp).
-             "sac-ours-release-calibrated-gp": {
-                 **SAC_RELEASE, "goal_calibration": {"episodes": 1000, "model": "gp"}},
-             "sac-ours-wide-calibrated-gp": {
-                 **OURS_RELABEL, "algo": "sac",
-                 "agent": {**OURS["agent"], "critic_hidden": [1024, 512, 256]},
-                 "goal_calibration": {"episodes": 1000, "model": "gp"}},
-             # The protocol's budget of 1,000 episodes in all: 700 of training, then 300 of
-             # calibration (300 calibration episodes gave 86-87 % on two Serve policies).
-             "sac-ours-release-700-calibrated-300": {**SAC_RELEASE, "episodes_factor": 0.7,
-                                                     "goal_calibration": {"episodes": 300}},
-             # The same 700-episode policies (run dirs copied), calibrated on the same 300
-             # episodes by an ensemble of five (post hoc it was better on 12 of 15 policies).
-             "sac-ours-release-700-calibrated-300-ensemble5": {
-                 **SAC_RELEASE, "episodes_factor": 0.7,
-                 "goal_calibration": {"episodes": 300, "ensemble": 5}},
-             # The same policies (run dirs copied) and 300 episodes, a Gaussian-process
-             # calibrator (held-out error of the shown target on seed 0's plain play: 0.022
-             # against one MLP's 0.028 and five's 0.027; scripts/calibrator_probe.py).
-             "sac-ours-release-700-calibrated-300-gp": {
-                 **SAC_RELEASE, "episodes_factor": 0.7,
-                 "goal_calibration": {"episodes": 300, "model": "gp"}}},
+             "ddpg-ours-plain": OURS, "sac-ours-plain": {**OURS, "algo": "sac"}},
     "labels": {"thesis": "DDPG, thesis settings", "ddpg-ours": "DDPG, our settings + relabeling",
                "td3-ours": "TD3, our settings + relabeling",
                "sac-ours": "SAC, our settings + relabeling",
                "ddpg-ours-plain": "DDPG, our settings, no relabeling",
                "sac-ours-plain": "SAC, our settings, no relabeling",
-               "sac-ours-wide": "SAC, our settings + relabeling, critics twice as wide",
-               "sac-ours-release": "SAC, our settings + relabeling, trained on episodes that "
-                                   "end at the release (1.5 updates per step)",
-               "sac-ours-wide-calibrated": "SAC, critics twice as wide, then goal calibration "
-                                           "(1,000 more episodes of play)",
-               "sac-ours-release-calibrated": "SAC, trained on episodes that end at the "
-                                              "release, then goal calibration (1,000 more "
-                                              "episodes of play)",
-               "sac-ours-release-calibrated-gp": "SAC, trained on episodes that end at the "
-                                                 "release, then a Gaussian-process goal "
-                                                 "calibrator (1,000 more episodes of play)",
-               "sac-ours-wide-calibrated-gp": "SAC, critics twice as wide, then a "
-                                              "Gaussian-process goal calibrator (1,000 more "
-                                              "episodes of play)",
-               "sac-ours-release-700-calibrated-300": "SAC, trained on episodes that end at "
-                                                      "the release for 700 episodes, then goal "
-                                                      "calibration on 300 (1,000 in all)",
-               "sac-ours-release-700-calibrated-300-ensemble5": "SAC, trained on episodes "
-                                                                "that end at the release for "
-                                                                "700 episodes, then five goal "
-                                                                "calibrators on 300 (1,000 in "
-                                                                "all)",
-               "sac-ours-release-700-calibrated-300-gp": "SAC, trained on episodes that end "
-                                                         "at the release for 700 episodes, "
-                                                         "then a Gaussian-process goal "
-                                                         "calibrator on 300 (1,000 in all)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],

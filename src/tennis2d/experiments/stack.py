@@ -5,10 +5,7 @@ reports all build their environments with :func:`make_env`, from the run's
 :class:`~tennis2d.experiments.config.RunConfig`:
 
 * single tasks: :class:`~tennis2d.envs.single.Tennis2DEnv` (its dynamics schedule inside)
-  (→ the end at the release, :class:`~tennis2d.envs.release.ReleaseEnd`, in a training
-  environment whose config says ``release_end``) → time limit → planning style (or one
-  swing per episode, :class:`~tennis2d.envs.swing.TaskSwing`, for style ``swing``) (→ action
-  repeat, with ``action_repeat`` > 1) → frame stack (→ DynARL augmentation);
+  → time limit → planning style → frame stack (→ DynARL augmentation);
 * the rally: :class:`~tennis2d.envs.rally.RallyEnv` → frame stack (→ augmentation) (→ one
   swing per return, :class:`~tennis2d.envs.swing.RallySwings`, for style ``swing``).
 
@@ -28,11 +25,9 @@ from typing import Any
 import gymnasium as gym
 
 from tennis2d.envs.rally import RallyEnv
-from tennis2d.envs.release import ReleaseEnd
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
-from tennis2d.envs.swing import RallySwings, SwingOracle, TaskSwing
+from tennis2d.envs.swing import RallySwings
 from tennis2d.envs.wrappers import (
-    ActionRepeat,
     DynamicsAugment,
     FrameStack,
     PlanningStyle,
@@ -41,7 +36,7 @@ from tennis2d.envs.wrappers import (
 )
 from tennis2d.experiments.config import RunConfig, model_path
 
-__all__ = ["make_env", "make_expert", "make_predictor", "make_task_env"]
+__all__ = ["make_env", "make_predictor", "make_task_env"]
 
 
 def make_predictor(cfg: RunConfig) -> Any:
@@ -96,14 +91,12 @@ def make_env(
     predictor: Any = None,
     learn: bool = False,
     inner: Callable[[Any], Any] | None = None,
-    training: bool = False,
 ) -> Any:
     """The environment stack the agent of ``cfg`` sees (see the module docstring).
 
     ``dynamics``: ``"train"`` (the run's) or another schedule spec; ``predictor``: the run's
     learnt one (default: a fresh one from the config); ``learn``: let it fine-tune; ``inner``:
-    a wrapper put right around the task env (e.g. a recorder of the ball's flight);
-    ``training``: the stack the agent trains in (the only one ``release_end`` changes).
+    a wrapper put right around the task env (e.g. a recorder of the ball's flight).
     """
     if predictor is None:
         predictor = make_predictor(cfg)
@@ -113,18 +106,6 @@ def make_env(
     if cfg.rally:
         env = _augment(RallyFrameStack(env, cfg.frame_stack), cfg, predictor, learn)
         return RallySwings(env) if cfg.style == "swing" else env
-    if training and cfg.release_end:
-        env = ReleaseEnd(env, MAX_EPISODE_STEPS)
     env = gym.wrappers.TimeLimit(env, MAX_EPISODE_STEPS)
-    env = TaskSwing(env) if cfg.style == "swing" else PlanningStyle(env, cfg.style)
-    if cfg.action_repeat > 1:
-        env = ActionRepeat(env, int(cfg.action_repeat))
+    env = PlanningStyle(env, cfg.style)
     return _augment(FrameStack(env, cfg.frame_stack), cfg, predictor, learn)
-
-
-def make_expert(cfg: RunConfig, env: Any) -> SwingOracle:
-    """The expert an imitation learner (``algo: dagger``) of ``cfg`` asks, bound to ``env``
-    (the run's training stack): the rally's swing oracle, seeded from the run's seed."""
-    if not isinstance(env, RallySwings):
-        raise ValueError("the expert is the swing oracle: it needs the rally with style 'swing'")
-    return SwingOracle(env, seed=cfg.seed * 100 + 60)

@@ -56,8 +56,12 @@ def unfinished_state(out_dir: str | Path, run: Run) -> str:
     return "not finished yet"
 
 
-def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
-    """Seed-major, so a sweep stopped part-way has every cell at the same seeds."""
+def plan_runs(
+    spec: dict[str, Any], profile: dict[str, Any], profile_name: str | None = None
+) -> list[Run]:
+    """Seed-major, so a sweep stopped part-way has every cell at the same seeds. A row with
+    ``profiles`` (a list of profile names) is planned under those profiles only (a row that
+    studies a longer budget or a larger memory says nothing at the quick profile's size)."""
     runs = []
     if any("-" in g for g in spec["groups"]):
         raise ValueError(f"{spec['name']}: group names may not contain '-' (they start run ids)")
@@ -73,6 +77,9 @@ def plan_runs(spec: dict[str, Any], profile: dict[str, Any]) -> list[Run]:
                 # one swing per return makes an episode many times cheaper, an expert's
                 # labels many times dearer).
                 r = dict(r)
+                only = r.pop("profiles", None)
+                if only is not None and profile_name is not None and profile_name not in only:
+                    continue  # (no profile_name: every row, e.g. to check the spec)
                 factor = r.pop("episodes_factor", 1)
                 config = {"env_version": rl.ENV_VERSION, **spec["fixed"], **g, **settings, **r,
                           "seed": seed}  # fmt: skip
@@ -113,7 +120,7 @@ def reproduce(
     """
     spec = rl_spec(name)
     profile = profile_of(spec, profile_name)
-    runs = plan_runs(spec, profile)
+    runs = plan_runs(spec, profile, profile_name)
     out_dir = Path(out_dir)
     todo = runs
     if only is not None:

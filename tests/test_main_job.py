@@ -1,0 +1,37 @@
+"""The main job keeps its promise: on a clone, `bash scripts/demo.sh` (every thesis table at the
+quick profile) finds every run it plans already committed, so it only rewrites the reports."""
+
+from pathlib import Path
+
+from tennis2d.experiments import dynamics, tables
+from tennis2d.experiments.runner import load_result
+from tennis2d.experiments.specs import SPECS, TABLE_6_1
+
+QUICK = Path(__file__).parents[1] / "results" / "quick"
+
+
+def test_every_run_the_quick_profile_plans_is_committed():
+    missing, planned = [], 0
+    for name, spec in SPECS.items():
+        if not spec.get("in_all", True) or spec["kind"] != "rl":
+            continue
+        for run in tables.plan_runs(spec, tables.profile_of(spec, "quick"), "quick"):
+            planned += 1
+            if tables.finished_result(QUICK / name, run) is None:
+                missing.append(f"{name}/{run.id}")
+    profile = TABLE_6_1["profiles"]["quick"]
+    for run in dynamics.plan_runs(profile):
+        planned += 1
+        done = load_result(QUICK / "table-6.1", run)
+        if done is None or done.get("config") != run.config:
+            missing.append(f"table-6.1/{run.id}")
+    assert planned > 100
+    assert missing == [], f"{len(missing)} planned quick runs are not committed: {missing}"
+
+
+def test_a_row_limited_to_the_full_profile_is_planned_there_only():
+    spec = SPECS["table-4.1"]
+    quick = {r.id for r in tables.plan_runs(spec, tables.profile_of(spec, "quick"), "quick")}
+    full = {r.id for r in tables.plan_runs(spec, tables.profile_of(spec, "full"), "full")}
+    assert not any("rbf-sac-relabel-mem" in r for r in quick)
+    assert "serve-rbf-sac-relabel-mem-seed0" in full
