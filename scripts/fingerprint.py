@@ -134,6 +134,7 @@ def calibration(episodes: int = 64, evaluation_episodes: int = 20) -> dict[str, 
         assert calibrated is not plain, "the calibrator was not fitted"
         metrics = rl.final_evaluation(cfg, calibrated, None)
         blob = torch.load(Path(tmp) / "calibration.pt", weights_only=True)
+    blob["figures"] = {k: v for k, v in blob["figures"].items() if k not in TIMING}
     out = {}
     for name, value in (("figures", {k: v for k, v in figures.items() if k not in TIMING}),
                         ("evaluation", metrics), ("calibration.pt", _tensors(blob))):  # fmt: skip
