@@ -20,7 +20,8 @@ import json
 import math
 from pathlib import Path
 
-from tennis2d.experiments.rl import final_evaluation, load_run, read_run_config
+from tennis2d.experiments.loading import load_run, read_run_config
+from tennis2d.experiments.rl import final_evaluation
 from tennis2d.files import write_json_atomic
 
 CHECKED = ("HR", "NPR", "SR", "AR", "SR_10", "SR_20", "SR_40", "SR_80")

@@ -98,7 +98,7 @@ def _table(results: dict[str, dict[str, float]], px_per_unit: float) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from tennis2d.experiments import rl
+    from tennis2d.experiments import loading, rl
     from tennis2d.experiments.calibration import collect_starts, goal_spec
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -109,13 +109,13 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--save-starts", help="write the played episodes here (.npz)")
     ap.add_argument("--json", action="store_true", help="print JSON instead of a table")
     args = ap.parse_args(argv)
-    cfg = replace(rl.read_run_config(args.run), goal_calibration=None, decisive_search=None)
+    cfg = replace(loading.read_run_config(args.run), goal_calibration=None)
     env = rl.make_env(cfg, "train")
     if args.starts:
         with np.load(args.starts, allow_pickle=False) as saved:
             starts, achieved, shown = saved["starts"], saved["achieved"], saved["shown"]
     else:
-        policy, _ = rl.load_run(args.run, cfg=cfg)
+        policy, _ = loading.load_run(args.run, cfg=cfg)
         starts, achieved, shown = collect_starts(cfg, policy, args.episodes, progress=True, env=env)
     if args.save_starts:
         np.savez(args.save_starts, starts=starts, achieved=achieved, shown=shown)

@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from tennis2d.experiments import rl
+from tennis2d.experiments import loading, rl
 from tennis2d.experiments.config import PRETRAINED
 from tennis2d.experiments.runner import Run
 from tennis2d.files import load_checkpoint
@@ -121,16 +121,16 @@ def calibration(episodes: int = 64, evaluation_episodes: int = 20) -> dict[str, 
     """The shipped Serve agent's path after training: a GP goal calibrator fitted on
     ``episodes`` of its play, then the calibrated policy evaluated."""
     run = PRETRAINED / "agents" / "serve"
-    cfg = rl.read_run_config(run)
+    cfg = loading.read_run_config(run)
     cfg = replace(
         cfg, goal_calibration={**cfg.goal_calibration, "episodes": episodes},
         evaluation=replace(cfg.evaluation, final_episodes=evaluation_episodes),
     )  # fmt: skip
-    (agent,) = rl.agents_of(load_checkpoint(run / "best.pt")).values()
+    (agent,) = loading.agents_of(load_checkpoint(run / "best.pt")).values()
     with tempfile.TemporaryDirectory() as tmp:
         figures = rl.calibration_phase(cfg, run, out_dir=Path(tmp))
-        plain, _ = rl.load_run(run, cfg=replace(cfg, goal_calibration=None))
-        calibrated = rl.with_phase(cfg, Path(tmp), plain, agent.obs_dim, agent.act_dim)
+        plain, _ = loading.load_run(run, cfg=replace(cfg, goal_calibration=None))
+        calibrated = loading.with_phase(cfg, Path(tmp), plain, agent.obs_dim, agent.act_dim)
         assert calibrated is not plain, "the calibrator was not fitted"
         metrics = rl.final_evaluation(cfg, calibrated, None)
         blob = torch.load(Path(tmp) / "calibration.pt", weights_only=True)

@@ -20,7 +20,7 @@ from tennis2d.agents.goal_calibration import (
     make_calibrator,
 )
 from tennis2d.cli import main
-from tennis2d.experiments import rl
+from tennis2d.experiments import loading, rl
 from tennis2d.experiments.calibration import (
     CALIBRATION_FILE,
     collect_starts,
@@ -124,9 +124,11 @@ SHIPPED_SERVE = rl.PRETRAINED / "agents" / "serve"
 
 def test_the_phase_fits_saves_and_reloads_a_calibrator_of_real_serves(tmp_path):
     # The shipped Serve agent lands nearly every serve: real starts, shown and achieved goals.
-    shipped = rl.read_run_config(SHIPPED_SERVE)
+    shipped = loading.read_run_config(SHIPPED_SERVE)
     cfg = replace(shipped, goal_calibration={"episodes": 48, "fit_steps": 50})
-    policy, _ = rl.load_run(SHIPPED_SERVE, cfg=replace(shipped, goal_calibration=None))  # plain
+    policy, _ = loading.load_run(
+        SHIPPED_SERVE, cfg=replace(shipped, goal_calibration=None)
+    )  # plain
     env = rl.make_env(cfg, "train")
     starts, achieved, shown = collect_starts(cfg, policy, 48, env=env)
     assert len(achieved) >= MIN_EPISODES and starts.shape == (len(achieved), 40)
@@ -289,7 +291,7 @@ def test_gp_settings_are_checked_and_old_mlp_files_keep_their_settings():
     gp = make_calibrator(6, GOALS, GoalCalibrationConfig(model="gp"))
     with pytest.raises(ValueError, match="nothing to fit"):
         gp.fit(same, np.zeros(40), np.full(40, 0.1), torch.Generator().manual_seed(0))
-    policy, _ = rl.load_run(SHIPPED_SERVE)  # the shipped Serve agent plays with a GP
+    policy, _ = loading.load_run(SHIPPED_SERVE)  # the shipped Serve agent plays with a GP
     assert isinstance(policy, CalibratedPolicy)
     assert isinstance(policy.calibrator, GaussianProcessCalibrator)
     assert rl.resolve({"task": "serve", "goal_calibration": {"model": "gp"}}).goal_calibration == {

@@ -228,3 +228,23 @@ def test_the_report_reads_when_a_treated_row_first_reaches_its_baselines_final_s
     with pytest.raises(ValueError, match="sample_efficiency names row 'relabled'"):
         write_rl_report({**spec, "sample_efficiency": {"relabled": "plain"}}, tmp_path, "full",
                         profile, [], results, {}, "cmd")  # fmt: skip
+
+
+def test_a_report_shows_the_studys_notes_its_ranges_and_the_late_instruments(tmp_path):
+    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
+            "rows": {"a": {}}, "labels": {"a": "A"}, "evaluations": ["in"],
+            "metrics": ["SR", "q_overestimate_late", "saturated_late"],
+            "notes": "notes.md"}  # fmt: skip
+    periodic = [{"episode": e, "SR": 10.0, "q_overestimate": q, "saturated": 0.1}
+                for e, q in ((0, 5.0), (700, 1.0), (900, 2.0), (1000, 3.0))]  # fmt: skip
+    results = {"r": {"id": "r", "group": "serve", "row": "a", "seed": 100, "train": {},
+                     "evaluations": {"in": {"SR": 12.0}}, "periodic": periodic}}  # fmt: skip
+    profile = {"seeds": 2, "first_seed": 100, "episodes": 1000, "eval_every": 50,
+               "eval_episodes": 100, "final_eval_episodes": 1000,
+               "final_eval_seed": 3_000_000}  # fmt: skip
+    (tmp_path / "notes.md").write_text("## Diagnosis\n\nThe critic overestimates.\n")
+    text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
+    assert "## Diagnosis\n\nThe critic overestimates." in text
+    assert "Training seeds 100–101" in text and "3,000,000–3,000,999" in text
+    # late means: the evaluations of the last 250 episodes (700 is before 750): (2 + 3) / 2
+    assert "| A (ours, n=1) | 12.0 | 2.50 | 0.10 |" in text

@@ -145,7 +145,7 @@ def test_a_recording_has_a_frame_per_control_step(tmp_path):
 def test_a_swing_run_trains_evaluates_and_reloads(tmp_path):
     import torch
 
-    from tennis2d.experiments import rl
+    from tennis2d.experiments import loading, rl
     from tennis2d.experiments.runner import Run
 
     agent = {"hidden": [16, 16], "batch_size": 4, "learning_starts": 4, "random_steps": 2}
@@ -158,8 +158,8 @@ def test_a_swing_run_trains_evaluates_and_reloads(tmp_path):
     state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
     assert list(state["agents"]) == ["agent"]  # one learner for both rackets
     assert state["agents"]["agent"]["buffer"]["size"] > 0
-    policy, _ = rl.load_run(tmp_path)
-    env = make_env(rl.read_run_config(tmp_path))
+    policy, _ = loading.load_run(tmp_path)
+    env = make_env(loading.read_run_config(tmp_path))
     obs, _ = env.reset(seed=0)
     action = policy(obs)
     assert action.shape == (6,) and np.all(np.abs(action) <= 1)

@@ -124,18 +124,18 @@ def _task(name: str) -> str:
 
 
 def _checkpoint_name(checkpoint: str) -> str:
-    from tennis2d.experiments import rl
+    from tennis2d.experiments import loading
 
-    return f"{rl.read_run_config(checkpoint).algo} ({Path(checkpoint).name})"
+    return f"{loading.read_run_config(checkpoint).algo} ({Path(checkpoint).name})"
 
 
 def _checkpoint_env_policy(
     args: argparse.Namespace, render_mode: str | None
 ) -> tuple[Any, Any, str]:
     """The environment a trained agent was trained in (its dynamics replaceable) and its policy."""
-    from tennis2d.experiments import rl, stack
+    from tennis2d.experiments import loading, stack
 
-    cfg = rl.read_run_config(args.checkpoint)
+    cfg = loading.read_run_config(args.checkpoint)
     if cfg.task != args.task:
         raise ValueError(f"{args.checkpoint} holds a {cfg.task} agent, not a {args.task} one")
     if args.reward is not None and args.reward != cfg.reward:
@@ -148,7 +148,7 @@ def _checkpoint_env_policy(
     # the last training checkpoint's policy, beside the kept one: what selection gained or lost
     which = "checkpoint" if getattr(args, "model", "best") == "last" else "best"
     name = name if which == "best" else f"{name}, last"
-    policy, predictor = rl.load_run(args.checkpoint, which=which, cfg=cfg)
+    policy, predictor = loading.load_run(args.checkpoint, which=which, cfg=cfg)
     env = stack.make_env(cfg, dynamics, render_mode, predictor=predictor)
     return env, policy, name
 
@@ -244,16 +244,16 @@ def cmd_play(args: argparse.Namespace) -> int:
 
 def cmd_watch(args: argparse.Namespace) -> int:
     """A shipped pretrained agent playing: a window, or a GIF/MP4 with ``--out``."""
-    from tennis2d.experiments import rl, stack
+    from tennis2d.experiments import loading, rl, stack
     from tennis2d.video import record_episode
 
     run_dir = rl.PRETRAINED / "agents" / args.task
     if not (run_dir / "best.pt").exists():
         shipped = sorted(p.name for p in (rl.PRETRAINED / "agents").glob("*") if p.is_dir())
         raise ValueError(f"no pretrained {args.task} agent; shipped: {shipped}")
-    cfg = rl.read_run_config(run_dir)
+    cfg = loading.read_run_config(run_dir)
     dynamics = args.dynamics if args.dynamics is not None else "train"
-    policy, predictor = rl.load_run(run_dir, cfg=cfg)
+    policy, predictor = loading.load_run(run_dir, cfg=cfg)
     note = (
         (run_dir / "ABOUT.md").read_text().splitlines()[0]
         if (run_dir / "ABOUT.md").exists()

@@ -605,8 +605,11 @@ def write_rl_report(
         "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*. A row of "
         "one seed gives, where its result has it, the 95 % interval of its figure over its "
         "evaluation episodes in brackets (SR: Wilson; Average Hits: bootstrap).",
-        *_summary_tables(spec, results),
     ]
+    notes = out_dir / spec["notes"] if spec.get("notes") else None
+    if notes is not None and notes.exists():  # the study's own prose, kept beside its results
+        lines += ["", notes.read_text().strip()]
+    lines += _summary_tables(spec, results)
     if spec.get("per_seed"):
         lines += _per_seed(spec, results)
     if spec.get("collapse_check"):

@@ -531,6 +531,9 @@ THESIS_DDPG: dict[str, Any] = {
     "name": "thesis-ddpg",
     "kind": "rl",
     "title": "Diagnosis: the thesis's DDPG, one unpublished detail at a time (RBF reward)",
+    # The diagnosis written from these results (in the output directory): the report shows it
+    # above the tables.
+    "notes": "diagnosis.md",
     "protocol": "single",
     "in_all": False,  # a study, not a thesis table
     "fixed": {"algo": "ddpg", "reward": "rbf", "style": "fe"},
