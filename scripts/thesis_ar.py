@@ -25,7 +25,7 @@ def rows() -> list[tuple[str, str, str, float, float, float, float]]:
     """(table, group, row and evaluation, NPR, SR, AR, the misses' mean reward at most)."""
     out = []
     for name in ("table-5.1", "table-7.1", "table-7.2"):
-        for group, by_row in SPECS[name]["thesis"].items():
+        for group, by_row in SPECS[name].thesis.items():
             for row, cells in by_row.items():
                 evaluations = cells if "HR" not in cells else {"in": cells}
                 for ev, m in evaluations.items():

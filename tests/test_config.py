@@ -23,7 +23,7 @@ def test_defaults_depend_on_the_task():
 def test_json_form_round_trips_for_every_run_of_every_spec():
     n = 0
     for spec in SPECS.values():
-        if spec.get("kind") != "rl":
+        if spec.kind != "rl":
             continue
         for profile in ("quick", "full"):
             for run in tables.plan_runs(spec, tables.profile_of(spec, profile)):

@@ -63,10 +63,10 @@ def test_learnt_predictions_are_close_to_the_flight():
     assert np.abs(predicted[:, :2] - truth[:, :2]).max() < 5.0  # px, over 4 steps
 
 
-@pytest.mark.parametrize("row", sorted(SPECS["table-7.1"]["rows"]))
+@pytest.mark.parametrize("row", sorted(SPECS["table-7.1"].rows))
 def test_every_single_agent_variant_has_a_correct_space(row):
     spec = SPECS["table-7.1"]
-    cfg = _cfg(**{**spec["fixed"], **spec["rows"][row]})
+    cfg = _cfg(**{**spec.fixed, **spec.rows[row]})
     env = rl.make_env(cfg)
     expected = 40 + (16 if cfg.augment else 0)
     assert env.observation_space.shape == (expected,)
@@ -113,13 +113,13 @@ def test_every_variant_trains_and_is_evaluated_both_ways(table, tmp_path):
     spec = SPECS[table]
     profile = {"seeds": 1, "episodes": 2, "eval_every": 1, "eval_episodes": 1,
                "final_eval_episodes": 2}  # fmt: skip
-    if spec["protocol"] == "rally":
+    if spec.protocol == "rally":
         profile["max_cycles"] = 60
     for run in tables.plan_runs(spec, profile):
         run = Run(run.id, {**run.config, "agent": TINY_AGENT})
         result = tables.execute(run, tmp_path / run.id)
         assert set(result["evaluations"]) == {"in", "out"}
-        key = "average_hits" if spec["protocol"] == "rally" else "SR"
+        key = "average_hits" if spec.protocol == "rally" else "SR"
         assert all(key in e for e in result["evaluations"].values())
 
 

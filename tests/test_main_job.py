@@ -13,13 +13,13 @@ QUICK = Path(__file__).parents[1] / "results" / "quick"
 def test_every_run_the_quick_profile_plans_is_committed():
     missing, planned = [], 0
     for name, spec in SPECS.items():
-        if not spec.get("in_all", True) or spec["kind"] != "rl":
+        if not spec.in_all or spec.kind != "rl":
             continue
         for run in tables.plan_runs(spec, tables.profile_of(spec, "quick"), "quick"):
             planned += 1
             if tables.finished_result(QUICK / name, run) is None:
                 missing.append(f"{name}/{run.id}")
-    profile = TABLE_6_1["profiles"]["quick"]
+    profile = TABLE_6_1.profiles["quick"]
     for run in dynamics.plan_runs(profile):
         planned += 1
         done = load_result(QUICK / "table-6.1", run)

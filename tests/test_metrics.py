@@ -1,11 +1,14 @@
 """The evaluation's numbers: landing error, SR at tolerances, the best-model score."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.experiments import rl
 from tennis2d.experiments.reports import run_metric, stability, write_rl_report
+from tennis2d.experiments.table_spec import RLTable
 from tennis2d.metrics import (
     evaluate,
     landing_metrics,
@@ -66,15 +69,20 @@ def test_the_mean_interval_covers_the_true_mean_about_as_often_as_it_says():
         mean_interval([])
 
 
+def _table(**parts) -> RLTable:
+    """A one-table spec for a report test: name and title "t", nothing fixed."""
+    return RLTable(name="t", title="t", fixed={}, **parts)
+
+
 def test_a_rally_summary_and_a_one_seed_report_row_carry_the_interval(tmp_path):
     records = [{"hits": h, "returns": {"agent": float(h)}, "length": h, "outcome": "out"}
                for h in (1, 5, 2, 30, 8, 3)]  # fmt: skip
     m = summarize_rally(records)
     lo, hi = m["average_hits_interval"]
     assert m["average_hits"] == pytest.approx(49 / 6) and lo < m["average_hits"] < hi
-    spec = {"name": "t", "title": "t", "protocol": "rally", "groups": {"rally": {}},
+    spec = _table(**{"protocol": "rally", "groups": {"rally": {}},
             "rows": {"sac": {}, "ddpg": {}}, "labels": {"sac": "SAC", "ddpg": "DDPG"},
-            "evaluations": ["in"], "metrics": ["average_hits"]}  # fmt: skip
+            "evaluations": ["in"], "metrics": ["average_hits"]})  # fmt: skip
     results = {
         "r0": {"id": "r0", "group": "rally", "row": "sac", "seed": 0, "train": {},
                "evaluations": {"in": {"average_hits": 8.17, "average_hits_interval": [lo, hi]}}},
@@ -149,10 +157,11 @@ def test_stability_is_the_sr_spread_over_the_last_250_episodes():
 
 
 def test_the_collapse_check_counts_the_seeds_above_random_and_reads_the_critics(tmp_path):
-    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
-            "rows": {"ddpg": {}}, "labels": {}, "evaluations": ["in"], "metrics": ["AR"],
+    spec = _table(**{"protocol": "single", "groups": {"serve": {}},
+            "rows": {"ddpg": {}}, "labels": {"ddpg": "ddpg"}, "evaluations": ["in"],
+            "metrics": ["AR"],
             "per_seed": True, "collapse_check": {"reference_ar": {"serve": 0.1}, "margin": 0.3,
-                                                 "source": "random"}}  # fmt: skip
+                                                 "source": "random"}})  # fmt: skip
     results = {}
     for seed, ar in enumerate([0.9, 0.35, 0.5]):
         run_id = f"serve-ddpg-seed{seed}"
@@ -175,9 +184,9 @@ def test_the_collapse_check_counts_the_seeds_above_random_and_reads_the_critics(
 
 
 def test_the_report_averages_sr_by_target_band_over_the_seeds_that_have_it(tmp_path):
-    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
+    spec = _table(**{"protocol": "single", "groups": {"serve": {}},
             "rows": {"sac": {}}, "labels": {"sac": "SAC"}, "evaluations": ["in"],
-            "metrics": ["SR"]}  # fmt: skip
+            "metrics": ["SR"]})  # fmt: skip
     band = {"episodes": 10, "median_error": 5.0, "bias": 1.0}
     results = {
         f"r{seed}": {"id": f"r{seed}", "group": "serve", "row": "sac", "seed": seed, "train": {},
@@ -196,10 +205,10 @@ def test_the_report_averages_sr_by_target_band_over_the_seeds_that_have_it(tmp_p
 
 
 def test_the_report_reads_when_a_treated_row_first_reaches_its_baselines_final_sr(tmp_path):
-    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
+    spec = _table(**{"protocol": "single", "groups": {"serve": {}},
             "rows": {"plain": {}, "relabel": {}}, "labels": {"plain": "P", "relabel": "R"},
             "evaluations": ["in"], "metrics": ["SR"],
-            "sample_efficiency": {"relabel": "plain"}}  # fmt: skip
+            "sample_efficiency": {"relabel": "plain"}})  # fmt: skip
 
     def run(row: str, seed: int, final_sr: float, best: int, curve: list[float]) -> dict:
         periodic = [{"episode": 50.0 * i, "SR": sr} for i, sr in enumerate(curve)]
@@ -225,16 +234,15 @@ def test_the_report_reads_when_a_treated_row_first_reaches_its_baselines_final_s
         "| serve | R / P | 1 | 50.0 | 200 | 150 | ✗ | 55.0 |",
         "| serve | R / P | 2 | 70.0 | 100 | never | – | 65.0 |",
     ]
-    with pytest.raises(ValueError, match="sample_efficiency names row 'relabled'"):
-        write_rl_report({**spec, "sample_efficiency": {"relabled": "plain"}}, tmp_path, "full",
-                        profile, [], results, {}, "cmd")  # fmt: skip
+    with pytest.raises(ValueError, match="sample_efficiency 'relabled' -> 'plain' names a row"):
+        replace(spec, sample_efficiency={"relabled": "plain"})
 
 
 def test_a_report_shows_the_studys_notes_its_ranges_and_the_late_instruments(tmp_path):
-    spec = {"name": "t", "title": "t", "protocol": "single", "groups": {"serve": {}},
+    spec = _table(**{"protocol": "single", "groups": {"serve": {}},
             "rows": {"a": {}}, "labels": {"a": "A"}, "evaluations": ["in"],
             "metrics": ["SR", "q_overestimate_late", "saturated_late"],
-            "notes": "notes.md"}  # fmt: skip
+            "notes": "notes.md"})  # fmt: skip
     periodic = [{"episode": e, "SR": 10.0, "q_overestimate": q, "saturated": 0.1}
                 for e, q in ((0, 5.0), (700, 1.0), (900, 2.0), (1000, 3.0))]  # fmt: skip
     results = {"r": {"id": "r", "group": "serve", "row": "a", "seed": 100, "train": {},

@@ -431,7 +431,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
     if args.report_only:
         command += " --report-only"
     if args.only:
-        if args.table == "all" or SPECS[args.table]["kind"] != "rl":
+        if args.table == "all" or SPECS[args.table].kind != "rl":
             raise ValueError("--only selects runs of one RL table")
         command += f" --only '{args.only}'"
     if args.table == "all":
@@ -452,7 +452,7 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         write_text_atomic(index, "\n".join(lines) + "\n")
         print(f"wrote {index}")
         return 0
-    if SPECS[args.table]["kind"] == "rl":
+    if SPECS[args.table].kind == "rl":
         path = tables.reproduce(
             args.table, args.out, args.profile, args.workers, True, command, args.report_only,
             args.backend, args.address, args.only,

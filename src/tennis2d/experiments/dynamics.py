@@ -30,9 +30,7 @@ def make_data(
 ) -> None:
     """Generate the four dataset files that are missing (identical for the same seed)."""
     data_dir.mkdir(parents=True, exist_ok=True)
-    jobs = [("train", "training", seed)] + [
-        (f"eval-{s}", s, seed + 1) for s in TABLE_6_1["eval_sets"]
-    ]
+    jobs = [("train", "training", seed)] + [(f"eval-{s}", s, seed + 1) for s in TABLE_6_1.eval_sets]
     for name, set_name, s in jobs:
         path = data_dir / f"{name}.npz"
         if path.exists():
@@ -51,7 +49,7 @@ def plan_runs(profile: dict[str, Any]) -> list[Run]:
             f"{variant}-seed{seed}", {"variant": variant, "seed": seed, "epochs": profile["epochs"]}
         )
         for seed in range(profile["seeds"])
-        for variant in TABLE_6_1["variants"]
+        for variant in TABLE_6_1.variants
     ]
 
 
@@ -67,7 +65,7 @@ def _probe(model: Any, data_dir: Path) -> dict[str, dict[str, float]]:
     from sklearn.linear_model import LinearRegression
     from sklearn.metrics import r2_score
 
-    sets = {s: datasets.load(data_dir / f"eval-{s}.npz") for s in TABLE_6_1["eval_sets"]}
+    sets = {s: datasets.load(data_dir / f"eval-{s}.npz") for s in TABLE_6_1.eval_sets}
     z, labels = _latents(model, sets["training"])
     reg = LinearRegression().fit(z, sets["training"].param_array()[labels])
     out = {}
@@ -91,7 +89,7 @@ def execute(run: Run, run_dir: Path) -> dict[str, Any]:
     )
     metrics = {
         s: evaluate_model(model, datasets.load(data_dir / f"eval-{s}.npz"))
-        for s in TABLE_6_1["eval_sets"]
+        for s in TABLE_6_1.eval_sets
     }
     return {"metrics": metrics, "probe": _probe(model, data_dir), "final_loss": history[-1]}
 
@@ -131,7 +129,7 @@ def _tsne_figure(out_dir: Path, variant: str, seed: int, path: Path) -> None:
             ax.set_title(f"{set_name} set ({ds.n_params} parameters), colour = {what}")
             ax.set_xticks([])
             ax.set_yticks([])
-    fig.suptitle(f"t-SNE of z: {TABLE_6_1['labels'][variant]} (seed {seed})")
+    fig.suptitle(f"t-SNE of z: {TABLE_6_1.labels[variant]} (seed {seed})")
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=90)
@@ -145,7 +143,7 @@ def _rmse_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[str
         "| model | " + " | ".join(f"{s} pos | {s} vel" for s in sets) + " |",
         "|---|" + "---|---|" * len(sets),
     ]
-    for v in spec["variants"]:
+    for v in spec.variants:
         rs = per_variant[v]
         if rs:
             cells = [
@@ -153,10 +151,10 @@ def _rmse_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[str
                 f"{_fmt([r['metrics'][s]['velocity_rmse'] for r in rs], 2)}"
                 for s in sets
             ]
-            lines.append(f"| {spec['labels'][v]} (ours, n={len(rs)}) | " + " | ".join(cells) + " |")
-        t = spec["thesis"][v]
+            lines.append(f"| {spec.labels[v]} (ours, n={len(rs)}) | " + " | ".join(cells) + " |")
+        t = spec.thesis[v]
         lines.append(
-            f"| {spec['labels'][v]} (thesis) | "
+            f"| {spec.labels[v]} (thesis) | "
             + " | ".join(
                 f"{t[s][0]:.2f} ({t[s][1]:.2f}) | {t[s][2]:.2f} ({t[s][3]:.2f})" for s in sets
             )
@@ -171,7 +169,7 @@ def _rollout_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[
         "| model | set | " + " | ".join(f"k={k}" for k in range(1, 5)) + " |",
         "|---|---|" + "---|" * 4,
     ]
-    for v in TABLE_6_1["variants"]:
+    for v in TABLE_6_1.variants:
         for s in sets:
             rs = per_variant[v]
             if rs:
@@ -179,7 +177,7 @@ def _rollout_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[
                     np.mean([r["metrics"][s]["rollout"][k]["position_rmse"] for r in rs])
                     for k in range(4)
                 ]
-                label = TABLE_6_1["labels"][v]
+                label = TABLE_6_1.labels[v]
                 lines.append(f"| {label} | {s} | " + " | ".join(f"{x:.3f}" for x in ks) + " |")
     return lines
 
@@ -190,7 +188,7 @@ def _probe_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[st
         "| model | " + " | ".join(f"{s} mass | {s} wind" for s in sets) + " |",
         "|---|" + "---|---|" * len(sets),
     ]
-    for v in TABLE_6_1["variants"]:
+    for v in TABLE_6_1.variants:
         rs = per_variant[v]
         if rs:
             cells = [
@@ -198,7 +196,7 @@ def _probe_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[st
                 f"{_fmt([r['probe'][s]['wind_r2'] for r in rs])}"
                 for s in sets
             ]
-            lines.append(f"| {TABLE_6_1['labels'][v]} | " + " | ".join(cells) + " |")
+            lines.append(f"| {TABLE_6_1.labels[v]} | " + " | ".join(cells) + " |")
     return lines
 
 
@@ -213,7 +211,7 @@ def _tsne_figures(out_dir: Path, per_variant: dict[str, list[dict]]) -> list[str
             if (out_dir / "runs" / f"{v}-seed{seed}" / "model.pt").exists():
                 _tsne_figure(out_dir, v, seed, out_dir / name)
             if (out_dir / name).exists():
-                figures.append(f"![t-SNE of z, {TABLE_6_1['labels'][v]}]({name})")
+                figures.append(f"![t-SNE of z, {TABLE_6_1.labels[v]}]({name})")
     return figures
 
 
@@ -226,12 +224,12 @@ def write_report(
     command: str,
 ) -> Path:
     """Markdown Table 6.1 (ours beside the thesis's), rollout errors, the probe, t-SNE figures."""
-    spec, sets = TABLE_6_1, TABLE_6_1["eval_sets"]
+    spec, sets = TABLE_6_1, TABLE_6_1.eval_sets
     per_variant: dict[str, list[dict]] = {
-        v: [r for r in results.values() if r["config"]["variant"] == v] for v in spec["variants"]
+        v: [r for r in results.values() if r["config"]["variant"] == v] for v in spec.variants
     }
     lines = [
-        f"# {spec['title']}",
+        f"# {spec.title}",
         "",
         f"Profile `{profile_name}`: {profile['seeds']} seeds × "
         f"{profile['epochs']} epochs, {profile['trajectories']} flights per parameter. "
@@ -286,9 +284,9 @@ def reproduce_table_6_1(
     a sweep still in progress, or stopped part-way).
     """
     spec = TABLE_6_1
-    if profile_name not in spec["profiles"]:
-        raise ValueError(f"unknown profile {profile_name!r}; known: {sorted(spec['profiles'])}")
-    profile = spec["profiles"][profile_name]
+    if profile_name not in spec.profiles:
+        raise ValueError(f"unknown profile {profile_name!r}; known: {sorted(spec.profiles)}")
+    profile = spec.profiles[profile_name]
     out_dir = Path(out_dir)
     if report_only:
         from tennis2d.experiments.runner import load_result

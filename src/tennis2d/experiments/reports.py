@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d.experiments.table_spec import RLTable
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
 __all__ = ["write_rl_report"]
@@ -120,16 +121,16 @@ EVAL_NAMES = {"in": "in-distribution", "out": "out-of-distribution"}
 
 
 def _learning_curves(
-    spec: dict, group: str, by_row: dict[str, list[dict]], out_dir: Path, path: Path
+    spec: RLTable, group: str, by_row: dict[str, list[dict]], out_dir: Path, path: Path
 ) -> bool:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    many = len(spec["rows"]) > 6  # a study: more rows than a colour cycle, legend beside
+    many = len(spec.rows) > 6  # a study: more rows than a colour cycle, legend beside
     fig, ax = plt.subplots(figsize=(10, 4.2) if many else (6, 3.6))
-    colours = plt.cm.tab20(np.linspace(0, 1, 20)) if many else [None] * len(spec["rows"])
+    colours = plt.cm.tab20(np.linspace(0, 1, 20)) if many else [None] * len(spec.rows)
     drawn = False
     for row, runs in by_row.items():
         curves = []
@@ -138,7 +139,7 @@ def _learning_curves(
             if f.exists():
                 with open(f) as fh:
                     rows = list(csv.DictReader(fh))
-                column = spec.get("curve", "score")
+                column = spec.curve
                 curves.append({int(x["episode"]): float(x[column]) for x in rows if x.get(column)})
         if not curves:
             continue
@@ -147,19 +148,19 @@ def _learning_curves(
             continue
         values = np.array([[c[e] for e in episodes] for c in curves])
         mean, std = values.mean(0), values.std(0)
-        colour = colours[list(spec["rows"]).index(row) % len(colours)]
-        label = f"{spec['labels'].get(row, row)} (n={len(curves)})"
+        colour = colours[list(spec.rows).index(row) % len(colours)]
+        label = f"{spec.labels.get(row, row)} (n={len(curves)})"
         ax.plot(episodes, mean, label=label, color=colour)
         ax.fill_between(episodes, mean - std, mean + std, alpha=0.2, color=colour)
         drawn = True
     if not drawn:
         plt.close(fig)
         return False
-    score = "average hits" if spec["protocol"] == "rally" else "average return"
-    score = {"SR": "success rate (%)"}.get(spec.get("curve", ""), score)
+    score = "average hits" if spec.protocol == "rally" else "average return"
+    score = {"SR": "success rate (%)"}.get(spec.curve, score)
     ax.set_xlabel("training episode")
     ax.set_ylabel(f"evaluation {score}")
-    ax.set_title(f"{spec['labels'].get(group, group)}: learning curves (mean ± std over seeds)")
+    ax.set_title(f"{spec.labels.get(group, group)}: learning curves (mean ± std over seeds)")
     if many:
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     else:
@@ -178,7 +179,7 @@ INSTRUMENT_PANELS = (
 )
 
 
-def _instruments(spec: dict, group: str, by_row: dict[str, list[dict]], path: Path) -> bool:
+def _instruments(spec: RLTable, group: str, by_row: dict[str, list[dict]], path: Path) -> bool:
     """The periodic evaluations' instruments beside the SR: one line per row (mean over its
     seeds), a panel each. False (nothing drawn) where no run has them."""
     import matplotlib
@@ -199,7 +200,7 @@ def _instruments(spec: dict, group: str, by_row: dict[str, list[dict]], path: Pa
                 continue
             episodes = sorted(set.intersection(*(set(c) for c in curves)))
             mean = [float(np.mean([c[e] for c in curves])) for e in episodes]
-            label = f"{spec['labels'].get(row, row)} (n={len(curves)})"
+            label = f"{spec.labels.get(row, row)} (n={len(curves)})"
             ax.plot(episodes, mean, color=colours[i % len(colours)], label=label, lw=1.2)
     for ax, (_, title) in zip(axes, INSTRUMENT_PANELS, strict=True):
         ax.set_xlabel("training episode")
@@ -207,7 +208,7 @@ def _instruments(spec: dict, group: str, by_row: dict[str, list[dict]], path: Pa
     axes[1].axhline(0.0, color="k", lw=0.6)
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, fontsize=7, loc="center left", bbox_to_anchor=(0.83, 0.5))
-    fig.suptitle(f"{spec['labels'].get(group, group)}: the learner's instruments at each "
+    fig.suptitle(f"{spec.labels.get(group, group)}: the learner's instruments at each "
                  "periodic evaluation (mean over seeds)", fontsize=10)  # fmt: skip
     fig.tight_layout(rect=(0, 0, 0.82, 1))
     with atomic_path(path) as tmp:
@@ -281,15 +282,15 @@ def _hits(label: str, runs: list[dict], evaluation: str, path: Path) -> bool:
     return True
 
 
-def _per_seed(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
+def _per_seed(spec: RLTable, results: dict[str, dict]) -> list[str]:
     """One line per run: each seed's numbers, so a collapsed seed is seen, not averaged away."""
-    labels, evaluation = spec["labels"], spec["evaluations"][0]
-    metrics = [m for m in spec["metrics"] if m not in ("max_hits", "min_hits")]
+    labels, evaluation = spec.labels, spec.evaluations[0]
+    metrics = [m for m in spec.metrics if m not in ("max_hits", "min_hits")]
     lines = ["", "## Each run", ""]
     lines.append("| run | best at episode | " + " | ".join(METRIC_NAMES[m] for m in metrics) + " |")
     lines.append("|---|---|" + "---|" * len(metrics))
-    for group in spec["groups"]:
-        for row in spec["rows"]:
+    for group in spec.groups:
+        for row in spec.rows:
             runs = [r for r in results.values() if r["group"] == group and r["row"] == row]
             for r in sorted(runs, key=lambda r: r["seed"]):
                 cells = []
@@ -320,12 +321,12 @@ def _late_critic_value(run_dir: Path, algo: str) -> tuple[float, float] | None:
     return float(np.mean(q)), float(np.mean([float(r["return"]) for r in rows]))
 
 
-def _collapse_check(spec: dict[str, Any], results: dict[str, dict], out_dir: Path) -> list[str]:
+def _collapse_check(spec: RLTable, results: dict[str, dict], out_dir: Path) -> list[str]:
     """Per group and row: how many seeds beat the random policy's AR by the spec's margin
-    (``spec["collapse_check"]``: ``reference_ar`` per group, ``margin``, ``source``), and the
+    (``spec.collapse_check``: ``reference_ar`` per group, ``margin``, ``source``), and the
     critics' late value estimates beside the returns they estimate."""
-    check = spec["collapse_check"]
-    labels, evaluation, margin = spec["labels"], spec["evaluations"][0], check["margin"]
+    check = spec.collapse_check
+    labels, evaluation, margin = spec.labels, spec.evaluations[0], check["margin"]
     lines = ["", "## Collapse check", "",
              f"A seed has collapsed when its AR is below the random policy's AR + {margin} "
              f"({check['source']}). *Critic's Q*: the critic's mean value of the actor's own "
@@ -335,9 +336,9 @@ def _collapse_check(spec: dict[str, Any], results: dict[str, dict], out_dir: Pat
              "| task | method | threshold | seeds above it | lowest AR (seed) | critic's Q "
              "| training return |",
              "|---|---|---|---|---|---|---|"]  # fmt: skip
-    for group in spec["groups"]:
+    for group in spec.groups:
         threshold = check["reference_ar"][group] + margin
-        for row in spec["rows"]:
+        for row in spec.rows:
             runs = sorted(
                 (r for r in results.values() if r["group"] == group and r["row"] == row),
                 key=lambda r: r["seed"],
@@ -360,13 +361,13 @@ def _collapse_check(spec: dict[str, Any], results: dict[str, dict], out_dir: Pat
     return lines
 
 
-def _by_target(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
+def _by_target(spec: RLTable, results: dict[str, dict]) -> list[str]:
     """Per group and row: SR (%) per band of the target's x, mean over the seeds whose final
     evaluation has it (``by_target``; runs evaluated before it was added have none)."""
-    labels, evaluation, lines = spec["labels"], spec["evaluations"][0], []
-    for group in spec["groups"]:
+    labels, evaluation, lines = spec.labels, spec.evaluations[0], []
+    for group in spec.groups:
         rows = []
-        for row in spec["rows"]:
+        for row in spec.rows:
             bands = [
                 e["by_target"]
                 for r in results.values()
@@ -404,16 +405,13 @@ def first_reaching(run: dict, level: float) -> int | None:
     return None
 
 
-def _sample_efficiency(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
-    """For each (treated row → its baseline row) of ``spec["sample_efficiency"]``, seed by
+def _sample_efficiency(spec: RLTable, results: dict[str, dict]) -> list[str]:
+    """For each (treated row → its baseline row) of ``spec.sample_efficiency``, seed by
     seed: the baseline's final SR, the episode its kept model comes from (by definition the
     one that scored it), and the first periodic evaluation of the treated run at that SR or
     above; the treated run's final SR beside it. A treated run that reaches the baseline's
     final SR in at most half the episodes is marked ✓ (issue 10's goal for relabeling)."""
-    labels, evaluation = spec["labels"], spec["evaluations"][0]
-    for row in (r for pair in spec["sample_efficiency"].items() for r in pair):
-        if row not in spec["rows"]:
-            raise ValueError(f"sample_efficiency names row {row!r}, not in {sorted(spec['rows'])}")
+    labels, evaluation = spec.labels, spec.evaluations[0]
     lines = [
         "",
         "## Episodes to the baseline's final SR",
@@ -428,8 +426,8 @@ def _sample_efficiency(spec: dict[str, Any], results: dict[str, dict]) -> list[s
         "|---|---|---|---|---|---|---|---|",
     ]
     rows = 0
-    for group in spec["groups"]:
-        for treated, baseline in spec["sample_efficiency"].items():
+    for group in spec.groups:
+        for treated, baseline in spec.sample_efficiency.items():
             by_seed = {
                 row: {r["seed"]: r for r in results.values()
                       if r.get("group") == group and r.get("row") == row}
@@ -457,42 +455,40 @@ def _span(values: list[float]) -> str:
     return f"{min(values):.2f} – {max(values):.2f}" if values else "–"
 
 
-def _summary_tables(spec: dict[str, Any], results: dict[str, dict]) -> list[str]:
+def _summary_tables(spec: RLTable, results: dict[str, dict]) -> list[str]:
     """One Markdown table per group and evaluation: our rows (mean (std) over seeds) beside
     the thesis's."""
-    labels, lines = spec["labels"], []
-    for group in spec["groups"]:
-        for evaluation in spec["evaluations"]:
+    labels, lines = spec.labels, []
+    for group in spec.groups:
+        for evaluation in spec.evaluations:
             title = labels.get(group, group)
-            if len(spec["evaluations"]) > 1:
+            if len(spec.evaluations) > 1:
                 title += f", {EVAL_NAMES.get(evaluation, evaluation)}"
             lines += ["", f"## {title}", ""]
-            lines.append(
-                "| method | " + " | ".join(METRIC_NAMES[m] for m in spec["metrics"]) + " |"
-            )
-            lines.append("|---|" + "---|" * len(spec["metrics"]))
-            for row in spec["rows"]:
+            lines.append("| method | " + " | ".join(METRIC_NAMES[m] for m in spec.metrics) + " |")
+            lines.append("|---|" + "---|" * len(spec.metrics))
+            for row in spec.rows:
                 mine = [r for r in results.values() if r["group"] == group and r["row"] == row]
                 name = labels.get(row, row)
                 if mine:
-                    cells = [_cell(m, mine, evaluation) for m in spec["metrics"]]
+                    cells = [_cell(m, mine, evaluation) for m in spec.metrics]
                     lines.append(f"| {name} (ours, n={len(mine)}) | " + " | ".join(cells) + " |")
-                thesis = spec.get("thesis", {}).get(group, {}).get(row)
+                thesis = spec.thesis.get(group, {}).get(row)
                 if isinstance(thesis, dict) and thesis and set(thesis) <= set(EVAL_NAMES):
                     thesis = thesis.get(evaluation)  # per-evaluation numbers (chapter 7)
                 if thesis:
-                    cells = [_thesis_cell(m, thesis.get(m)) for m in spec["metrics"]]
+                    cells = [_thesis_cell(m, thesis.get(m)) for m in spec.metrics]
                     lines.append(f"| {name} (thesis) | " + " | ".join(cells) + " |")
     return lines
 
 
-def _figures(spec: dict[str, Any], results: dict[str, dict], out_dir: Path) -> list[str]:
+def _figures(spec: RLTable, results: dict[str, dict], out_dir: Path) -> list[str]:
     """Draw the spec's figures (learning curves, flights, hits); their Markdown lines."""
-    labels, figures, fig_lines = spec["labels"], spec.get("figures", {}), []
-    for group in spec["groups"]:
+    labels, figures, fig_lines = spec.labels, spec.figures, []
+    for group in spec.groups:
         by_row = {
             row: [r for r in results.values() if r["group"] == group and r["row"] == row]
-            for row in spec["rows"]
+            for row in spec.rows
         }
         if figures.get("learning_curves"):
             name = f"learning-{group}.png"
@@ -506,20 +502,20 @@ def _figures(spec: dict[str, Any], results: dict[str, dict], out_dir: Path) -> l
                 if rs:
                     name = f"flights-{group}-{row}.png"
                     if _flights(f"{labels.get(group, group)}, {labels.get(row, row)}",
-                                {e: rs for e in spec["evaluations"]}, out_dir / name):  # fmt: skip
+                                {e: rs for e in spec.evaluations}, out_dir / name):  # fmt: skip
                         fig_lines.append(f"![ball flights, {group}, {row}]({name})")
                     break  # the incoming flights are the task's: one row shows them
         hit_row = figures.get("hits", {}).get(group)
         if hit_row and by_row.get(hit_row):
             name = f"hits-{group}-{hit_row}.png"
             label = f"{labels.get(group, group)}, {labels.get(hit_row, hit_row)}"
-            if _hits(label, by_row[hit_row], spec["evaluations"][0], out_dir / name):
+            if _hits(label, by_row[hit_row], spec.evaluations[0], out_dir / name):
                 fig_lines.append(f"![hits, {group}]({name})")
     return ["", "## Figures", "", *fig_lines] if fig_lines else []
 
 
 def _results_json(
-    spec: dict[str, Any], profile_name: str, profile: dict[str, Any], results: dict[str, dict]
+    spec: RLTable, profile_name: str, profile: dict[str, Any], results: dict[str, dict]
 ) -> dict[str, Any]:
     """``results.json``: every finished run, without the bulky flight statistics."""
     slim = []
@@ -530,7 +526,7 @@ def _results_json(
         slim.append({"id": r["id"], "group": r["group"], "row": r["row"], "seed": r["seed"],
                      "train": r["train"], "evaluations": evals,
                      "periodic": r.get("periodic", [])})  # fmt: skip
-    return {"table": spec["name"], "profile": profile_name, **profile, "runs": slim}
+    return {"table": spec.name, "profile": profile_name, **profile, "runs": slim}
 
 
 def failures_section(failures: dict[str, str]) -> list[str]:
@@ -579,7 +575,7 @@ def _ranges(profile: dict[str, Any]) -> str:
 
 
 def write_rl_report(
-    spec: dict[str, Any],
+    spec: RLTable,
     out_dir: Path,
     profile_name: str,
     profile: dict[str, Any],
@@ -592,7 +588,7 @@ def write_rl_report(
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     lines = [
-        f"# {spec['title']}",
+        f"# {spec.title}",
         "",
         f"Profile `{profile_name}`: {profile['seeds']} seeds × {profile['episodes']} training "
         f"episodes, best model (by {profile['eval_episodes']}-episode evaluations every "
@@ -606,17 +602,17 @@ def write_rl_report(
         "one seed gives, where its result has it, the 95 % interval of its figure over its "
         "evaluation episodes in brackets (SR: Wilson; Average Hits: bootstrap).",
     ]
-    notes = out_dir / spec["notes"] if spec.get("notes") else None
+    notes = out_dir / spec.notes if spec.notes else None
     if notes is not None and notes.exists():  # the study's own prose, kept beside its results
         lines += ["", notes.read_text().strip()]
     lines += _summary_tables(spec, results)
-    if spec.get("per_seed"):
+    if spec.per_seed:
         lines += _per_seed(spec, results)
-    if spec.get("collapse_check"):
+    if spec.collapse_check:
         lines += _collapse_check(spec, results, out_dir)
-    if spec.get("sample_efficiency"):
+    if spec.sample_efficiency:
         lines += _sample_efficiency(spec, results)
-    if spec["protocol"] == "single":
+    if spec.protocol == "single":
         lines += _by_target(spec, results)
     lines += _figures(spec, results, out_dir)
     lines += failures_section(failures)

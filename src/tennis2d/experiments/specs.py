@@ -7,7 +7,10 @@ read these; nothing here runs anything.
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
+
+from tennis2d.experiments.table_spec import DynamicsTable, RLTable
 
 __all__ = [
     "AGENTS",
@@ -26,36 +29,37 @@ __all__ = [
     "THESIS_DDPG",
 ]
 
-TABLE_6_1: dict[str, Any] = {
-    "name": "table-6.1",
-    "title": "Table 6.1: one-step prediction RMSE of the dynamics models",
-    "kind": "dynamics",
-    "variants": ["dm", "bilinear-cdm", "l2cdm"],
-    "labels": {"dm": "Vanilla DM", "bilinear-cdm": "Bilinear CDM", "l2cdm": "L2CDM"},
-    "eval_sets": ["training", "interpolation", "extrapolation"],
-    "profiles": {
-        "full": {"seeds": 10, "epochs": 200, "trajectories": 100},
-        "quick": {"seeds": 3, "epochs": 15, "trajectories": 100},
-    },
-    # Thesis Table 6.1: mean (std) over 10 seeds, position px / velocity px/s.
-    "thesis": {
-        "dm": {
-            "training": (9.28, 0.42, 46.34, 0.22),
-            "interpolation": (9.25, 0.39, 46.53, 0.23),
-            "extrapolation": (9.60, 0.67, 45.42, 0.14),
+TABLE_6_1 = DynamicsTable(
+    **{
+        "name": "table-6.1",
+        "title": "Table 6.1: one-step prediction RMSE of the dynamics models",
+        "variants": ["dm", "bilinear-cdm", "l2cdm"],
+        "labels": {"dm": "Vanilla DM", "bilinear-cdm": "Bilinear CDM", "l2cdm": "L2CDM"},
+        "eval_sets": ["training", "interpolation", "extrapolation"],
+        "profiles": {
+            "full": {"seeds": 10, "epochs": 200, "trajectories": 100},
+            "quick": {"seeds": 3, "epochs": 15, "trajectories": 100},
         },
-        "bilinear-cdm": {
-            "training": (9.38, 0.50, 46.35, 0.34),
-            "interpolation": (9.35, 0.49, 46.54, 0.33),
-            "extrapolation": (9.58, 0.57, 45.41, 0.32),
+        # Thesis Table 6.1: mean (std) over 10 seeds, position px / velocity px/s.
+        "thesis": {
+            "dm": {
+                "training": (9.28, 0.42, 46.34, 0.22),
+                "interpolation": (9.25, 0.39, 46.53, 0.23),
+                "extrapolation": (9.60, 0.67, 45.42, 0.14),
+            },
+            "bilinear-cdm": {
+                "training": (9.38, 0.50, 46.35, 0.34),
+                "interpolation": (9.35, 0.49, 46.54, 0.33),
+                "extrapolation": (9.58, 0.57, 45.41, 0.32),
+            },
+            "l2cdm": {
+                "training": (9.17, 0.28, 46.35, 0.36),
+                "interpolation": (9.14, 0.28, 46.53, 0.40),
+                "extrapolation": (9.40, 0.30, 45.42, 0.36),
+            },
         },
-        "l2cdm": {
-            "training": (9.17, 0.28, 46.35, 0.36),
-            "interpolation": (9.14, 0.28, 46.53, 0.40),
-            "extrapolation": (9.40, 0.30, 45.42, 0.36),
-        },
-    },
-}
+    }
+)
 
 
 def _m(*pairs: float) -> dict[str, tuple[float, float]]:
@@ -87,9 +91,8 @@ RL_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
     },
 }  # fmt: skip
 
-TABLE_4_1: dict[str, Any] = {
+TABLE_4_1 = RLTable(**{
     "name": "table-4.1",
-    "kind": "rl",
     "title": "Table 4.1: DDPG trained with different reward functions (HR / NPR / SR, %)",
     "protocol": "single",
     "fixed": {"algo": "ddpg", "style": "fe"},
@@ -133,7 +136,7 @@ TABLE_4_1: dict[str, Any] = {
                   "polynomial": _m(100.0, 0, 80.3, 2.2, 33.9, 3.4),
                   "rbf": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)},
     },
-}  # fmt: skip
+})  # fmt: skip
 
 # The rally played one swing per return (beyond the thesis; tennis2d.envs.swing), one policy
 # for both sides. An episode is a handful of decisions, not one per control step, so these rows
@@ -148,9 +151,8 @@ SWING_SAC: dict[str, Any] = {
               "tau": 0.005, "random_steps": 2000, "init_alpha": 0.01, "alpha_lr": 1e-3,
               "gradient_steps": 2},
 }  # fmt: skip
-TABLE_4_2: dict[str, Any] = {
+TABLE_4_2 = RLTable(**{
     "name": "table-4.2",
-    "kind": "rl",
     "title": "Table 4.2: independent multi-agent DDPG in the rally, by reward function",
     "protocol": "rally",
     "fixed": {"algo": "ddpg", "task": "rally"},
@@ -188,11 +190,10 @@ TABLE_4_2: dict[str, Any] = {
                   "counter_hit": {"average_hits": (11.1, 3.9), "max_hits": (33, None),
                                   "min_hits": (0, None)}},
     },
-}  # fmt: skip
+})  # fmt: skip
 
-TABLE_5_1: dict[str, Any] = {
+TABLE_5_1 = RLTable(**{
     "name": "table-5.1",
-    "kind": "rl",
     "title": "Table 5.1: planning styles (HR / NPR / SR in %, AR with the RBF reward)",
     "protocol": "single",
     "fixed": {"algo": "ddpg", "reward": "rbf"},
@@ -216,7 +217,7 @@ TABLE_5_1: dict[str, Any] = {
         "smash": {"fe": _m(99.9, 0.1, 80.9, 2.5, 36.0, 2.9, 0.58, 0.03),
                   "he": _m(99.9, 0.1, 78.7, 3.0, 36.7, 3.1, 0.57, 0.03)},
     },
-}  # fmt: skip
+})  # fmt: skip
 
 
 # Chapter 7. Rows are the thesis's variants plus ours: the L2CDM fine-tuned online during RL
@@ -285,9 +286,8 @@ def _t7(rows: dict[str, tuple]) -> dict[str, dict[str, dict]]:
     }
 
 
-TABLE_7_1: dict[str, Any] = {
+TABLE_7_1 = RLTable(**{
     "name": "table-7.1",
-    "kind": "rl",
     "title": "Table 7.1: DynARL on Counter, in- and out-of-distribution dynamics",
     "protocol": "single",
     "fixed": {"algo": "ddpg", "task": "counter", "reward": "rbf"},
@@ -311,10 +311,9 @@ TABLE_7_1: dict[str, Any] = {
                         (99.4, 0.7, 58.2, 10.8, 17.4, 4.6, 0.34, 0.07)),
         "nonstationary": ((), (99.3, 0.3, 83.7, 3.1, 31.9, 2.0, 0.57, 0.02)),
     })},
-}  # fmt: skip
+})  # fmt: skip
 
-TABLE_7_2: dict[str, Any] = {
-    **TABLE_7_1,
+TABLE_7_2 = replace(TABLE_7_1, **{
     "name": "table-7.2",
     "title": "Table 7.2: DynARL on Smash, in- and out-of-distribution dynamics",
     "fixed": {"algo": "ddpg", "task": "smash", "reward": "rbf"},
@@ -332,16 +331,15 @@ TABLE_7_2: dict[str, Any] = {
                         (92.2, 4.2, 48.8, 12.6, 17.1, 5.6, 0.31, 0.09)),
         "nonstationary": ((), (90.6, 3.8, 36.1, 10.6, 9.0, 3.5, 0.20, 0.06)),
     })},
-}  # fmt: skip
+})  # fmt: skip
 
 
 def _hits(avg: float, std: float, mx: int, mn: int) -> dict[str, tuple]:
     return {"average_hits": (avg, std), "max_hits": (mx, None), "min_hits": (mn, None)}
 
 
-TABLE_7_3: dict[str, Any] = {
+TABLE_7_3 = RLTable(**{
     "name": "table-7.3",
-    "kind": "rl",
     "title": "Table 7.3: DynARL in the rally, in- and out-of-distribution dynamics",
     "protocol": "rally",
     "fixed": {"algo": "ddpg", "task": "rally", "reward": "counter_hit"},
@@ -366,7 +364,7 @@ TABLE_7_3: dict[str, Any] = {
         "dynarl-true": {"in": _hits(70.9, 34.9, 798, 0), "out": _hits(23.7, 6.9, 247, 0)},
         "nonstationary": {"out": _hits(12.5, 5.9, 168, 0)},
     }},
-}  # fmt: skip
+})  # fmt: skip
 
 # The learning study (beyond the thesis): what makes our agents land on the target and stay
 # there. The thesis's DDPG settings are the baseline row; each other DDPG row changes one factor;
@@ -384,9 +382,8 @@ OURS: dict[str, Any] = {
 # DDPG, +6 for SAC; the algorithm, SAC, is the larger lever).
 OURS_RELABEL: dict[str, Any] = {**OURS, "relabel": "future:4"}
 
-CALIBRATION: dict[str, Any] = {
+CALIBRATION = RLTable(**{
     "name": "calibration",
-    "kind": "rl",
     "title": "Learning study: what makes the agents land on the target (RBF reward)",
     "protocol": "single",
     "in_all": False,  # not part of `reproduce all`: a study, not a thesis table
@@ -470,14 +467,13 @@ CALIBRATION: dict[str, Any] = {
                           "sac-ours-relabel-batch512": "sac-ours-relabel"},
     "figures": {"learning_curves": True},
     "thesis": {},
-}  # fmt: skip
+})  # fmt: skip
 
 # Our agents against the thesis's DDPG on the three tasks (beyond the thesis): five seeds, so
 # that a seed that never scores shows in "Each run". Rows: the thesis's DDPG settings, and the
 # settings the learning study picked (OURS) for DDPG, TD3 and SAC.
-AGENTS: dict[str, Any] = {
+AGENTS = RLTable(**{
     "name": "agents",
-    "kind": "rl",
     "title": "Our agents and the thesis's DDPG on Serve, Counter and Smash (RBF reward)",
     "protocol": "single",
     "in_all": False,
@@ -518,7 +514,7 @@ AGENTS: dict[str, Any] = {
     "thesis": {"serve": {"thesis": _m(100.0, 0, 100.0, 0, 95.5, 1.4)},
                "counter": {"thesis": _m(99.8, 0.3, 94.7, 2.4, 37.0, 7.1)},
                "smash": {"thesis": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)}},
-}  # fmt: skip
+})  # fmt: skip
 
 # Why the thesis's DDPG plays at a fifth of the thesis's level here (issue 32): one factor at a
 # time that the thesis leaves unpublished, never a published setting (actor / critic
@@ -527,9 +523,8 @@ AGENTS: dict[str, Any] = {
 # tuning episodes (reset seeds 3·10**6 + i) that no report of a thesis table uses; the thesis
 # tables' seeds (0-4) and evaluation episodes (0-999) stay unseen by every choice made here.
 TUNING_SEED, TUNING_EPISODES = 100, 3_000_000
-THESIS_DDPG: dict[str, Any] = {
+THESIS_DDPG = RLTable(**{
     "name": "thesis-ddpg",
-    "kind": "rl",
     "title": "Diagnosis: the thesis's DDPG, one unpublished detail at a time (RBF reward)",
     # The diagnosis written from these results (in the output directory): the report shows it
     # above the tables.
@@ -591,10 +586,10 @@ THESIS_DDPG: dict[str, Any] = {
     "thesis": {"serve": {"thesis": _m(100.0, 0, 100.0, 0, 95.5, 1.4)},
                "counter": {"thesis": _m(99.8, 0.3, 94.7, 2.4, 37.0, 7.1)},
                "smash": {"thesis": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)}},
-}  # fmt: skip
+})  # fmt: skip
 
-SPECS: dict[str, dict[str, Any]] = {
-    spec["name"]: spec
+SPECS: dict[str, RLTable | DynamicsTable] = {
+    spec.name: spec
     for spec in (
         TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
         AGENTS, THESIS_DDPG,

@@ -16,6 +16,7 @@ from tennis2d.experiments import rl
 from tennis2d.experiments.reports import run_tags, write_rl_report
 from tennis2d.experiments.runner import Run, load_result, run_all, run_dir
 from tennis2d.experiments.specs import RL_PROFILES, SPECS
+from tennis2d.experiments.table_spec import RLTable
 
 __all__ = [
     "execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec",
@@ -23,18 +24,18 @@ __all__ = [
 ]  # fmt: skip
 
 
-def profile_of(spec: dict[str, Any], profile_name: str) -> dict[str, Any]:
-    profiles = spec.get("profiles") or RL_PROFILES
+def profile_of(spec: RLTable, profile_name: str) -> dict[str, Any]:
+    profiles = spec.profiles or RL_PROFILES
     if profile_name not in profiles:
         raise ValueError(f"unknown profile {profile_name!r}; known: {sorted(profiles)}")
     p = profiles[profile_name]
-    return dict(p[spec["protocol"]]) if "protocol" in spec else dict(p)
+    return dict(p[spec.protocol])
 
 
-def rl_spec(name: str) -> dict[str, Any]:
+def rl_spec(name: str) -> RLTable:
     """The spec of RL table ``name``; an unknown name is a clear error listing the known ones."""
-    if name not in SPECS or SPECS[name]["kind"] != "rl":
-        rl_tables = sorted(k for k, s in SPECS.items() if s["kind"] == "rl")
+    if name not in SPECS or SPECS[name].kind != "rl":
+        rl_tables = sorted(k for k, s in SPECS.items() if s.kind == "rl")
         raise ValueError(f"unknown RL table {name!r}; known: {rl_tables}")
     return SPECS[name]
 
@@ -56,22 +57,20 @@ def unfinished_state(out_dir: str | Path, run: Run) -> str:
     return "not finished yet"
 
 
-def plan_runs(
-    spec: dict[str, Any], profile: dict[str, Any], profile_name: str | None = None
-) -> list[Run]:
+def plan_runs(spec: RLTable, profile: dict[str, Any], profile_name: str | None = None) -> list[Run]:
     """Seed-major, so a sweep stopped part-way has every cell at the same seeds. A row with
     ``profiles`` (a list of profile names) is planned under those profiles only (a row that
     studies a longer budget or a larger memory says nothing at the quick profile's size)."""
     runs = []
-    if any("-" in g for g in spec["groups"]):
-        raise ValueError(f"{spec['name']}: group names may not contain '-' (they start run ids)")
+    if any("-" in g for g in spec.groups):
+        raise ValueError(f"{spec.name}: group names may not contain '-' (they start run ids)")
     # A profile's seeds are ``first_seed`` (default 0) and the next ``seeds - 1``: a study
     # that chooses settings trains on tuning seeds (100 and up) that no report shows.
     settings = {k: v for k, v in profile.items() if k not in ("seeds", "first_seed")}
     first = int(profile.get("first_seed", 0))
     for seed in range(first, first + profile["seeds"]):
-        for group, g in spec["groups"].items():
-            for row, r in spec["rows"].items():
+        for group, g in spec.groups.items():
+            for row, r in spec.rows.items():
                 # A row may set a profile key (e.g. a larger evaluation): the row wins. It may
                 # also train ``episodes_factor`` times the profile's episodes (a rally played
                 # one swing per return makes an episode many times cheaper, an expert's
@@ -81,14 +80,14 @@ def plan_runs(
                 if only is not None and profile_name is not None and profile_name not in only:
                     continue  # (no profile_name: every row, e.g. to check the spec)
                 factor = r.pop("episodes_factor", 1)
-                config = {"env_version": rl.ENV_VERSION, **spec["fixed"], **g, **settings, **r,
+                config = {"env_version": rl.ENV_VERSION, **spec.fixed, **g, **settings, **r,
                           "seed": seed}  # fmt: skip
                 if factor != 1:
                     if not isinstance(factor, int | float) or not factor > 0:
-                        raise ValueError(f"{spec['name']} row {row}: episodes_factor {factor!r}")
+                        raise ValueError(f"{spec.name} row {row}: episodes_factor {factor!r}")
                     config["episodes"] = max(1, round(config["episodes"] * factor))
-                if "evaluation_dynamics" in spec:
-                    config["evaluations"] = dict(spec["evaluation_dynamics"])
+                if spec.evaluation_dynamics is not None:
+                    config["evaluations"] = dict(spec.evaluation_dynamics)
                 rl.resolve(config)  # a bad spec fails here, before anything runs
                 runs.append(Run(f"{group}-{row}-seed{seed}", config))
     return runs
@@ -160,11 +159,11 @@ def reproduce_all(out_root: str | Path, profile_name: str = "quick", **kwargs: A
     out_root = Path(out_root)
     paths = []
     for name, spec in SPECS.items():
-        if not spec.get("in_all", True):
+        if not spec.in_all:
             continue
         out = out_root / name
         try:
-            if spec["kind"] == "rl":
+            if spec.kind == "rl":
                 paths.append(reproduce(name, out, profile_name, **kwargs))
             else:
                 keep = ("workers", "progress", "command", "report_only")

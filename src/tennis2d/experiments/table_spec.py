@@ -1,0 +1,121 @@
+"""What a table spec is: a small frozen dataclass, checked when it is built.
+
+An RL table (:class:`RLTable`) is a grid of runs — groups (tasks) × rows (the thesis's variants,
+and ours) × seeds — whose run configs are ``fixed`` updated by the group's, the row's and the
+profile's settings; its report shows ``metrics`` of each final evaluation named in
+``evaluations`` beside the thesis's numbers. Table 6.1 trains dynamics models, not agents:
+:class:`DynamicsTable`. The thesis's tables as data are in :mod:`tennis2d.experiments.specs`;
+nothing here runs anything.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+__all__ = ["METRICS", "DynamicsTable", "RLTable"]
+
+# What an RL report can show in a column (reports.METRIC_NAMES names each).
+METRICS = (
+    "HR", "NPR", "SR", "AR", "average_hits", "max_hits", "min_hits", "median_error",
+    "SR_10", "SR_20", "SR_40", "SR_80", "stability", "q_overestimate_late", "saturated_late",
+    "preact_abs_late",
+)  # fmt: skip
+PROTOCOLS = ("single", "rally")
+CURVES = ("score", "SR")
+
+
+@dataclass(frozen=True)
+class RLTable:
+    """One RL table (see the module docstring). The optional parts:
+
+    ``thesis``: ``{group: {row: {metric: (mean, std)}}}``, per evaluation where the thesis has
+    several (``{row: {"in": ..., "out": ...}}``); ``profiles``: the table's own profiles (else
+    ``specs.RL_PROFILES``); ``evaluation_dynamics``: the dynamics of each final evaluation;
+    ``figures``: ``learning_curves`` (bool), ``flights`` (groups), ``hits`` (group → row);
+    ``per_seed``: a table of every run; ``curve``: what the learning curves show (``score``,
+    the best-model rule's, or ``SR``); ``sample_efficiency``: row → the row it is timed
+    against; ``collapse_check``: the random policy's AR to beat; ``notes``: a file in the
+    output directory shown above the tables; ``in_all``: part of ``reproduce all``.
+    A row may carry ``episodes_factor`` (its own training budget) and ``profiles`` (the
+    profiles it is planned under)."""
+
+    name: str
+    title: str
+    protocol: str
+    fixed: dict[str, Any]
+    groups: dict[str, dict[str, Any]]
+    rows: dict[str, dict[str, Any]]
+    labels: dict[str, str]
+    evaluations: tuple[str, ...]
+    metrics: tuple[str, ...]
+    thesis: dict[str, Any] = field(default_factory=dict)
+    profiles: dict[str, Any] | None = None
+    evaluation_dynamics: dict[str, Any] | None = None
+    figures: dict[str, Any] = field(default_factory=dict)
+    per_seed: bool = False
+    curve: str = "score"
+    sample_efficiency: dict[str, str] = field(default_factory=dict)
+    collapse_check: dict[str, Any] | None = None
+    notes: str | None = None
+    in_all: bool = True
+
+    kind = "rl"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "evaluations", tuple(self.evaluations))
+        object.__setattr__(self, "metrics", tuple(self.metrics))
+
+        def bad(what: str) -> ValueError:
+            return ValueError(f"table spec {self.name!r}: {what}")
+
+        if self.protocol not in PROTOCOLS:
+            raise bad(f"protocol {self.protocol!r} is not one of {PROTOCOLS}")
+        if any("-" in g for g in self.groups):
+            raise bad("group names may not contain '-' (they start run ids)")
+        unlabelled = [r for r in self.rows if r not in self.labels]
+        if unlabelled:
+            raise bad(f"rows without a label: {unlabelled}")
+        unknown = [m for m in self.metrics if m not in METRICS]
+        if unknown:
+            raise bad(f"unknown metric(s) {unknown}; known: {list(METRICS)}")
+        named = set(self.evaluation_dynamics or {"in": None})
+        if not set(self.evaluations) <= named:
+            raise bad(f"evaluations {list(self.evaluations)} not all in {sorted(named)}")
+        if self.curve not in CURVES:
+            raise bad(f"curve {self.curve!r} is not one of {CURVES}")
+        for row, base in self.sample_efficiency.items():
+            if row not in self.rows or base not in self.rows:
+                raise bad(f"sample_efficiency {row!r} -> {base!r} names a row it does not have")
+        for group, by_row in self.thesis.items():
+            if group not in self.groups:
+                raise bad(f"thesis numbers for a group it does not have: {group!r}")
+            extra = [r for r in by_row if r not in self.rows]
+            if extra:
+                raise bad(f"thesis numbers for rows it does not have: {extra}")
+
+
+@dataclass(frozen=True)
+class DynamicsTable:
+    """Table 6.1: dynamics-model variants × evaluation sets, per profile's seeds and epochs;
+    ``thesis``: ``{variant: {set: (position RMSE, std, velocity RMSE, std)}}``."""
+
+    name: str
+    title: str
+    variants: tuple[str, ...]
+    labels: dict[str, str]
+    eval_sets: tuple[str, ...]
+    profiles: dict[str, dict[str, int]]
+    thesis: dict[str, dict[str, tuple[float, ...]]]
+    in_all: bool = True
+
+    kind = "dynamics"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "variants", tuple(self.variants))
+        object.__setattr__(self, "eval_sets", tuple(self.eval_sets))
+        missing = [v for v in self.variants if v not in self.labels or v not in self.thesis]
+        if missing:
+            raise ValueError(
+                f"table spec {self.name!r}: variants without label or thesis: {missing}"
+            )
