@@ -256,3 +256,14 @@ def test_a_report_shows_the_studys_notes_its_ranges_and_the_late_instruments(tmp
     assert "Training seeds 100–101" in text and "3,000,000–3,000,999" in text
     # late means: the evaluations of the last 250 episodes (700 is before 750): (2 + 3) / 2
     assert "| A (ours, n=1) | 12.0 | 2.50 | 0.10 |" in text
+
+
+def test_target_slope_is_one_for_a_landing_that_follows_the_target_and_zero_for_a_blind_one():
+    from tennis2d.metrics import target_slope
+
+    targets = [450.0, 520.0, 600.0, 690.0, 750.0]
+    assert target_slope(targets, [t + 12.0 for t in targets]) == pytest.approx(1.0)  # biased
+    assert target_slope(targets, [600.0] * 5) == pytest.approx(0.0)  # goal-blind
+    half = [600.0 + 0.5 * (t - 600.0) for t in targets]
+    assert target_slope(targets, [*half[:4], None]) == pytest.approx(0.5)  # misses left out
+    assert target_slope(targets, [None, None, None, None, 610.0]) is None

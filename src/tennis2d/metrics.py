@@ -14,7 +14,11 @@ Single agent (thesis §4.2.2), over evaluation episodes:
   40 or 80 px of the target's centre;
 * **by target** (ours): the same per 100-px band of the target's x (``by_target``: episodes,
   SR, median landing error and its bias, the mean of ``landing_x - target_x``: + = long), which
-  shows where on the court an agent misses.
+  shows where on the court an agent misses;
+* **target slope** (ours): the least-squares slope of ``landing_x`` on ``target_x`` over the
+  landed episodes (``target_slope``): 1 when the landing follows the target, 0 when the agent
+  serves to one place whatever the target (a goal-blind policy); None with fewer than two
+  landed episodes.
 
 Rally (thesis §4.3.2): **Average / Max / Min Hits**, the number of returns (hits by the racket
 whose turn it was) per rally, and each agent's average return.
@@ -127,6 +131,16 @@ def target_bands(
     return out
 
 
+def target_slope(targets: list[float], landings: list[float | None]) -> float | None:
+    """The least-squares slope of the landing's x on the target's x over the landed episodes
+    (see the module docstring), or None where fewer than two landed or their targets agree."""
+    pairs = np.array([(t, x) for t, x in zip(targets, landings, strict=True) if x is not None])
+    if len(pairs) < 2 or float(np.var(pairs[:, 0])) == 0.0:
+        return None
+    t, x = pairs[:, 0], pairs[:, 1]
+    return float(np.cov(t, x, bias=True)[0, 1] / np.var(t))
+
+
 def _progress(total: int, desc: str, enabled: bool) -> Any:
     from tqdm.auto import tqdm
 
@@ -176,6 +190,7 @@ def summarize_single(records: list[dict[str, Any]]) -> dict[str, Any]:
         "AR": float(np.mean([r["return"] for r in records])),
         **landing_metrics(errors, len(records)),
         "by_target": target_bands(targets, landings, flags),
+        "target_slope": target_slope(targets, landings),
         "mean_length": float(np.mean([r["length"] for r in records])),
         "outcomes": dict(sorted(Counter(r["outcome"] for r in records).items())),
     }

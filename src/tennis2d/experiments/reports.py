@@ -32,7 +32,7 @@ def _fmt(values: list[float], digits: int = 1) -> str:
 
 
 def _digits(metric: str) -> int:
-    return 2 if metric in ("AR", "average_hits", *LATE_INSTRUMENTS) else 1
+    return 2 if metric in ("AR", "average_hits", "target_slope", *LATE_INSTRUMENTS) else 1
 
 
 STABILITY_WINDOW = 250  # training episodes at the end of a run whose evaluations' SR spread
@@ -113,6 +113,7 @@ METRIC_NAMES = {
     "max_hits": "Max Hits", "min_hits": "Min Hits", "median_error": "median error (px)",
     "SR_10": "≤ 10 px", "SR_20": "≤ 20 px", "SR_40": "≤ 40 px", "SR_80": "≤ 80 px",
     "stability": f"SR spread, last {STABILITY_WINDOW} ep.",
+    "target_slope": "landing / target slope",
     "q_overestimate_late": f"Q(s₀) − return, last {STABILITY_WINDOW} ep.",
     "saturated_late": f"saturated actions, last {STABILITY_WINDOW} ep.",
     "preact_abs_late": f"mean pre-tanh, last {STABILITY_WINDOW} ep.",
@@ -174,6 +175,7 @@ def _learning_curves(
 
 INSTRUMENT_PANELS = (
     ("SR", "evaluation SR (%)"),
+    ("target_slope", "landing / target slope (1: follows the target)"),
     ("q_overestimate", "Q(s₀, μ(s₀)) − realised return"),
     ("saturated", "share of actions at ±1"),
 )
@@ -189,7 +191,7 @@ def _instruments(spec: RLTable, group: str, by_row: dict[str, list[dict]], path:
 
     if not any("q_first" in p for rs in by_row.values() for r in rs for p in r.get("periodic", [])):
         return False
-    fig, axes = plt.subplots(1, len(INSTRUMENT_PANELS), figsize=(14, 3.8))
+    fig, axes = plt.subplots(1, len(INSTRUMENT_PANELS), figsize=(17, 3.8))
     colours = plt.cm.tab20(np.linspace(0, 1, 20))
     for i, (row, runs) in enumerate(by_row.items()):
         for ax, (key, _) in zip(axes, INSTRUMENT_PANELS, strict=True):
@@ -205,7 +207,8 @@ def _instruments(spec: RLTable, group: str, by_row: dict[str, list[dict]], path:
     for ax, (_, title) in zip(axes, INSTRUMENT_PANELS, strict=True):
         ax.set_xlabel("training episode")
         ax.set_title(title, fontsize=9)
-    axes[1].axhline(0.0, color="k", lw=0.6)
+    axes[2].axhline(0.0, color="k", lw=0.6)
+    axes[1].axhline(1.0, color="k", lw=0.6)
     handles, names = axes[0].get_legend_handles_labels()
     fig.legend(handles, names, fontsize=7, loc="center left", bbox_to_anchor=(0.83, 0.5))
     fig.suptitle(f"{spec.labels.get(group, group)}: the learner's instruments at each "

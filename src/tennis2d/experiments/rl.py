@@ -50,7 +50,7 @@ __all__ = [
 
 PERIODIC_EVAL_SEED = 10**6
 PERIODIC_KEYS = ("episode", "selection_score", "HR", "NPR", "SR", "AR", "SR_40",
-                 "landing_error_median", "average_hits",
+                 "landing_error_median", "average_hits", "target_slope",
                  # the learner's instruments (agent_training.evaluation_diagnostics)
                  "q_first", "return_mean", "q_overestimate", "saturated", "preact_abs")  # fmt: skip
 

@@ -231,13 +231,13 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
         {"dynarl-true-self-play-sac": {"algo": "sac", "self_play": True,
                                        "augment": {"predictor": "true"}},
          "dynarl-true-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "true"}},
-         # The plain swing learner went from 8.42 returns per rally at 20,000 rallies to 46.2
-         # at 40,000 (Table 4.2, seed 0): DynARL's, twice as long.
+         # The swing learner kept improving past 20,000 rallies (results/README.md): DynARL's,
+         # twice as long.
          "dynarl-true-swing-self-play-sac-long": {**SWING_SAC, "episodes_factor": 20,
                                                   "augment": {"predictor": "true"},
                                                   "profiles": ["full"]},
-         # The thesis's best rally row is DynARL with a learnt model (L2CDM, 76.3): the same
-         # swing learner with each learnt predictor, at the swing rows' 20,000 rallies.
+         # The thesis's best rally row is DynARL with a learnt model: the same swing learner
+         # with each learnt predictor, at the swing rows' 20,000 rallies.
          "dynarl-dm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "dm"}},
          "dynarl-l2cdm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "l2cdm"}}}
         if rally
@@ -403,27 +403,23 @@ CALIBRATION = RLTable(**{
         # Beyond the thesis: target relabeling (hindsight) on top of the combination.
         "ddpg-ours-relabel": {**OURS, "relabel": "future:4"},
         "sac-ours-relabel": {**OURS, "algo": "sac", "relabel": "future:4"},
-        # A sharper reward (d = error / 40) is cheap to explore once relabeling pays every
-        # landing: with d / 100 a 25-px miss still earns 0.94, no more than the critic's error.
+        # A sharper reward (d = error / 40), cheap to explore once relabeling pays every
+        # landing: with d / 100 a near miss earns almost what a hit does.
         "td3-sharp-relabel": {**OURS, "algo": "td3", "distance_scale": 40.0, "relabel": "future:4"},
         "ddpg-sharp-relabel": {**OURS, "distance_scale": 40.0, "relabel": "future:4"},
-        # Our SAC learns late (its periodic SR is near 0 for 300-400 episodes) and is still
-        # rising at 1,000 on Counter and Smash: two levers on sample efficiency, one at a time.
+        # Two levers on sample efficiency, one at a time (docs/learning-study.md says why).
         "sac-ours-relabel-utd2": {**OURS_RELABEL, "algo": "sac",
                                   "agent": {**OURS["agent"], "gradient_steps": 2}},
         "sac-ours-relabel-lr3e-4": {**OURS_RELABEL, "algo": "sac",
                                     "agent": {**OURS["agent"], "actor_lr": 3e-4,
                                               "alpha_lr": 3e-4}},
-        # Both levers learn earlier but plateau no higher on Serve (seed 0: 77.5 and 76.6 %
-        # against 82.3 %): is the plateau the reward's flatness near the target (d / 100 pays a
-        # 25-px miss 0.94)? SAC with the sharp reward, relabeled.
+        # Is a plateau the reward's flatness near the target? SAC with the sharp reward.
         "sac-sharp-relabel": {**OURS_RELABEL, "algo": "sac", "distance_scale": 40.0},
-        # None lifts it. But SAC's entropy bonus is paid every step and γ = 1: at the start
-        # (α = 0.1) ~40 steps of it outweigh the one terminal reward (≤ 1), and the periodic SR
-        # rose only once α had decayed to ~0.02-0.03 (episode 300, seed 0). Start α there.
+        # SAC's entropy bonus is paid every step at γ = 1, the reward once: a low temperature
+        # from the start.
         "sac-ours-relabel-alpha0.01": {**OURS_RELABEL, "algo": "sac",
                                        "agent": {**OURS["agent"], "init_alpha": 0.01}},
-        # Two of five Serve seeds are still rising at 1,000 episodes: is it the budget?
+        # Is it the budget?
         "sac-ours-relabel-2000ep": {**OURS_RELABEL, "algo": "sac", "episodes": 2000},
         # Beyond the thesis's batch of 128 (half SAC's usual): four times it, at the same number
         # of updates (docs/learning-study.md has its result).
@@ -577,7 +573,7 @@ THESIS_DDPG = RLTable(**{
                              "final_eval_seed": TUNING_EPISODES}},
     },
     "evaluations": ["in"],
-    "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_80", "stability",
+    "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_80", "target_slope", "stability",
                 "q_overestimate_late", "saturated_late"],
     "per_seed": True,
     "curve": "SR",

@@ -19,7 +19,7 @@ __all__ = ["METRICS", "DynamicsTable", "RLTable"]
 METRICS = (
     "HR", "NPR", "SR", "AR", "average_hits", "max_hits", "min_hits", "median_error",
     "SR_10", "SR_20", "SR_40", "SR_80", "stability", "q_overestimate_late", "saturated_late",
-    "preact_abs_late",
+    "preact_abs_late", "target_slope",
 )  # fmt: skip
 PROTOCOLS = ("single", "rally")
 CURVES = ("score", "SR")

@@ -1,13 +1,14 @@
-"""Add ``by_target`` (SR by band of the target's x) to finished single-task runs evaluated
-before it existed, by playing their final evaluation again.
+"""Add the final-evaluation metrics that came after a finished single-task run was evaluated
+(``by_target``, SR by band of the target's x; ``target_slope``, how far the landing follows the
+target) by playing its final evaluation again.
 
 The final evaluation is deterministic (the best model, episodes from seed 0), so replaying it
 reproduces every stored number; this script checks that it does (HR, NPR, SR, AR, the landing
-error quartiles) on this machine and refuses to touch a run whose replay differs. Only then is
-``by_target`` added to the run's ``result.json`` (atomically); nothing else changes. Runs that
-already have it, rally runs and runs without ``best.pt`` are skipped.
+error quartiles) on this machine and refuses to touch a run whose replay differs. Only then are
+the missing ones (``ADDED``) added to the run's ``result.json`` (atomically); nothing else
+changes. Runs that already have them, rally runs and runs without ``best.pt`` are skipped.
 
-    .venv/bin/python scripts/add_by_target.py results/agents [results/calibration ...]
+    .venv/bin/python scripts/add_metrics.py results/agents [results/calibration ...]
 
 Then rebuild the report: ``tennis2d reproduce agents --profile full --out results/agents
 --report-only``.
@@ -25,6 +26,7 @@ from tennis2d.experiments.rl import final_evaluation
 from tennis2d.files import write_json_atomic
 
 CHECKED = ("HR", "NPR", "SR", "AR", "SR_10", "SR_20", "SR_40", "SR_80")
+ADDED = ("by_target", "target_slope")
 
 
 def _same(stored: dict, replayed: dict) -> list[str]:
@@ -41,19 +43,20 @@ def add(run_dir: Path) -> str:
     cfg = read_run_config(run_dir)
     if cfg.rally:
         return "rally: skipped"
-    if all("by_target" in e for e in result["evaluations"].values()):
-        return "has it"
+    if all(k in e for e in result["evaluations"].values() for k in ADDED):
+        return "has them"
     if not (run_dir / "best.pt").exists():
         return "no best.pt: skipped"
     policy, predictor = load_run(run_dir, cfg=cfg)
     for name, stored in result["evaluations"].items():
-        if "by_target" in stored:
+        missing = [k for k in ADDED if k not in stored]
+        if not missing:
             continue
         replayed = final_evaluation(cfg, policy, cfg.evaluation.dynamics[name], predictor)
         differ = _same(stored, replayed)
         if differ:
             return f"replay differs ({', '.join(differ)}): left as it was"
-        stored["by_target"] = replayed["by_target"]
+        stored |= {k: replayed[k] for k in missing}
     write_json_atomic(result_path, result)
     return "added"
 
