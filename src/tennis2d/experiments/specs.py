@@ -547,6 +547,9 @@ THESIS_DDPG = RLTable(**{
         # the environment: the racket's limits (ours: 8 rad/s, 60,000 torque units)
         "angular-speed-5": {"court": {"max_angular_speed": 5.0}},
         "torque-half": {"court": {"max_torque": 30000.0}},
+        # the combination the one-factor rows point to (chosen before its runs): the critic kept
+        # inside the returns' range, and a reward that pays the target's precision
+        "bounds-scale-100": {"agent": {"value_bounds": [0.0, 1.0]}, "distance_scale": 100.0},
     },
     "labels": {
         "thesis": "thesis settings (our unpublished details)",
@@ -562,6 +565,7 @@ THESIS_DDPG = RLTable(**{
         "scale-100": "RBF distance / 100 px (ours / 400)",
         "angular-speed-5": "racket ≤ 5 rad/s (ours 8)",
         "torque-half": "racket torque halved",
+        "bounds-scale-100": "critic targets clipped to [0, 1] + RBF distance / 100 px",
         "serve": "Serve", "counter": "Counter", "smash": "Smash",
     },
     "profiles": {
