@@ -278,6 +278,12 @@ def run_all(
         else:
             todo.append(run)
     failures: dict[str, str] = {}
+    if progress:  # what a resumed sweep skips and what it still trains, before the bar
+        print(
+            f"{out_dir}: {len(runs)} runs planned, {len(results)} finished (skipped), "
+            f"{len(todo)} to run",
+            flush=True,
+        )
     bar = tqdm(total=len(runs), initial=len(results), desc="runs", unit="run", disable=not progress)
     if backend == "ray":
         if todo:

@@ -149,7 +149,10 @@ def reproduce(
         results, failures = run_all(
             runs, execute, out_dir, workers, progress, backend=backend, address=address
         )
-    return write_rl_report(spec, out_dir, profile_name, profile, runs, results, failures, command)
+    path = write_rl_report(spec, out_dir, profile_name, profile, runs, results, failures, command)
+    if progress:
+        print(f"{name}: report rewritten from {len(results)} of {len(runs)} runs: {path}")
+    return path
 
 
 def reproduce_all(out_root: str | Path, profile_name: str = "quick", **kwargs: Any) -> list[Path]:
