@@ -285,7 +285,7 @@ def test_a_saved_config_of_an_archived_option_loads_off_and_is_refused_on():
     from tennis2d.agents.base import saved_config
 
     stored = {**SMALL, "n_step": 1, "critic_hidden": [], "policy_average": 0.0}
-    assert saved_config(stored) == SMALL
-    DDPG(4, 2, saved_config(stored))  # an agent saved before the options were archived
+    assert saved_config(DDPGConfig, stored) == SMALL
+    DDPG(4, 2, saved_config(DDPGConfig, stored))  # an agent saved before the options were archived
     with pytest.raises(ValueError, match=r"archived option\(s\) \['lr_end', 'n_step'\]"):
-        saved_config({**SMALL, "n_step": 5, "lr_end": 0.1})
+        saved_config(DDPGConfig, {**SMALL, "n_step": 5, "lr_end": 0.1})

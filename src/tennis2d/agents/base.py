@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, ClassVar
 
 import numpy as np
@@ -20,12 +22,12 @@ from torch import nn
 
 from tennis2d.agents.buffer import Batch, ReplayBuffer
 from tennis2d.agents.networks import TwinQ
-from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
+from tennis2d.agents.noise import ActionNoiseConfig, linear_decay, make_noise
 from tennis2d.validation import field_names, refuse_unknown
 
 __all__ = [
-    "ARCHIVED_OPTIONS", "OffPolicyAgent", "adam", "config_from_dict", "descend", "resolve_device",
-    "saved_config", "soft_update",
+    "ARCHIVED_OPTIONS", "OffPolicyAgent", "OffPolicyConfig", "adam", "config_from_dict", "descend",
+    "resolve_device", "saved_config", "soft_update",
 ]  # fmt: skip
 
 
@@ -49,9 +51,10 @@ ARCHIVED_OPTIONS: dict[str, Any] = {
 }  # fmt: skip
 
 
-def saved_config(values: dict[str, Any]) -> dict[str, Any]:
-    """An agent config as a checkpoint saved it, less the archived options it left off;
-    ``ValueError`` naming any it used."""
+def saved_config(cls: type, values: dict[str, Any]) -> dict[str, Any]:
+    """An agent config of class ``cls`` as a checkpoint saved it, less the archived options it
+    left off and the fields an older ``cls`` carried without using (``cls.unused_saved``);
+    ``ValueError`` naming any archived option it used."""
     used = sorted(
         k for k, off in ARCHIVED_OPTIONS.items()
         if k in values and _plain(values[k]) != _plain(off)
@@ -61,7 +64,8 @@ def saved_config(values: dict[str, Any]) -> dict[str, Any]:
             f"this agent was trained with archived option(s) {used} (docs/ARCHIVED.md): load "
             "it with the tennis2d commit that ARCHIVED.md names"
         )
-    return {k: v for k, v in values.items() if k not in ARCHIVED_OPTIONS}
+    dropped = set(ARCHIVED_OPTIONS) | set(getattr(cls, "unused_saved", ()))
+    return {k: v for k, v in values.items() if k not in dropped}
 
 
 def _plain(value: Any) -> Any:
@@ -77,6 +81,52 @@ def config_from_dict(cls: type, values: dict[str, Any] | None) -> Any:
     if "value_bounds" in values:
         values["value_bounds"] = tuple(float(v) for v in values["value_bounds"])
     return cls(**values)
+
+
+@dataclass
+class OffPolicyConfig:
+    """What every off-policy learner here is configured by; the defaults are the thesis's DDPG
+    settings (§4.2.2). Where the thesis is silent (the warm-up, the bounds), docs/design.md says
+    whose choice each default is."""
+
+    hidden: tuple[int, ...] = (512, 256, 128)
+    gamma: float = 1.0  # episodes are short and end on landing: no discount
+    tau: float = 0.01  # 0.001 in the rally
+    buffer_size: int = 10_000
+    actor_lr: float = 1e-4
+    critic_lr: float = 1e-4
+    batch_size: int = 128
+    learning_starts: int = 128  # transitions stored before the first update
+    random_steps: int = 1000  # first steps taken with uniform random actions (thesis: silent)
+    train_freq: int = 1  # environment steps between updates
+    gradient_steps: int = 1  # updates each time
+    # The range every return lies in, (low, high), or () for none. The critic's TD targets
+    # are clipped to it. The thesis's single tasks pay one terminal reward in [0, 1] at γ = 1,
+    # so no return leaves [0, 1]; an unbounded critic there drifts to values no episode can
+    # pay (its first-step Q reached 1.5 on Serve) and the actor chases them
+    # (results/thesis-ddpg). Beyond the thesis.
+    value_bounds: tuple[float, ...] = ()
+    # L2 penalty on the critic's weights, added to its gradient by Adam (the DDPG paper's
+    # 1e-2; the thesis is silent). 0: none.
+    critic_weight_decay: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.hidden or any(int(h) < 1 for h in self.hidden):
+            raise ValueError(f"hidden must be positive layer sizes, got {self.hidden!r}")
+        if self.value_bounds != ():
+            bounds = tuple(self.value_bounds)
+            if (
+                len(bounds) != 2
+                or not all(math.isfinite(b) for b in bounds)
+                or (bounds[0] >= bounds[1])
+            ):
+                raise ValueError(
+                    f"value_bounds must be () or (low, high) with low < high, got {bounds!r}"
+                )
+        if not (math.isfinite(self.critic_weight_decay) and self.critic_weight_decay >= 0.0):
+            raise ValueError(
+                f"critic_weight_decay must be a finite number >= 0, got {self.critic_weight_decay}"
+            )
 
 
 @torch.no_grad()
@@ -124,7 +174,11 @@ class OffPolicyAgent:
         self.rng = np.random.default_rng(seed)
         self.generator = torch.Generator(self.device).manual_seed(seed + 1)
         self.buffer = ReplayBuffer(config.buffer_size, obs_dim, act_dim, seed + 2, str(self.device))
-        self.noise = self._make_noise()
+        # Added exploration noise, for the learners whose config has it (SAC's policy explores
+        # by itself).
+        self.noise = (
+            make_noise(config, act_dim, self.rng) if isinstance(config, ActionNoiseConfig) else None
+        )
         self.steps = 0
         self.updates = 0
         self._losses: dict[str, list[float]] = {}
@@ -141,16 +195,6 @@ class OffPolicyAgent:
         raise NotImplementedError
 
     # -- acting ---------------------------------------------------------------------------
-    def _make_noise(self) -> Any:
-        c = self.config
-        if c.noise == "ou":
-            return OrnsteinUhlenbeckNoise(self.act_dim, self.rng, c.noise_theta, c.noise_sigma)
-        if c.noise == "gaussian":
-            return GaussianNoise(self.act_dim, self.rng, c.noise_sigma)
-        if c.noise == "none":
-            return None
-        raise ValueError(f"unknown noise {c.noise!r}; known: ou, gaussian, none")
-
     @torch.inference_mode()
     def _policy_action(self, obs: np.ndarray) -> np.ndarray:
         x = torch.as_tensor(np.asarray(obs, dtype=np.float32), device=self.device).unsqueeze(0)
@@ -252,7 +296,7 @@ class OffPolicyAgent:
 
     def bounded(self, target: torch.Tensor) -> torch.Tensor:
         """The critic's TD target clipped to ``config.value_bounds`` (unchanged when unset)."""
-        bounds = getattr(self.config, "value_bounds", ())
+        bounds = self.config.value_bounds
         return target if not bounds else target.clamp(bounds[0], bounds[1])
 
     def pop_losses(self) -> dict[str, float]:

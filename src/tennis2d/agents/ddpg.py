@@ -12,74 +12,32 @@ One update, top to bottom:
 from __future__ import annotations
 
 import copy
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import torch
 
-from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
+from tennis2d.agents.base import OffPolicyAgent, OffPolicyConfig, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
 from tennis2d.agents.networks import DeterministicActor, QNetwork
+from tennis2d.agents.noise import ActionNoiseConfig
 
 __all__ = ["DDPG", "DDPGConfig", "actor_objective"]
 
 
 @dataclass
-class DDPGConfig:
-    """Hyperparameters; the defaults are the thesis's (single-agent tasks). Where the thesis is
-    silent (the noise's σ and θ, the warm-up, the penalty, the bounds), docs/design.md says
-    whose choice each default is."""
+class DDPGConfig(OffPolicyConfig, ActionNoiseConfig):
+    """The shared off-policy fields (:class:`~tennis2d.agents.base.OffPolicyConfig`), the
+    exploration noise's (:class:`~tennis2d.agents.noise.ActionNoiseConfig`) and the actor's
+    penalty; the defaults are the thesis's where it gives them (docs/design.md: whose choice
+    each of the others is)."""
 
-    hidden: tuple[int, ...] = (512, 256, 128)
-    gamma: float = 1.0  # episodes are short and end on landing: no discount
-    tau: float = 0.01  # 0.001 in the rally
-    buffer_size: int = 10_000
-    actor_lr: float = 1e-4
-    critic_lr: float = 1e-4
-    batch_size: int = 128
-    learning_starts: int = 128  # transitions stored before the first update
-    random_steps: int = 1000  # first steps taken with uniform random actions (thesis: silent)
-    train_freq: int = 1  # environment steps between updates
-    gradient_steps: int = 1  # updates each time
-    noise: str = "ou"  # ou | gaussian | none
-    noise_sigma: float = 0.5  # the thesis does not give it; 0.2 found no reward in 200 episodes
-    noise_theta: float = 0.15
-    noise_start: float = 1.0  # noise scale at the first episode ...
-    noise_end: float = 0.1  # ... falling linearly to this at the last
     # Weight of ``mean(u²)`` in the actor's loss, u the activation before its tanh (0: off).
     # A saturated actor (|u| ≫ 1) has no gradient left (tanh'(u) ≈ 0) and its clipped noise
     # explores nothing: without it a third of the thesis DDPG's actions sat at ±1 after 300
     # Serve/Counter episodes (|u| up to 11), and seeds that saturated early never scored. The
     # thesis is silent on it, as on the noise and the warm-up; see docs/design.md.
     preactivation_penalty: float = 0.01
-    # The range every return lies in, (low, high), or () for none. The critic's TD targets
-    # are clipped to it. The thesis's single tasks pay one terminal reward in [0, 1] at γ = 1,
-    # so no return leaves [0, 1]; an unbounded critic there drifts to values no episode can
-    # pay (its first-step Q reached 1.5 on Serve) and the actor chases them
-    # (results/thesis-ddpg). Beyond the thesis.
-    value_bounds: tuple[float, ...] = ()
-    # L2 penalty on the critic's weights, added to its gradient by Adam (the DDPG paper's
-    # 1e-2; the thesis is silent). 0: none.
-    critic_weight_decay: float = 0.0
-
-    def __post_init__(self) -> None:
-        if not self.hidden or any(int(h) < 1 for h in self.hidden):
-            raise ValueError(f"hidden must be positive layer sizes, got {self.hidden!r}")
-        if self.value_bounds != ():
-            bounds = tuple(self.value_bounds)
-            if (
-                len(bounds) != 2
-                or not all(math.isfinite(b) for b in bounds)
-                or (bounds[0] >= bounds[1])
-            ):
-                raise ValueError(
-                    f"value_bounds must be () or (low, high) with low < high, got {bounds!r}"
-                )
-        if not (math.isfinite(self.critic_weight_decay) and self.critic_weight_decay >= 0.0):
-            raise ValueError(
-                f"critic_weight_decay must be a finite number >= 0, got {self.critic_weight_decay}"
-            )
 
 
 def freeze(module: torch.nn.Module, frozen: bool) -> None:

@@ -7,9 +7,36 @@ state can be checkpointed; ``scale`` multiplies the noise and is set per episode
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 
-__all__ = ["GaussianNoise", "OrnsteinUhlenbeckNoise", "linear_decay"]
+__all__ = [
+    "ActionNoiseConfig", "GaussianNoise", "OrnsteinUhlenbeckNoise", "linear_decay", "make_noise",
+]  # fmt: skip
+
+
+@dataclass
+class ActionNoiseConfig:
+    """The exploration noise added to a deterministic policy's action (DDPG, TD3)."""
+
+    noise: str = "ou"  # ou | gaussian | none
+    noise_sigma: float = 0.5  # the thesis does not give it; 0.2 found no reward in 200 episodes
+    noise_theta: float = 0.15
+    noise_start: float = 1.0  # noise scale at the first episode ...
+    noise_end: float = 0.1  # ... falling linearly to this at the last
+
+
+def make_noise(config: ActionNoiseConfig, dim: int, rng: np.random.Generator) -> Any:
+    """The process ``config`` names (None for ``none``), drawing from ``rng``."""
+    if config.noise == "ou":
+        return OrnsteinUhlenbeckNoise(dim, rng, config.noise_theta, config.noise_sigma)
+    if config.noise == "gaussian":
+        return GaussianNoise(dim, rng, config.noise_sigma)
+    if config.noise == "none":
+        return None
+    raise ValueError(f"unknown noise {config.noise!r}; known: ou, gaussian, none")
 
 
 def linear_decay(episode: int, episodes: int, start: float, end: float) -> float:

@@ -8,30 +8,33 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
 
-from tennis2d.agents.base import OffPolicyAgent, adam, descend, soft_update
+from tennis2d.agents.base import OffPolicyAgent, OffPolicyConfig, adam, descend, soft_update
 from tennis2d.agents.buffer import Batch
-from tennis2d.agents.ddpg import DDPGConfig, freeze
+from tennis2d.agents.ddpg import freeze
 from tennis2d.agents.networks import GaussianActor, TwinQ
 
 __all__ = ["SAC", "SACConfig"]
 
 
 @dataclass
-class SACConfig(DDPGConfig):
-    """DDPG's fields and defaults (the thesis's), plus the entropy temperature's; no added noise."""
+class SACConfig(OffPolicyConfig):
+    """The shared off-policy fields and defaults (the thesis's), plus the entropy temperature's;
+    no added noise and no actor penalty."""
 
+    # Fields a SACConfig carried, unused, before each learner's config held only its own
+    # (saved agents from then still load, without them).
+    unused_saved: ClassVar[tuple[str, ...]] = (
+        "noise", "noise_sigma", "noise_theta", "noise_start", "noise_end",
+        "preactivation_penalty",
+    )  # fmt: skip
     alpha_lr: float = 1e-4
     init_alpha: float = 0.1  # entropy temperature at the start
     target_entropy: float | None = None  # None: −act_dim
-    noise: str = "none"  # the policy explores by itself
-    noise_sigma: float = 0.0
-    noise_theta: float = 0.0
-    noise_end: float = 1.0
 
 
 class SAC(OffPolicyAgent):

@@ -8,7 +8,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from tennis2d.agents import make_agent
+from tennis2d.agents import ALGOS, make_agent
 from tennis2d.agents.agent_training import joint_policy
 from tennis2d.agents.base import saved_config
 from tennis2d.experiments.calibration import PHASES
@@ -78,7 +78,7 @@ def agents_of(
             s["algo"],
             s["obs_dim"],
             s["act_dim"],
-            saved_config(json.loads(s["config"])),
+            saved_config(ALGOS[s["algo"]].config_class, json.loads(s["config"])),
             device=device,
         )
         if training_state:
