@@ -16,6 +16,7 @@ from tennis2d.agents.ddpg import actor_objective
 from tennis2d.agents.networks import TwinQ
 from tennis2d.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, linear_decay
 from tennis2d.files import load_checkpoint
+from tennis2d.validation import field_names
 
 SMALL = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 0}
 RL_ALGOS = sorted(ALGOS)
@@ -289,3 +290,22 @@ def test_a_saved_config_of_an_archived_option_loads_off_and_is_refused_on():
     DDPG(4, 2, saved_config(DDPGConfig, stored))  # an agent saved before the options were archived
     with pytest.raises(ValueError, match=r"archived option\(s\) \['lr_end', 'n_step'\]"):
         saved_config(DDPGConfig, {**SMALL, "n_step": 5, "lr_end": 0.1})
+
+
+def test_each_learner_config_holds_only_its_own_fields_and_old_sac_configs_still_load():
+    from tennis2d.agents import SAC, SACConfig
+    from tennis2d.agents.base import saved_config
+
+    assert "noise_sigma" not in field_names(SACConfig)
+    assert "preactivation_penalty" not in field_names(SACConfig)
+    assert {"noise_sigma", "preactivation_penalty"} <= set(field_names(DDPGConfig))
+    with pytest.raises(ValueError, match=r"unknown SACConfig key\(s\) \['noise_sigma'\]"):
+        SAC(4, 2, {**SMALL, "noise_sigma": 0.3})  # a noise SAC would silently ignore
+    # A SAC agent saved when its config still carried DDPG's noise and penalty fields.
+    stored = {
+        **SMALL, "noise": "none", "noise_sigma": 0.0, "noise_theta": 0.0, "noise_start": 1.0,
+        "noise_end": 1.0, "preactivation_penalty": 0.01, "init_alpha": 0.2,
+    }  # fmt: skip
+    agent = SAC(4, 2, saved_config(SACConfig, stored))
+    assert agent.config.init_alpha == 0.2 and agent.noise is None
+    assert DDPG(4, 2, SMALL).noise is not None  # DDPG's OU noise is still built from its config
