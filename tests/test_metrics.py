@@ -95,7 +95,7 @@ def test_a_rally_summary_and_a_one_seed_report_row_carry_the_interval(tmp_path):
                "final_eval_episodes": 6}  # fmt: skip
     text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
     assert f"| SAC (ours, n=1) | 8.17 [{lo:.2f}, {hi:.2f}] |" in text
-    assert "| DDPG (ours, n=2) | 2.50 (0.50) |" in text  # seeds: their spread, no interval
+    assert "| DDPG (ours, n=2) | 2.50 (0.71) |" in text  # seeds: their spread (ddof 1)
 
 
 def test_evaluation_landing_error_matches_the_episodes_it_played():
@@ -151,7 +151,7 @@ def test_stability_is_the_sr_spread_over_the_last_250_episodes():
     periodic = [{"episode": float(e), "SR": sr} for e, sr in
                 [(0, 99.0), (700, 99.0), (750, 10.0), (800, 20.0), (1000, 30.0)]]  # fmt: skip
     run = {"periodic": periodic, "evaluations": {"in": {"landing_error": {"median": 7.5}}}}
-    assert stability(run) == pytest.approx(float(np.std([10.0, 20.0, 30.0])))
+    assert stability(run) == pytest.approx(float(np.std([10.0, 20.0, 30.0], ddof=1)))
     assert run_metric("median_error", run, "in") == 7.5
     assert stability({"periodic": []}) is None
 
@@ -160,7 +160,7 @@ def test_the_collapse_check_counts_the_seeds_above_random_and_reads_the_critics(
     spec = _table(**{"protocol": "single", "groups": {"serve": {}},
             "rows": {"ddpg": {}}, "labels": {"ddpg": "ddpg"}, "evaluations": ["in"],
             "metrics": ["AR"],
-            "per_seed": True, "collapse_check": {"reference_ar": {"serve": 0.1}, "margin": 0.3,
+            "collapse_check": {"reference_ar": {"serve": 0.1}, "margin": 0.3,
                                                  "source": "random"}})  # fmt: skip
     results = {}
     for seed, ar in enumerate([0.9, 0.35, 0.5]):
@@ -267,3 +267,39 @@ def test_target_slope_is_one_for_a_landing_that_follows_the_target_and_zero_for_
     half = [600.0 + 0.5 * (t - 600.0) for t in targets]
     assert target_slope(targets, [*half[:4], None]) == pytest.approx(0.5)  # misses left out
     assert target_slope(targets, [None, None, None, None, 610.0]) is None
+
+
+def test_a_report_gives_each_row_over_seeds_and_reads_each_claim_by_its_improvement(tmp_path):
+    from tennis2d.experiments.table_spec import Claim
+
+    spec = _table(**{"protocol": "single", "groups": {"counter": {}},
+            "rows": {"rbf": {}, "linear": {}, "poly": {}}, "evaluations": ["in"],
+            "labels": {"rbf": "RBF", "linear": "Linear", "poly": "Poly"}, "metrics": ["SR"],
+            "thesis": {"counter": {"rbf": {"SR": (37.0, 7.1)}, "linear": {"SR": (20.3, 13.0)}}},
+            "claims": [Claim("RBF beats linear", "counter", "rbf", "linear"),
+                       Claim("RBF beats poly", "counter", "rbf", "poly"),
+                       Claim("linear no worse than RBF", "counter", "linear", "rbf",
+                             no_worse=True)]})  # fmt: skip
+    sr = {"rbf": [30.0, 35.0, 40.0], "linear": [10.0, 12.0, 20.0], "poly": [33.0]}
+    results = {
+        f"counter-{row}-seed{i}": {"id": f"counter-{row}-seed{i}", "group": "counter",
+                                   "row": row, "seed": i, "train": {},
+                                   "evaluations": {"in": {"SR": v}}}
+        for row, values in sr.items() for i, v in enumerate(values)
+    }  # fmt: skip
+    profile = {"seeds": 3, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
+               "final_eval_episodes": 1}  # fmt: skip
+    text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
+    rbf = next(line for line in text.splitlines() if line.startswith("| counter: RBF |"))
+    cells = rbf.split(" | ")
+    assert cells[1:3] == ["3", "35.0 (5.0)"]  # n, mean (std, ddof 1)
+    low, high = (float(v) for v in cells[3].split("[")[1].rstrip("] |").split(", "))
+    assert 30.0 <= low <= 35.0 <= high <= 40.0
+    assert "| counter: Poly | 1 | 33.0 | 33.0 (n = 1) |" in text
+    claims = {line.split(" (")[0].lstrip("| "): line for line in text.splitlines()
+              if line.startswith(("| RBF beats", "| linear no worse"))}  # fmt: skip
+    assert claims["RBF beats linear"].endswith(
+        "| 37.0 vs 20.3 | 35.0 (n=3) vs 14.0 (n=3) | 1.00 [1.00, 1.00] | reproduced |"
+    )
+    assert claims["RBF beats poly"].endswith("| inconclusive |")  # poly has one seed
+    assert claims["linear no worse than RBF"].endswith("| contradicted |")

@@ -95,7 +95,10 @@ def execute(run: Run, run_dir: Path) -> dict[str, Any]:
 
 
 def _fmt(values: list[float], digits: int = 2) -> str:
-    return f"{np.mean(values):.{digits}f} ({np.std(values):.{digits}f})"
+    """Mean (std, ddof 1) over seeds; the mean alone for one seed."""
+    if len(values) == 1:
+        return f"{float(values[0]):.{digits}f}"
+    return f"{np.mean(values):.{digits}f} ({np.std(values, ddof=1):.{digits}f})"
 
 
 def _tsne_figure(out_dir: Path, variant: str, seed: int, path: Path) -> None:

@@ -28,7 +28,7 @@ def _fmt(values: list[float], digits: int = 1) -> str:
     mean = float(np.mean(values))
     if len(values) == 1:
         return f"{mean:.{digits}f}"
-    return f"{mean:.{digits}f} ({float(np.std(values)):.{digits}f})"
+    return f"{mean:.{digits}f} ({float(np.std(values, ddof=1)):.{digits}f})"
 
 
 def _digits(metric: str) -> int:
@@ -46,7 +46,7 @@ def stability(run: dict, window: int = STABILITY_WINDOW) -> float | None:
         return None
     last = max(r["episode"] for r in rows)
     sr = [r["SR"] for r in rows if r["episode"] >= last - window and "SR" in r]
-    return float(np.std(sr)) if len(sr) >= 2 else None
+    return float(np.std(sr, ddof=1)) if len(sr) >= 2 else None
 
 
 # The learner's instruments, read from the periodic evaluations: mean over the last
@@ -148,7 +148,8 @@ def _learning_curves(
         if not episodes:
             continue
         values = np.array([[c[e] for e in episodes] for c in curves])
-        mean, std = values.mean(0), values.std(0)
+        mean = values.mean(0)
+        std = values.std(0, ddof=1) if len(values) > 1 else np.zeros_like(mean)
         colour = colours[list(spec.rows).index(row) % len(colours)]
         label = f"{spec.labels.get(row, row)} (n={len(curves)})"
         ax.plot(episodes, mean, label=label, color=colour)
@@ -485,6 +486,82 @@ def _summary_tables(spec: RLTable, results: dict[str, dict]) -> list[str]:
     return lines
 
 
+def _values(results: dict[str, dict], group: str, row: str, metric: str, evaluation: str) -> list:
+    runs = [r for r in results.values() if r["group"] == group and r["row"] == row]
+    return [v for v in (run_metric(metric, r, evaluation) for r in runs) if v is not None]
+
+
+def _over_seeds(spec: RLTable, results: dict[str, dict]) -> list[str]:
+    """Per row, the headline metric over seeds: n, mean (std, ddof 1), IQM and its 95 %
+    stratified-bootstrap interval (rliable)."""
+    from tennis2d.experiments.statistics import over_seeds
+
+    metric, labels = spec.headline, spec.labels
+    d = _digits(metric)
+    lines = [
+        "", f"## {METRIC_NAMES[metric]} over seeds (rliable)", "",
+        "IQM: the interquartile mean over seeds; its 95 % stratified-bootstrap interval in "
+        "brackets (none for n = 1: one seed says nothing of another). Std: ddof 1.", "",
+        "| row | n | mean (std) | IQM [95 % CI] |", "|---|---|---|---|",
+    ]  # fmt: skip
+    for group in spec.groups:
+        for evaluation in spec.evaluations:
+            where = labels.get(group, group)
+            if len(spec.evaluations) > 1:
+                where += f", {EVAL_NAMES.get(evaluation, evaluation)}"
+            for row in spec.rows:
+                values = _values(results, group, row, metric, evaluation)
+                if not values:
+                    continue
+                s = over_seeds(values)
+                ci = f" [{s.low:.{d}f}, {s.high:.{d}f}]" if s.n > 1 else " (n = 1)"
+                lines.append(f"| {where}: {labels.get(row, row)} | {s.n} | "
+                             f"{_fmt(values, d)} | {s.iqm:.{d}f}{ci} |")  # fmt: skip
+    return lines
+
+
+def _claims(spec: RLTable, results: dict[str, dict]) -> list[str]:
+    """Each thesis claim of the table: the thesis's two figures, ours, P(better > worse)
+    with its 95 % bootstrap interval, and the verdict (statistics.verdict's rule)."""
+    from tennis2d.experiments.statistics import improvement, verdict
+
+    if not spec.claims:
+        return []
+    labels = spec.labels
+    lines = ["", "## The thesis's claims", "",
+             "P(X > Y): the probability that a run of the first row scores above a run of the "
+             "second (rliable's probability of improvement), with its 95 % bootstrap interval "
+             "over seeds. Verdict: *reproduced* when the interval lies above 1/2, "
+             "*contradicted* when it lies below, *inconclusive* otherwise or with n < 2.", "",
+             "| claim | learner | metric | thesis | ours (mean, n) | P(X > Y) [95 % CI] | "
+             "verdict |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for c in spec.claims:
+        d = _digits(c.metric)
+        thesis = []
+        for row in (c.better, c.worse):
+            t = spec.thesis.get(c.group, {}).get(row) or {}
+            if t and set(t) <= set(EVAL_NAMES):
+                t = t.get(c.evaluation) or {}
+            v = t.get(c.metric)
+            thesis.append("–" if v is None else f"{v[0]:.{d}f}")
+        x = _values(results, c.group, c.better, c.metric, c.evaluation)
+        y = _values(results, c.group, c.worse, c.metric, c.evaluation)
+        ours = " vs ".join(f"{np.mean(v):.{d}f} (n={len(v)})" if v else "– (n=0)" for v in (x, y))
+        if x and y:
+            p = improvement(x, y)
+            poi = f"{p.probability:.2f} [{p.low:.2f}, {p.high:.2f}]"
+            said = verdict(p)
+            if said == "inconclusive" and c.no_worse:
+                said += " (not contradicted)"
+        else:
+            poi, said = "–", "not run"
+        rows = f"{labels.get(c.better, c.better)} vs {labels.get(c.worse, c.worse)}"
+        lines.append(f"| {c.text} ({rows}) | {c.learner} | {METRIC_NAMES[c.metric]} "
+                     f"({EVAL_NAMES.get(c.evaluation, c.evaluation)}) | {' vs '.join(thesis)} | "
+                     f"{ours} | {poi} | {said} |")  # fmt: skip
+    return lines
+
+
 def _figures(spec: RLTable, results: dict[str, dict], out_dir: Path) -> list[str]:
     """Draw the spec's figures (learning curves, flights, hits); their Markdown lines."""
     labels, figures, fig_lines = spec.labels, spec.figures, []
@@ -601,7 +678,7 @@ def write_rl_report(
         _ranges(profile),
         *_own_budgets(runs, profile["episodes"]),
         "",
-        "Mean (std) over seeds; the thesis's numbers in the rows marked *thesis*. A row of "
+        "Mean (std, ddof 1) over seeds; the thesis's numbers in the rows marked *thesis*. A row of "
         "one seed gives, where its result has it, the 95 % interval of its figure over its "
         "evaluation episodes in brackets (SR: Wilson; Average Hits: bootstrap).",
     ]
@@ -609,8 +686,9 @@ def write_rl_report(
     if notes is not None and notes.exists():  # the study's own prose, kept beside its results
         lines += ["", notes.read_text().strip()]
     lines += _summary_tables(spec, results)
-    if spec.per_seed:
-        lines += _per_seed(spec, results)
+    lines += _over_seeds(spec, results)
+    lines += _claims(spec, results)
+    lines += _per_seed(spec, results)  # every run, so a collapsed seed is seen
     if spec.collapse_check:
         lines += _collapse_check(spec, results, out_dir)
     if spec.sample_efficiency:

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from tennis2d.experiments.table_spec import DynamicsTable, RLTable
+from tennis2d.experiments.table_spec import Claim, DynamicsTable, RLTable
 
 __all__ = [
     "AGENTS",
@@ -136,6 +136,13 @@ TABLE_4_1 = RLTable(**{
                   "polynomial": _m(100.0, 0, 80.3, 2.2, 33.9, 3.4),
                   "rbf": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)},
     },
+    # Thesis §4.3: the RBF reward beats the linear and the polynomial one (on every task).
+    "claims": [
+        Claim("RBF beats linear", g, "rbf", "linear") for g in ("serve", "counter", "smash")
+    ] + [
+        Claim("RBF beats polynomial", g, "rbf", "polynomial")
+        for g in ("serve", "counter", "smash")
+    ],
 })  # fmt: skip
 
 # The rally played one swing per return (beyond the thesis; tennis2d.envs.swing), one policy
@@ -190,6 +197,12 @@ TABLE_4_2 = RLTable(**{
                   "counter_hit": {"average_hits": (11.1, 3.9), "max_hits": (33, None),
                                   "min_hits": (0, None)}},
     },
+    # Thesis §4.4: the counter-hit reward keeps the rally going longer than drop.
+    "claims": [
+        Claim("counter-hit beats drop", "rally", "counter_hit", "drop", "average_hits"),
+        Claim("counter-hit beats drop", "rally", "counter_hit-self-play-sac",
+              "drop-self-play-sac", "average_hits", learner="ours"),
+    ],
 })  # fmt: skip
 
 TABLE_5_1 = RLTable(**{
@@ -217,6 +230,15 @@ TABLE_5_1 = RLTable(**{
         "smash": {"fe": _m(99.9, 0.1, 80.9, 2.5, 36.0, 2.9, 0.58, 0.03),
                   "he": _m(99.9, 0.1, 78.7, 3.0, 36.7, 3.1, 0.57, 0.03)},
     },
+    # Thesis §5.3: full-episode planning is at least as good as half-episode, and both beat
+    # the single-step styles.
+    "claims": [
+        c for g in ("counter", "smash") for c in (
+            Claim("full-episode no worse than half-episode", g, "fe", "he", no_worse=True),
+            Claim("half-episode beats single-step", g, "he", "she"),
+            Claim("full-episode beats single-step", g, "fe", "sfe"),
+        )
+    ],
 })  # fmt: skip
 
 
@@ -311,6 +333,15 @@ TABLE_7_1 = RLTable(**{
                         (99.4, 0.7, 58.2, 10.8, 17.4, 4.6, 0.34, 0.07)),
         "nonstationary": ((), (99.3, 0.3, 83.7, 3.1, 31.9, 2.0, 0.57, 0.02)),
     })},
+    # Thesis §7.3: DynARL is no worse than vanilla in distribution and far better out of it.
+    "claims": [
+        *(Claim("DynARL no worse than vanilla", "counter", row, "vanilla", no_worse=True)
+          for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
+        *(Claim("DynARL beats vanilla", "counter", row, "vanilla", evaluation="out")
+          for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
+        Claim("DynARL (true dynamics) beats vanilla", "counter", "dynarl-true-sac", "sac",
+              evaluation="out", learner="ours"),
+    ],
 })  # fmt: skip
 
 TABLE_7_2 = replace(TABLE_7_1, **{
@@ -331,6 +362,16 @@ TABLE_7_2 = replace(TABLE_7_1, **{
                         (92.2, 4.2, 48.8, 12.6, 17.1, 5.6, 0.31, 0.09)),
         "nonstationary": ((), (90.6, 3.8, 36.1, 10.6, 9.0, 3.5, 0.20, 0.06)),
     })},
+    # Thesis §7.3: on Smash only the true dynamics helps out of distribution; the learned
+    # models do not (vanilla is no worse than them).
+    "claims": [
+        Claim("DynARL (true dynamics) beats vanilla", "smash", "dynarl-true", "vanilla",
+              evaluation="out"),
+        *(Claim("a learned model does not help", "smash", "vanilla", row, evaluation="out",
+                no_worse=True) for row in ("dynarl-dm", "dynarl-l2cdm")),
+        Claim("DynARL (true dynamics) beats vanilla", "smash", "dynarl-true-sac", "sac",
+              evaluation="out", learner="ours"),
+    ],
 })  # fmt: skip
 
 
@@ -364,6 +405,15 @@ TABLE_7_3 = RLTable(**{
         "dynarl-true": {"in": _hits(70.9, 34.9, 798, 0), "out": _hits(23.7, 6.9, 247, 0)},
         "nonstationary": {"out": _hits(12.5, 5.9, 168, 0)},
     }},
+    # Thesis §7.3: in the rally only the true dynamics helps out of distribution.
+    "claims": [
+        Claim("DynARL (true dynamics) beats vanilla", "rally", "dynarl-true", "vanilla",
+              "average_hits", "out"),
+        *(Claim("a learned model does not help", "rally", "vanilla", row, "average_hits",
+                "out", no_worse=True) for row in ("dynarl-dm", "dynarl-l2cdm")),
+        Claim("DynARL (true dynamics) beats vanilla", "rally", "dynarl-true-sac", "sac",
+              "average_hits", "out", learner="ours"),
+    ],
 })  # fmt: skip
 
 # The learning study (beyond the thesis): what makes our agents land on the target and stay
@@ -457,7 +507,6 @@ CALIBRATION = RLTable(**{
     },
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
-    "per_seed": True,
     "curve": "SR",  # the learning curves show the periodic evaluations' SR
     "sample_efficiency": {"ddpg-ours-relabel": "ddpg-ours", "sac-ours-relabel": "sac-ours",
                           "sac-ours-relabel-batch512": "sac-ours-relabel"},
@@ -491,7 +540,6 @@ AGENTS = RLTable(**{
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "stability"],
-    "per_seed": True,
     "curve": "SR",
     "sample_efficiency": {"ddpg-ours": "ddpg-ours-plain", "sac-ours": "sac-ours-plain"},
     "figures": {"learning_curves": True},
@@ -579,7 +627,6 @@ THESIS_DDPG = RLTable(**{
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_80", "target_slope", "stability",
                 "q_overestimate_late", "saturated_late"],
-    "per_seed": True,
     "curve": "SR",
     "figures": {"learning_curves": True},
     # Table 4.1's RBF row.

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["METRICS", "DynamicsTable", "RLTable"]
+__all__ = ["METRICS", "Claim", "DynamicsTable", "RLTable"]
 
 # What an RL report can show in a column (reports.METRIC_NAMES names each).
 METRICS = (
@@ -26,6 +26,23 @@ CURVES = ("score", "SR")
 
 
 @dataclass(frozen=True)
+class Claim:
+    """A claim of the thesis a table tests: row ``better`` beats row ``worse`` (``no_worse``:
+    is at least as good) on ``metric`` of ``evaluation``, in ``group``. ``learner`` says whose
+    rows they are: ``thesis`` (the thesis's DDPG) or ``ours`` (our agent on the same question).
+    The report reads it by the probability of improvement (statistics.verdict)."""
+
+    text: str
+    group: str
+    better: str
+    worse: str
+    metric: str = "SR"
+    evaluation: str = "in"
+    no_worse: bool = False
+    learner: str = "thesis"
+
+
+@dataclass(frozen=True)
 class RLTable:
     """One RL table (see the module docstring). The optional parts:
 
@@ -33,10 +50,11 @@ class RLTable:
     several (``{row: {"in": ..., "out": ...}}``); ``profiles``: the table's own profiles (else
     ``specs.RL_PROFILES``); ``evaluation_dynamics``: the dynamics of each final evaluation;
     ``figures``: ``learning_curves`` (bool), ``flights`` (groups), ``hits`` (group → row);
-    ``per_seed``: a table of every run; ``curve``: what the learning curves show (``score``,
+    ``curve``: what the learning curves show (``score``,
     the best-model rule's, or ``SR``); ``sample_efficiency``: row → the row it is timed
     against; ``collapse_check``: the random policy's AR to beat; ``notes``: a file in the
-    output directory shown above the tables; ``in_all``: part of ``reproduce all``.
+    output directory shown above the tables; ``in_all``: part of ``reproduce all``;
+    ``claims``: the thesis's claims the table tests (:class:`Claim`).
     A row may carry ``episodes_factor`` (its own training budget) and ``profiles`` (the
     profiles it is planned under)."""
 
@@ -53,14 +71,19 @@ class RLTable:
     profiles: dict[str, Any] | None = None
     evaluation_dynamics: dict[str, Any] | None = None
     figures: dict[str, Any] = field(default_factory=dict)
-    per_seed: bool = False
     curve: str = "score"
     sample_efficiency: dict[str, str] = field(default_factory=dict)
     collapse_check: dict[str, Any] | None = None
     notes: str | None = None
     in_all: bool = True
+    claims: tuple[Claim, ...] = ()
 
     kind = "rl"
+
+    @property
+    def headline(self) -> str:
+        """The metric the over-seeds statistics are given for: SR, or the rally's hits."""
+        return "SR" if self.protocol == "single" else "average_hits"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "evaluations", tuple(self.evaluations))
@@ -87,6 +110,14 @@ class RLTable:
         for row, base in self.sample_efficiency.items():
             if row not in self.rows or base not in self.rows:
                 raise bad(f"sample_efficiency {row!r} -> {base!r} names a row it does not have")
+        object.__setattr__(self, "claims", tuple(self.claims))
+        for c in self.claims:
+            if c.group not in self.groups or c.better not in self.rows or c.worse not in self.rows:
+                raise bad(f"claim {c.text!r} names a group or row it does not have")
+            if c.metric not in METRICS or c.evaluation not in self.evaluations:
+                raise bad(f"claim {c.text!r}: metric {c.metric!r} / {c.evaluation!r} not shown")
+            if c.learner not in ("thesis", "ours"):
+                raise bad(f"claim {c.text!r}: learner must be 'thesis' or 'ours'")
         for group, by_row in self.thesis.items():
             if group not in self.groups:
                 raise bad(f"thesis numbers for a group it does not have: {group!r}")

@@ -1,0 +1,126 @@
+"""Statistics over training seeds, as the field reports them (Agarwal et al., 2021, *Deep RL at
+the edge of the statistical precipice*), computed by ``rliable``.
+
+A row of a table is a handful of seeds, each one final evaluation. Over them:
+
+* :func:`over_seeds`: the mean and the standard deviation (ddof 1), the interquartile mean
+  (IQM) and its 95 % stratified-bootstrap interval;
+* :func:`improvement`: the probability that a run of one row scores higher than a run of the
+  other (ties count half), with its bootstrap interval — how a thesis claim "X beats Y" is read;
+* :func:`verdict`: the rule the verdicts apply to it (written once, here).
+
+The bootstrap is seeded, so a report rebuilt from the same runs says the same.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["REPS", "Improvement", "SeedStats", "improvement", "over_seeds", "verdict"]
+
+REPS = 5000  # bootstrap resamples: intervals stable to about 0.1 point at n = 5
+CONFIDENCE = 0.95
+
+
+@dataclass(frozen=True)
+class SeedStats:
+    n: int
+    mean: float
+    std: float | None  # ddof 1; None for one seed
+    iqm: float
+    low: float  # the IQM's 95 % stratified-bootstrap interval (the IQM itself when n = 1)
+    high: float
+
+
+@dataclass(frozen=True)
+class Improvement:
+    """P(X > Y): a run of row X against a run of row Y, with its bootstrap interval."""
+
+    probability: float
+    low: float
+    high: float
+    n_x: int
+    n_y: int
+
+
+def _scores(values: Sequence[float], what: str) -> np.ndarray:
+    x = np.asarray([float(v) for v in values], dtype=np.float64)
+    if x.ndim != 1 or len(x) == 0:
+        raise ValueError(f"{what}: need at least one value, got {list(values)!r}")
+    if not np.all(np.isfinite(x)):
+        raise ValueError(f"{what}: values must be finite, got {x.tolist()}")
+    return x.reshape(-1, 1)  # rliable's (runs, tasks): one task
+
+
+@contextmanager
+def _seeded(seed: int) -> Iterator[None]:
+    """The bootstrap drawn from ``seed``, the caller's global NumPy state left as it was.
+    rliable 1.2's stratified bootstraps draw their indices from the global ``np.random``
+    (``update_indices``), not from the ``random_state`` they are given."""
+    saved = np.random.get_state()
+    np.random.seed(seed)
+    try:
+        yield
+    finally:
+        np.random.set_state(saved)
+
+
+def over_seeds(values: Sequence[float], reps: int = REPS, seed: int = 0) -> SeedStats:
+    """Mean, std (ddof 1), IQM and the IQM's 95 % stratified-bootstrap interval of one row."""
+    from rliable import library, metrics
+
+    x = _scores(values, "over_seeds")
+    n = len(x)
+    iqm = float(metrics.aggregate_iqm(x))
+    if n == 1:
+        low = high = iqm
+    else:
+        with _seeded(seed):
+            _, intervals = library.get_interval_estimates(
+                {"row": x}, lambda s: np.array([metrics.aggregate_iqm(s)]), reps=reps,
+                confidence_interval_size=CONFIDENCE,
+            )  # fmt: skip
+        low, high = (float(v) for v in intervals["row"][:, 0])
+    std = float(np.std(x, ddof=1)) if n >= 2 else None
+    return SeedStats(n, float(x.mean()), std, iqm, low, high)
+
+
+def improvement(
+    x: Sequence[float], y: Sequence[float], reps: int = REPS, seed: int = 0
+) -> Improvement:
+    """P(a run of ``x`` scores above a run of ``y``) with its 95 % bootstrap interval."""
+    from rliable import library, metrics
+
+    sx, sy = _scores(x, "improvement (x)"), _scores(y, "improvement (y)")
+    with _seeded(seed):
+        points, intervals = library.get_interval_estimates(
+            {"x,y": (sx, sy)}, metrics.probability_of_improvement, reps=reps,
+            confidence_interval_size=CONFIDENCE,
+        )  # fmt: skip
+    low, high = (float(v) for v in np.ravel(intervals["x,y"]))
+    return Improvement(float(points["x,y"]), low, high, len(sx), len(sy))
+
+
+def verdict(p: Improvement) -> str:
+    """The verdicts' rule for a thesis claim "X beats (or is no worse than) Y", from
+    P(X > Y) and its 95 % interval:
+
+    * ``reproduced``: the interval lies above 1/2 (X's runs score higher);
+    * ``contradicted``: the interval lies below 1/2 (Y's runs score higher);
+    * ``inconclusive``: the interval holds 1/2 — and always when a row has fewer than 2 seeds.
+
+    A claim of "no worse" that is inconclusive is at least not contradicted; the verdicts page
+    says so beside it rather than softening the rule.
+    """
+    if min(p.n_x, p.n_y) < 2 or any(math.isnan(v) for v in (p.low, p.high)):
+        return "inconclusive"
+    if p.low > 0.5:
+        return "reproduced"
+    if p.high < 0.5:
+        return "contradicted"
+    return "inconclusive"
