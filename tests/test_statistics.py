@@ -3,6 +3,8 @@ the verdicts' rule."""
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -57,3 +59,31 @@ def test_probability_of_improvement_and_the_verdicts():
 def test_no_verdict_on_one_seed():
     assert verdict(Improvement(1.0, 1.0, 1.0, 1, 5)) == "inconclusive"
     assert verdict(improvement([90.0], [10.0, 12.0], reps=REPS)) == "inconclusive"
+
+
+def test_the_cache_gives_back_what_was_computed_and_keeps_only_what_a_report_used(
+    tmp_path, monkeypatch
+):
+    from tennis2d.experiments import statistics
+
+    path = tmp_path / "statistics-cache.json"
+    cache = statistics.StatisticsCache.load(path)  # no file yet: empty
+    first = over_seeds([1.0, 2.0, 5.0], reps=REPS, cache=cache)
+    p = improvement([3.0, 4.0], [1.0, 2.0], reps=REPS, cache=cache)
+    over_seeds([9.0, 9.5], reps=REPS, cache=cache)
+    cache.save()
+
+    def no_bootstrap(*_args):
+        raise AssertionError("a cached statistic was computed again")
+
+    monkeypatch.setattr(statistics, "_over_seeds", no_bootstrap)
+    monkeypatch.setattr(statistics, "_improvement", no_bootstrap)
+    again = statistics.StatisticsCache.load(path)
+    assert over_seeds([1.0, 2.0, 5.0], reps=REPS, cache=again) == first
+    assert improvement([3.0, 4.0], [1.0, 2.0], reps=REPS, cache=again) == p
+    again.save()
+    assert len(json.loads(path.read_text())) == 2  # the unused [9, 9.5] entry is gone
+    with pytest.raises(AssertionError, match="computed again"):  # other inputs: computed
+        over_seeds([1.0, 2.0, 6.0], reps=REPS, cache=again)
+    path.write_text("{not json")  # a damaged cache is recomputed, not trusted
+    assert statistics.StatisticsCache.load(path).get(next(iter(again.used))) is None

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d.experiments.statistics import StatisticsCache
 from tennis2d.experiments.table_spec import RLTable
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
@@ -487,11 +488,16 @@ def _summary_tables(spec: RLTable, results: dict[str, dict]) -> list[str]:
 
 
 def _values(results: dict[str, dict], group: str, row: str, metric: str, evaluation: str) -> list:
-    runs = [r for r in results.values() if r["group"] == group and r["row"] == row]
+    """A row's values of ``metric``, in the order of its seeds (the bootstrap's input)."""
+    runs = sorted((r for r in results.values() if r["group"] == group and r["row"] == row),
+                  key=lambda r: r["seed"])  # fmt: skip
     return [v for v in (run_metric(metric, r, evaluation) for r in runs) if v is not None]
 
 
-def _over_seeds(spec: RLTable, results: dict[str, dict]) -> list[str]:
+STATISTICS_CACHE = "statistics-cache.json"  # beside report.md: what its bootstraps computed
+
+
+def _over_seeds(spec: RLTable, results: dict[str, dict], cache: Any) -> list[str]:
     """Per row, the headline metric over seeds: n, mean (std, ddof 1), IQM and its 95 %
     stratified-bootstrap interval (rliable)."""
     from tennis2d.experiments.statistics import over_seeds
@@ -513,14 +519,14 @@ def _over_seeds(spec: RLTable, results: dict[str, dict]) -> list[str]:
                 values = _values(results, group, row, metric, evaluation)
                 if not values:
                     continue
-                s = over_seeds(values)
+                s = over_seeds(values, cache=cache)
                 ci = f" [{s.low:.{d}f}, {s.high:.{d}f}]" if s.n > 1 else " (n = 1)"
                 lines.append(f"| {where}: {labels.get(row, row)} | {s.n} | "
                              f"{_fmt(values, d)} | {s.iqm:.{d}f}{ci} |")  # fmt: skip
     return lines
 
 
-def _claims(spec: RLTable, results: dict[str, dict]) -> list[str]:
+def _claims(spec: RLTable, results: dict[str, dict], cache: Any) -> list[str]:
     """Each thesis claim of the table: the thesis's two figures, ours, P(better > worse)
     with its 95 % bootstrap interval, and the verdict (statistics.verdict's rule)."""
     from tennis2d.experiments.statistics import improvement, verdict
@@ -548,7 +554,7 @@ def _claims(spec: RLTable, results: dict[str, dict]) -> list[str]:
         y = _values(results, c.group, c.worse, c.metric, c.evaluation)
         ours = " vs ".join(f"{np.mean(v):.{d}f} (n={len(v)})" if v else "– (n=0)" for v in (x, y))
         if x and y:
-            p = improvement(x, y)
+            p = improvement(x, y, cache=cache)
             poi = f"{p.probability:.2f} [{p.low:.2f}, {p.high:.2f}]"
             said = verdict(p)
             if said == "inconclusive" and c.no_worse:
@@ -686,8 +692,9 @@ def write_rl_report(
     if notes is not None and notes.exists():  # the study's own prose, kept beside its results
         lines += ["", notes.read_text().strip()]
     lines += _summary_tables(spec, results)
-    lines += _over_seeds(spec, results)
-    lines += _claims(spec, results)
+    cache = StatisticsCache.load(out_dir / STATISTICS_CACHE)
+    lines += _over_seeds(spec, results, cache)
+    lines += _claims(spec, results, cache)
     lines += _per_seed(spec, results)  # every run, so a collapsed seed is seen
     if spec.collapse_check:
         lines += _collapse_check(spec, results, out_dir)
@@ -699,5 +706,6 @@ def write_rl_report(
     lines += failures_section(failures)
     path = out_dir / "report.md"
     write_text_atomic(path, "\n".join(lines) + "\n")
+    cache.save()
     write_json_atomic(out_dir / "results.json", _results_json(spec, profile_name, profile, results))
     return path

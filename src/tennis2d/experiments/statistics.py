@@ -9,21 +9,31 @@ A row of a table is a handful of seeds, each one final evaluation. Over them:
   other (ties count half), with its bootstrap interval — how a thesis claim "X beats Y" is read;
 * :func:`verdict`: the rule the verdicts apply to it (written once, here).
 
-The bootstrap is seeded, so a report rebuilt from the same runs says the same.
+The bootstrap is seeded, so a report rebuilt from the same runs says the same. It is also slow
+(rliable resamples in Python: seconds per row), so a report keeps what it computed in a
+``cache`` dict (keyed by the inputs, written beside the report) and a rebuild from the same
+runs computes nothing again.
 """
 
 from __future__ import annotations
 
+import json
 import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-__all__ = ["REPS", "Improvement", "SeedStats", "improvement", "over_seeds", "verdict"]
+from tennis2d.files import write_json_atomic
 
-REPS = 5000  # bootstrap resamples: intervals stable to about 0.1 point at n = 5
+__all__ = [
+    "REPS", "Improvement", "SeedStats", "StatisticsCache", "improvement", "over_seeds", "verdict",
+]  # fmt: skip
+
+REPS = 2000  # bootstrap resamples: at n ≤ 10 seeds there are few distinct resamples to draw
 CONFIDENCE = 0.95
 
 
@@ -70,11 +80,63 @@ def _seeded(seed: int) -> Iterator[None]:
         np.random.set_state(saved)
 
 
-def over_seeds(values: Sequence[float], reps: int = REPS, seed: int = 0) -> SeedStats:
-    """Mean, std (ddof 1), IQM and the IQM's 95 % stratified-bootstrap interval of one row."""
+class StatisticsCache:
+    """What a report's bootstraps computed, in a JSON file beside it: entries are read from the
+    file, and only the entries this report used are written back (so it never grows stale).
+    A missing or damaged file only costs the time to compute it again."""
+
+    def __init__(self, path: Path | None, known: dict[str, Any] | None = None) -> None:
+        self.path, self.known, self.used = path, dict(known or {}), {}
+
+    @classmethod
+    def load(cls, path: Path) -> StatisticsCache:
+        try:
+            known = json.loads(path.read_text()) if path.exists() else {}
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError):
+            known = {}
+        return cls(path, known if isinstance(known, dict) else {})
+
+    def get(self, key: str) -> dict[str, Any] | None:
+        value = self.used.get(key, self.known.get(key))
+        if isinstance(value, dict):
+            self.used[key] = value
+            return value
+        return None
+
+    def put(self, key: str, value: dict[str, Any]) -> None:
+        self.used[key] = value
+
+    def save(self) -> None:
+        if self.path is not None:
+            write_json_atomic(self.path, self.used)
+
+
+def _key(kind: str, *arrays: np.ndarray, reps: int, seed: int) -> str:
+    return json.dumps([kind, [a.ravel().tolist() for a in arrays], reps, seed, CONFIDENCE])
+
+
+def over_seeds(
+    values: Sequence[float], reps: int = REPS, seed: int = 0, cache: StatisticsCache | None = None
+) -> SeedStats:
+    """Mean, std (ddof 1), IQM and the IQM's 95 % stratified-bootstrap interval of one row
+    (``cache``: see the module docstring)."""
+    x = _scores(values, "over_seeds")
+    key = _key("over_seeds", x, reps=reps, seed=seed)
+    known = cache.get(key) if cache is not None else None
+    if known is not None:
+        try:
+            return SeedStats(**known)
+        except TypeError:
+            pass  # an entry of another shape: computed again
+    stats = _over_seeds(x, reps, seed)
+    if cache is not None:
+        cache.put(key, asdict(stats))
+    return stats
+
+
+def _over_seeds(x: np.ndarray, reps: int, seed: int) -> SeedStats:
     from rliable import library, metrics
 
-    x = _scores(values, "over_seeds")
     n = len(x)
     iqm = float(metrics.aggregate_iqm(x))
     if n == 1:
@@ -91,12 +153,30 @@ def over_seeds(values: Sequence[float], reps: int = REPS, seed: int = 0) -> Seed
 
 
 def improvement(
-    x: Sequence[float], y: Sequence[float], reps: int = REPS, seed: int = 0
+    x: Sequence[float],
+    y: Sequence[float],
+    reps: int = REPS,
+    seed: int = 0,
+    cache: StatisticsCache | None = None,
 ) -> Improvement:
     """P(a run of ``x`` scores above a run of ``y``) with its 95 % bootstrap interval."""
+    sx, sy = _scores(x, "improvement (x)"), _scores(y, "improvement (y)")
+    key = _key("improvement", sx, sy, reps=reps, seed=seed)
+    known = cache.get(key) if cache is not None else None
+    if known is not None:
+        try:
+            return Improvement(**known)
+        except TypeError:
+            pass
+    result = _improvement(sx, sy, reps, seed)
+    if cache is not None:
+        cache.put(key, asdict(result))
+    return result
+
+
+def _improvement(sx: np.ndarray, sy: np.ndarray, reps: int, seed: int) -> Improvement:
     from rliable import library, metrics
 
-    sx, sy = _scores(x, "improvement (x)"), _scores(y, "improvement (y)")
     with _seeded(seed):
         points, intervals = library.get_interval_estimates(
             {"x,y": (sx, sy)}, metrics.probability_of_improvement, reps=reps,
