@@ -1,5 +1,6 @@
 """The evaluation's numbers: landing error, SR at tolerances, the best-model score."""
 
+import json
 from dataclasses import replace
 
 import numpy as np
@@ -296,10 +297,13 @@ def test_a_report_gives_each_row_over_seeds_and_reads_each_claim_by_its_improvem
     low, high = (float(v) for v in cells[3].split("[")[1].rstrip("] |").split(", "))
     assert 30.0 <= low <= 35.0 <= high <= 40.0
     assert "| counter: Poly | 1 | 33.0 | 33.0 (n = 1) |" in text
-    claims = {line.split(" (")[0].lstrip("| "): line for line in text.splitlines()
+    claims = {line.split(":")[0].lstrip("| "): line for line in text.splitlines()
               if line.startswith(("| RBF beats", "| linear no worse"))}  # fmt: skip
     assert claims["RBF beats linear"].endswith(
-        "| 37.0 vs 20.3 | 35.0 (n=3) vs 14.0 (n=3) | 1.00 [1.00, 1.00] | reproduced |"
+        "| 37.0 vs 20.3 | 35.0 vs 14.0 (n = 3, 3) | 1.00 [1.00, 1.00] | reproduced |"
     )
     assert claims["RBF beats poly"].endswith("| inconclusive |")  # poly has one seed
     assert claims["linear no worse than RBF"].endswith("| contradicted |")
+    stored = json.loads((tmp_path / "results.json").read_text())["claims"]
+    assert [c["verdict"] for c in stored] == ["reproduced", "inconclusive", "contradicted"]
+    assert stored[0]["n"] == [3, 3] and stored[0]["thesis"] == [37.0, 20.3]

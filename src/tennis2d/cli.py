@@ -449,8 +449,12 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
         for p in paths:
             title = p.read_text().splitlines()[0].lstrip("# ")
             lines.append(f"- [{title}]({p.parent.name}/report.md)")
+        from tennis2d.experiments.verdicts import write_verdicts
+
+        verdicts = write_verdicts(args.out, command=command)
+        lines.append(f"- [The thesis's claims: verdicts]({verdicts.name})")
         write_text_atomic(index, "\n".join(lines) + "\n")
-        print(f"wrote {index}")
+        print(f"wrote {verdicts} and {index}")
         return 0
     if SPECS[args.table].kind == "rl":
         path = tables.reproduce(
@@ -462,6 +466,14 @@ def cmd_reproduce(args: argparse.Namespace) -> int:
             args.out, args.profile, args.workers, args.seed, True, command, args.report_only
         )
     print(f"wrote {path}")
+    return 0
+
+
+def cmd_verdicts(args: argparse.Namespace) -> int:
+    from tennis2d.experiments.verdicts import write_verdicts
+
+    command = f"tennis2d verdicts --root {args.root}" + (f" --out {args.out}" if args.out else "")
+    print(f"wrote {write_verdicts(args.root, args.out, command)}")
     return 0
 
 
@@ -604,6 +616,10 @@ def _add_reproduce(sub: Any) -> None:
     rp.add_argument("--backend", choices=["local", "ray"], default="local")
     rp.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     rp.set_defaults(func=cmd_reproduce)
+    v = sub.add_parser("verdicts", help="the page of the thesis's claims, read from the reports")
+    v.add_argument("--root", default="results", help="the folder holding table-4.1/ ... (results)")
+    v.add_argument("--out", help="the page (default ROOT/verdicts.md)")
+    v.set_defaults(func=cmd_verdicts)
 
 
 def _add_calibrate(sub: Any) -> None:

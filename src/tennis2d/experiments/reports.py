@@ -20,7 +20,7 @@ from tennis2d.experiments.statistics import StatisticsCache
 from tennis2d.experiments.table_spec import RLTable
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
-__all__ = ["write_rl_report"]
+__all__ = ["claim_records", "claims_table", "write_rl_report"]
 
 
 def _fmt(values: list[float], digits: int = 1) -> str:
@@ -526,46 +526,76 @@ def _over_seeds(spec: RLTable, results: dict[str, dict], cache: Any) -> list[str
     return lines
 
 
-def _claims(spec: RLTable, results: dict[str, dict], cache: Any) -> list[str]:
-    """Each thesis claim of the table: the thesis's two figures, ours, P(better > worse)
-    with its 95 % bootstrap interval, and the verdict (statistics.verdict's rule)."""
+def claim_records(spec: RLTable, results: dict[str, dict], cache: Any = None) -> list[dict]:
+    """Each thesis claim of the table read on ``results``: the thesis's two figures, our two
+    means and seed counts, P(better > worse) with its 95 % bootstrap interval and the verdict
+    (statistics.verdict's rule; ``not run`` while a row has no finished run)."""
     from tennis2d.experiments.statistics import improvement, verdict
 
-    if not spec.claims:
-        return []
-    labels = spec.labels
-    lines = ["", "## The thesis's claims", "",
-             "P(X > Y): the probability that a run of the first row scores above a run of the "
-             "second (rliable's probability of improvement), with its 95 % bootstrap interval "
-             "over seeds. Verdict: *reproduced* when the interval lies above 1/2, "
-             "*contradicted* when it lies below, *inconclusive* otherwise or with n < 2.", "",
-             "| claim | learner | metric | thesis | ours (mean, n) | P(X > Y) [95 % CI] | "
-             "verdict |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    records = []
     for c in spec.claims:
-        d = _digits(c.metric)
         thesis = []
         for row in (c.better, c.worse):
             t = spec.thesis.get(c.group, {}).get(row) or {}
             if t and set(t) <= set(EVAL_NAMES):
                 t = t.get(c.evaluation) or {}
             v = t.get(c.metric)
-            thesis.append("–" if v is None else f"{v[0]:.{d}f}")
+            thesis.append(None if v is None else float(v[0]))
         x = _values(results, c.group, c.better, c.metric, c.evaluation)
         y = _values(results, c.group, c.worse, c.metric, c.evaluation)
-        ours = " vs ".join(f"{np.mean(v):.{d}f} (n={len(v)})" if v else "– (n=0)" for v in (x, y))
+        record: dict[str, Any] = {
+            "table": spec.name, "claim": c.text, "group": c.group, "better": c.better,
+            "worse": c.worse, "metric": c.metric, "evaluation": c.evaluation,
+            "learner": c.learner, "no_worse": c.no_worse, "thesis": thesis,
+            "ours": [float(np.mean(v)) if v else None for v in (x, y)],
+            "n": [len(x), len(y)], "improvement": None, "verdict": "not run",
+        }  # fmt: skip
         if x and y:
             p = improvement(x, y, cache=cache)
-            poi = f"{p.probability:.2f} [{p.low:.2f}, {p.high:.2f}]"
-            said = verdict(p)
-            if said == "inconclusive" and c.no_worse:
-                said += " (not contradicted)"
-        else:
-            poi, said = "–", "not run"
-        rows = f"{labels.get(c.better, c.better)} vs {labels.get(c.worse, c.worse)}"
-        lines.append(f"| {c.text} ({rows}) | {c.learner} | {METRIC_NAMES[c.metric]} "
-                     f"({EVAL_NAMES.get(c.evaluation, c.evaluation)}) | {' vs '.join(thesis)} | "
+            record["improvement"] = [p.probability, p.low, p.high]
+            record["verdict"] = verdict(p)
+        records.append(record)
+    return records
+
+
+VERDICT_RULE = (
+    "P(X > Y): the probability that a run of the first row scores above a run of the second "
+    "(rliable's probability of improvement), with its 95 % bootstrap interval over seeds. "
+    "Verdict: *reproduced* when the interval lies above 1/2, *contradicted* when it lies "
+    "below, *inconclusive* otherwise or with n < 2 (a claim of *no worse* that is "
+    "inconclusive is at least not contradicted)."
+)
+
+
+def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list[str]:
+    """Markdown rows of claim records (``labels``: per table, its spec's labels)."""
+    lines = ["| claim | learner | metric | thesis | ours (mean, n) | P(X > Y) [95 % CI] | "
+             "verdict |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in records:
+        names = labels.get(r["table"], {})
+        d = _digits(r["metric"])
+        thesis = " vs ".join("–" if v is None else f"{v:.{d}f}" for v in r["thesis"])
+        ours = " vs ".join("–" if m is None else f"{m:.{d}f}" for m in r["ours"])
+        ours += f" (n = {r['n'][0]}, {r['n'][1]})"
+        poi = (
+            "–" if r["improvement"] is None else "{:.2f} [{:.2f}, {:.2f}]".format(*r["improvement"])
+        )
+        said = r["verdict"]
+        if said == "inconclusive" and r["no_worse"]:
+            said += " (not contradicted)"
+        rows = f"{names.get(r['better'], r['better'])} vs {names.get(r['worse'], r['worse'])}"
+        where = names.get(r["group"], r["group"])
+        metric = f"{METRIC_NAMES[r['metric']]} ({EVAL_NAMES.get(r['evaluation'], r['evaluation'])})"
+        lines.append(f"| {r['claim']}: {rows}, {where} | {r['learner']} | {metric} | {thesis} | "
                      f"{ours} | {poi} | {said} |")  # fmt: skip
     return lines
+
+
+def _claims(records: list[dict], spec: RLTable) -> list[str]:
+    if not records:
+        return []
+    return ["", "## The thesis's claims", "", VERDICT_RULE, "",
+            *claims_table(records, {spec.name: spec.labels})]  # fmt: skip
 
 
 def _figures(spec: RLTable, results: dict[str, dict], out_dir: Path) -> list[str]:
@@ -694,7 +724,8 @@ def write_rl_report(
     lines += _summary_tables(spec, results)
     cache = StatisticsCache.load(out_dir / STATISTICS_CACHE)
     lines += _over_seeds(spec, results, cache)
-    lines += _claims(spec, results, cache)
+    claims = claim_records(spec, results, cache)
+    lines += _claims(claims, spec)
     lines += _per_seed(spec, results)  # every run, so a collapsed seed is seen
     if spec.collapse_check:
         lines += _collapse_check(spec, results, out_dir)
@@ -707,5 +738,6 @@ def write_rl_report(
     path = out_dir / "report.md"
     write_text_atomic(path, "\n".join(lines) + "\n")
     cache.save()
-    write_json_atomic(out_dir / "results.json", _results_json(spec, profile_name, profile, results))
+    summary = {**_results_json(spec, profile_name, profile, results), "claims": claims}
+    write_json_atomic(out_dir / "results.json", summary)
     return path
