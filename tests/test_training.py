@@ -303,3 +303,54 @@ def test_a_finished_run_given_a_post_training_phase_continues_without_training_a
     # what shapes training still must match
     with pytest.raises(ValueError, match="other settings"):
         rl.execute(Run("a", _tiny(episodes=4, seed=3)), tmp_path)
+
+
+def test_train_flags_are_made_from_the_config_fields():
+    from tennis2d.cli import build_parser, train_config
+
+    def config(*flags: str) -> dict:
+        return train_config(build_parser().parse_args(["train", "serve", "--out", "x", *flags]))
+
+    assert config() == {"task": "serve"}  # nothing given: every default is the config's
+    got = config(
+        "--algo",
+        "ddpg",
+        "--distance-scale",
+        "100",
+        "--final-eval-seed",
+        "3000000",
+        "--dynamics",
+        "extrapolation",
+        "--court",
+        '{"max_torque": 30000}',
+        "--agent.hidden",
+        "[64, 32]",
+        "--agent.value-bounds",
+        "[0, 1]",
+        "--agent.noise-sigma",
+        "0.2",
+        "--agent",
+        '{"tau": 0.02, "noise_sigma": 0.9}',
+    )
+    assert got == {"task": "serve", "algo": "ddpg", "distance_scale": 100.0,
+                   "final_eval_seed": 3_000_000, "dynamics": "extrapolation",
+                   "court": {"max_torque": 30000},
+                   "agent": {"tau": 0.02, "noise_sigma": 0.2, "hidden": [64, 32],
+                             "value_bounds": [0, 1]}}  # fmt: skip
+    resolved = rl.resolve(got)  # the flags' values are the config's own types
+    assert resolved.agent["hidden"] == [64, 32] and resolved.evaluation.final_seed == 3_000_000
+    assert config("--self-play", "--augment", "dm", "--finetune")["augment"] == {
+        "predictor": "dm", "finetune": True}  # fmt: skip
+    # every run config key but the fixed ones has a flag, and every agent field of every algo
+    from tennis2d.agents import ALGOS
+    from tennis2d.experiments.config import RunConfig
+    from tennis2d.validation import field_names
+
+    parsed = build_parser().parse_args(["train", "serve", "--out", "x"])
+    made = {key for _where, key in parsed.config_flags.values()}
+    assert set(RunConfig.keys()) - made == {"task", "agent", "augment", "env_version"}
+    assert {f for a in ALGOS.values() for f in field_names(a.config_class)} <= made
+    # a value of the wrong type, and a field the chosen algorithm does not have
+    assert main(["train", "serve", "--out", "x", "--agent.batch-size", "many"]) == 2
+    with pytest.raises(ValueError, match=r"unknown SACConfig key\(s\) \['noise_sigma'\]"):
+        rl.resolve(config("--algo", "sac", "--agent.noise-sigma", "0.2"))

@@ -358,31 +358,32 @@ def cmd_dynamics_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def train_config(args: argparse.Namespace) -> dict[str, Any]:
+    """The run config (JSON form) that ``train``'s parsed flags give."""
+    config: dict[str, Any] = {"task": args.task}
+    agent: dict[str, Any] = {}
+    for dest, (where, key) in args.config_flags.items():
+        value = getattr(args, dest)
+        if value is None or value is False:
+            continue  # not given: the config's default
+        (agent if where == "agent" else config)[key] = value
+    if args.agent_json:
+        agent = {**args.agent_json, **agent}
+    if agent:
+        config["agent"] = agent
+    if args.augment:
+        augment = args.augment if isinstance(args.augment, dict) else {"predictor": args.augment}
+        config["augment"] = {**augment, **({"finetune": True} if args.finetune else {})}
+    elif args.finetune:
+        raise ValueError("--finetune needs --augment dm|l2cdm|FILE")
+    return config
+
+
 def cmd_train(args: argparse.Namespace) -> int:
     from tennis2d.experiments import rl
     from tennis2d.experiments.runner import Run
 
-    config: dict[str, Any] = {
-        "task": args.task, "algo": args.algo, "style": args.style, "episodes": args.episodes,
-        "seed": args.seed,
-    }  # fmt: skip
-    for key in ("reward", "dynamics", "eval_every", "eval_episodes", "final_eval_episodes",
-                "checkpoint_every", "distance_scale", "select_by", "relabel"):  # fmt: skip
-        if getattr(args, key) is not None:
-            config[key] = getattr(args, key)
-    if args.self_play:
-        config["self_play"] = True
-    if args.augment:
-        config["augment"] = {"predictor": args.augment, "finetune": bool(args.finetune)}
-    elif args.finetune:
-        raise ValueError("--finetune needs --augment dm|l2cdm|FILE")
-    if args.agent:
-        try:
-            config["agent"] = json.loads(args.agent)
-        except json.JSONDecodeError as e:
-            raise ValueError(f"--agent must be a JSON object: {e}") from None
-        if not isinstance(config["agent"], dict):
-            raise ValueError(f"--agent must be a JSON object, got {args.agent!r}")
+    config = train_config(args)
     cfg = rl.resolve(config).to_dict()  # a bad key or value fails now, before anything is built
     out = Path(args.out)
     result = rl.execute(Run(out.name, cfg), out, progress=True, device=args.device)
@@ -508,47 +509,95 @@ def _add_evaluate(sub: Any) -> None:
     e.set_defaults(func=cmd_evaluate)
 
 
+def _json_flag(text: str) -> Any:
+    """A JSON value; a bare word that is not JSON (``extrapolation``) is that string."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        if text.strip()[:1] in ("{", "[", '"') or not text.strip():
+            raise argparse.ArgumentTypeError(f"not JSON ({e}): {text!r}") from None
+        return text
+
+
+def _json_object(text: str) -> dict[str, Any]:
+    value = _json_flag(text)
+    if not isinstance(value, dict):
+        raise argparse.ArgumentTypeError(f"must be a JSON object, got {text!r}")
+    return value
+
+
+def _augment_flag(text: str) -> str | dict[str, Any]:
+    return _json_object(text) if text.lstrip().startswith("{") else text
+
+
+# Scalar annotations a flag parses; any other field takes JSON (a list, an object, null).
+_FLAG_TYPES = {"int": int, "float": float, "str": str}
+
+
+def _add_config_flag(
+    t: argparse.ArgumentParser, flag: str, dest: str, type_: str, default: Any, doc: str
+) -> None:
+    """One flag of ``train`` from a config field: its type, default and comment."""
+    base = type_.replace(" | None", "").strip()
+    shown = doc.replace("%", "%%")
+    if base == "bool":
+        t.add_argument(flag, dest=dest, action="store_true", help=shown or None)
+        return
+    kind = _FLAG_TYPES.get(base, _json_flag)
+    if isinstance(default, str) and ": " in default:  # per-algorithm defaults, already shown
+        default_text = default
+    else:
+        default_text = json.dumps(list(default) if isinstance(default, tuple) else default)
+    t.add_argument(flag, dest=dest, type=kind, default=None,
+                   metavar=base.upper() if kind is not _json_flag else "JSON",
+                   help=f"{shown} (default {default_text})".strip())  # fmt: skip
+
+
 def _add_train(sub: Any) -> None:
+    """``train``'s flags are the run config's fields and every algorithm's config fields
+    (``--agent.FIELD``), each with its type, default and comment (RunConfig.documented_keys,
+    validation.field_docs): a new field needs no hand-written flag. By hand: the task, the run
+    directory, the device, and DynARL's ``--augment`` / ``--finetune`` shorthands."""
+    from tennis2d.agents import ALGOS
+    from tennis2d.experiments.config import RunConfig
+    from tennis2d.validation import field_docs
+
     t = sub.add_parser("train", help="train an agent (resumes an interrupted run in --out)")
     t.add_argument("task", type=_task, help=f"one of {', '.join(TASK_NAMES)}")
-    t.add_argument("--algo", choices=["ddpg", "td3", "sac"], default="ddpg")
-    t.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
-    t.add_argument(
-        "--style", choices=["fe", "he", "sfe", "she", "swing"], default="fe",
-        help="planning style (chapter 5) of the single tasks; the rally's: fe, or swing (one "
-        "swing per return, with --self-play)",
-    )  # fmt: skip
-    t.add_argument("--dynamics", help="training dynamics (as for evaluate)")
-    t.add_argument("--episodes", type=int, default=1000)
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--eval-every", type=int, help="episodes between evaluations (default 50)")
-    t.add_argument("--eval-episodes", type=int, help="episodes per evaluation (default 50)")
-    t.add_argument("--final-eval-episodes", type=int, help="of the best model (default 1000)")
-    t.add_argument("--checkpoint-every", type=int, help="episodes between checkpoints (25)")
-    t.add_argument(
-        "--distance-scale",
-        type=float,
-        help="px: the reward's d = |x_target - x_drop| / SCALE (default 400)",
-    )
-    t.add_argument("--relabel", help="target relabeling (hindsight): final | future:K")
-    t.add_argument(
-        "--select-by",
-        choices=["AR", "SR", "average_hits"],
-        help="the periodic evaluation's score that picks best.pt (default AR; rally average_hits)",
-    )
-    t.add_argument(
-        "--agent", help="agent config overrides as JSON, e.g. '{\"hidden\": [256, 128]}'"
-    )
-    t.add_argument("--augment", help="DynARL: true | dm | l2cdm | a dynamics model file")
+    flags: dict[str, tuple[str, str]] = {}
+    run = t.add_argument_group("run config (RunConfig; a run.json's keys)")
+    for key, (type_, default, doc) in RunConfig.documented_keys().items():
+        if key in ("task", "agent", "augment", "env_version"):
+            continue  # the positional task; the agent below; --augment by hand; fixed
+        dest = f"run.{key}"
+        _add_config_flag(run, f"--{key.replace('_', '-')}", dest, type_, default, doc)
+        flags[dest] = ("run", key)
+    agent = t.add_argument_group("agent config (--agent.FIELD; the algorithm's config class)")
+    seen: dict[str, tuple[str, str, dict[str, Any]]] = {}  # field: type, doc, algo: default
+    for name, cls in ALGOS.items():
+        docs = field_docs(cls.config_class)
+        for f in dataclasses.fields(cls.config_class):
+            seen.setdefault(f.name, (str(f.type), docs.get(f.name, ""), {}))[2][name] = f.default
+    for field_name, (type_, doc, defaults) in sorted(seen.items()):
+        dest = f"agent.{field_name}"
+        only = "" if len(defaults) == len(ALGOS) else f"[{', '.join(defaults)}] "
+        values = {json.dumps(list(v) if isinstance(v, tuple) else v) for v in defaults.values()}
+        default: Any = next(iter(defaults.values()))
+        if len(values) > 1:  # e.g. the noise: OU for DDPG, Gaussian for TD3
+            default = ", ".join(f"{a}: {json.dumps(v)}" for a, v in defaults.items())
+        _add_config_flag(agent, f"--agent.{field_name.replace('_', '-')}", dest, type_,
+                         default, only + doc)  # fmt: skip
+        flags[dest] = ("agent", field_name)
+    agent.add_argument("--agent", dest="agent_json", type=_json_object,
+                       help="agent config overrides as one JSON object, e.g. "
+                            "'{\"hidden\": [256, 128]}' (the --agent.FIELD flags win)")  # fmt: skip
+    t.add_argument("--augment", type=_augment_flag,
+                   help="DynARL: true | dm | l2cdm | a dynamics model file, or the whole "
+                        "augmentation as JSON")  # fmt: skip
     t.add_argument("--finetune", action="store_true", help="fine-tune the --augment model online")
-    t.add_argument(
-        "--self-play",
-        action="store_true",
-        help="rally: one learner plays both sides, player_1 seeing the court mirrored",
-    )
     t.add_argument("--device", default="auto", help="auto (GPU if present) | cpu | cuda")
     t.add_argument("--out", required=True, help="run directory (checkpoints, logs, best.pt)")
-    t.set_defaults(func=cmd_train)
+    t.set_defaults(func=cmd_train, config_flags=flags)
 
 
 def _add_record_play_watch(sub: Any) -> None:
@@ -659,7 +708,10 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as e:  # --help, or a flag argparse refused (it printed why)
+        return int(e.code or 0) if not isinstance(e.code, str) else 2
     for name in ("episodes", "rally_episodes", "gif_episodes", "scale", "trajectories", "workers",
                  "fit_steps", "ensemble"):  # fmt: skip
         value = getattr(args, name, 1)

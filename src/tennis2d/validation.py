@@ -3,15 +3,20 @@
 A typo in a config key must not pass silently (the run would quietly use a default), so every
 reader of a mapping — run configs, agent and model-training configs, physical parameters — calls
 :func:`refuse_unknown`, which names the unknown keys and lists the known ones.
+:func:`field_docs` reads the comments a config dataclass documents its fields with (so the CLI's
+flags are made from the fields, their types and their comments, not written by hand).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import inspect
+import io
+import tokenize
 from collections.abc import Iterable
 from typing import Any
 
-__all__ = ["field_names", "refuse_unknown"]
+__all__ = ["field_docs", "field_names", "refuse_unknown"]
 
 
 def refuse_unknown(given: Iterable[str], known: Iterable[str], what: str) -> None:
@@ -26,3 +31,32 @@ def refuse_unknown(given: Iterable[str], known: Iterable[str], what: str) -> Non
 def field_names(cls: Any) -> list[str]:
     """The field names of a dataclass (the keys its ``from_dict`` accepts)."""
     return [f.name for f in dataclasses.fields(cls)]
+
+
+def field_docs(cls: Any) -> dict[str, str]:
+    """Each field's comment in the source of dataclass ``cls`` and its bases: the comment on
+    the field's line, else the block of comment lines right above it (``""`` where none)."""
+    docs: dict[str, str] = {}
+    for klass in reversed(cls.__mro__):
+        if not dataclasses.is_dataclass(klass) or klass is object:
+            continue
+        try:
+            source = inspect.getsource(klass)
+        except (OSError, TypeError):
+            continue
+        names = {f.name for f in dataclasses.fields(klass)}
+        above: list[str] = []
+        trailing: dict[int, str] = {}
+        for tok in tokenize.generate_tokens(io.StringIO(source).readline):
+            if tok.type == tokenize.COMMENT:
+                trailing[tok.start[0]] = tok.string.lstrip("#").strip()
+        for number, line in enumerate(source.splitlines(), start=1):
+            stripped = line.strip()
+            if stripped.startswith("#"):
+                above.append(stripped.lstrip("#").strip())
+                continue
+            name = stripped.split(":", 1)[0].strip() if ":" in stripped else ""
+            if name in names and not stripped.startswith(("def ", "@")):
+                docs[name] = trailing.get(number, "") or " ".join(above)
+            above = []
+    return docs

@@ -89,13 +89,13 @@ class OffPolicyConfig:
     settings (§4.2.2). Where the thesis is silent (the warm-up, the bounds), docs/design.md says
     whose choice each default is."""
 
-    hidden: tuple[int, ...] = (512, 256, 128)
+    hidden: tuple[int, ...] = (512, 256, 128)  # the actor's and the critic's hidden layers
     gamma: float = 1.0  # episodes are short and end on landing: no discount
     tau: float = 0.01  # 0.001 in the rally
-    buffer_size: int = 10_000
-    actor_lr: float = 1e-4
-    critic_lr: float = 1e-4
-    batch_size: int = 128
+    buffer_size: int = 10_000  # transitions the replay buffer holds
+    actor_lr: float = 1e-4  # Adam
+    critic_lr: float = 1e-4  # Adam
+    batch_size: int = 128  # transitions per update
     learning_starts: int = 128  # transitions stored before the first update
     random_steps: int = 1000  # first steps taken with uniform random actions (thesis: silent)
     train_freq: int = 1  # environment steps between updates

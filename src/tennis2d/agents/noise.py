@@ -23,7 +23,7 @@ class ActionNoiseConfig:
 
     noise: str = "ou"  # ou | gaussian | none
     noise_sigma: float = 0.5  # the thesis does not give it; 0.2 found no reward in 200 episodes
-    noise_theta: float = 0.15
+    noise_theta: float = 0.15  # the OU process's pull to 0 per step
     noise_start: float = 1.0  # noise scale at the first episode ...
     noise_end: float = 0.1  # ... falling linearly to this at the last
 

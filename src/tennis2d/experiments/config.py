@@ -27,6 +27,7 @@ used one is refused, naming it.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -40,7 +41,7 @@ from tennis2d.envs.rally import MAX_CYCLES
 from tennis2d.envs.wrappers import STYLES
 from tennis2d.physics import CourtConfig
 from tennis2d.tasks import TASK_NAMES
-from tennis2d.validation import field_names, refuse_unknown
+from tennis2d.validation import field_docs, field_names, refuse_unknown
 
 __all__ = [
     "ARCHIVED_KEYS", "ENV_VERSION", "PRETRAINED", "SELECT_BY", "Augment", "Evaluation", "RunConfig",
@@ -102,10 +103,11 @@ class Evaluation:
     the best-model rule (``select_by``) and the final evaluations of the best model
     (``final_episodes`` from seed 0, under each named dynamics of ``dynamics``)."""
 
-    every: int = 50
-    episodes: int = 50
+    every: int = 50  # training episodes between periodic evaluations (0: only at the end)
+    episodes: int = 50  # episodes per periodic evaluation
     select_by: str | None = None  # AR | SR (ties by AR) | average_hits; None: the task's default
-    final_episodes: int = 1000
+    final_episodes: int = 1000  # episodes the kept model's final evaluations play
+    # name -> the dynamics of each final evaluation (None: the training dynamics)
     dynamics: dict[str, Any] = field(default_factory=lambda: {"in": None})
     # The reset seed of the final evaluation's first episode (then +1, +2, ...). 0: the
     # protocol's evaluation episodes, which are reported. A study that chooses settings
@@ -145,22 +147,22 @@ TASK_STYLES = STYLES
 class RunConfig:
     """One RL training run (see the module docstring); build it with :meth:`from_dict`."""
 
-    task: str = "counter"
-    algo: str = "ddpg"
-    env_version: int = ENV_VERSION
+    task: str = "counter"  # serve | counter | smash | rally
+    algo: str = "ddpg"  # ddpg | td3 | sac
+    env_version: int = ENV_VERSION  # the rules version (the -v1 of the Gymnasium ids)
     reward: str | None = None  # None: rbf for the single tasks, counter_hit for the rally
     distance_scale: float = 400.0  # px: d = |x_target - x_drop| / distance_scale (single tasks)
     style: str = "fe"  # planning style (chapter 5)
     dynamics: Any = None  # training dynamics (a tennis2d.params.make_schedule spec)
-    episodes: int = 1000
-    seed: int = 0
-    frame_stack: int = 4
+    episodes: int = 1000  # training episodes (the thesis: 1,000 single-agent, 2,000 rally)
+    seed: int = 0  # the training seed (networks, exploration, episodes)
+    frame_stack: int = 4  # observations stacked (the thesis: 4)
     max_cycles: int = MAX_CYCLES  # rally only
-    checkpoint_every: int = 25
+    checkpoint_every: int = 25  # training episodes between checkpoints (a killed run resumes)
     relabel: str | None = None  # target relabeling: None, "final" or "future:K" (single tasks)
     # The rally only, beyond the thesis: player_1 in its reflected frame; one shared learner.
     mirror: bool = False
-    self_play: bool = False
+    self_play: bool = False  # the rally: one learner plays both sides (implies mirror)
     # Single tasks in a step-by-step style (fe, he), beyond the thesis: after training, fit the
     # target to show the policy so that it lands on the one wanted, and play with it
     # (tennis2d.experiments.calibration; GoalCalibrationConfig's keys).
@@ -169,7 +171,7 @@ class RunConfig:
     # Overrides of the scene's constants (tennis2d.physics.CourtConfig's fields: the racket's
     # limits, the control rate, ...), which the thesis does not publish. None: the defaults.
     court: dict[str, Any] | None = None
-    augment: Augment | None = None
+    augment: Augment | None = None  # DynARL: {"predictor": true|dm|l2cdm|FILE, "k", "finetune"}
     evaluation: Evaluation = field(default_factory=Evaluation)
 
     def __post_init__(self) -> None:
@@ -198,6 +200,21 @@ class RunConfig:
         """The JSON keys of a run config."""
         top = [k for k in cls.__dataclass_fields__ if k != "evaluation"]
         return sorted([*top, *_JSON_OF_EVALUATION])
+
+    @classmethod
+    def documented_keys(cls) -> dict[str, tuple[str, Any, str]]:
+        """Each JSON key: its field's type (as annotated), default and comment — what the
+        ``train`` command makes its flags from."""
+        out: dict[str, tuple[str, Any, str]] = {}
+        for owner, keys in ((cls, None), (Evaluation, _JSON_OF_EVALUATION)):
+            docs = field_docs(owner)
+            by_name = {f.name: f for f in dataclasses.fields(owner)}
+            names = keys or {k: k for k in by_name if k != "evaluation"}
+            for key, name in names.items():
+                f = by_name[name]
+                default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+                out[key] = (str(f.type), default, docs.get(name, ""))
+        return dict(sorted(out.items()))
 
     @classmethod
     def from_dict(cls, config: dict[str, Any]) -> RunConfig:
