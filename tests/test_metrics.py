@@ -152,7 +152,7 @@ def test_stability_is_the_sr_spread_over_the_last_250_episodes():
     periodic = [{"episode": float(e), "SR": sr} for e, sr in
                 [(0, 99.0), (700, 99.0), (750, 10.0), (800, 20.0), (1000, 30.0)]]  # fmt: skip
     run = {"periodic": periodic, "evaluations": {"in": {"landing_error": {"median": 7.5}}}}
-    assert stability(run) == pytest.approx(float(np.std([10.0, 20.0, 30.0], ddof=1)))
+    assert stability(run) == pytest.approx(float(np.std([10.0, 20.0, 30.0])))
     assert run_metric("median_error", run, "in") == 7.5
     assert stability({"periodic": []}) is None
 

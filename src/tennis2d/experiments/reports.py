@@ -47,7 +47,9 @@ def stability(run: dict, window: int = STABILITY_WINDOW) -> float | None:
         return None
     last = max(r["episode"] for r in rows)
     sr = [r["SR"] for r in rows if r["episode"] >= last - window and "SR" in r]
-    return float(np.std(sr, ddof=1)) if len(sr) >= 2 else None
+    # The spread of one run's own evaluations over a window (all of them, not a sample of
+    # seeds): the population std, ddof 0.
+    return float(np.std(sr)) if len(sr) >= 2 else None
 
 
 # The learner's instruments, read from the periodic evaluations: mean over the last
