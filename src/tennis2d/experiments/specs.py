@@ -213,11 +213,23 @@ TABLE_5_1 = RLTable(**{
     "groups": {"counter": {"task": "counter"}, "smash": {"task": "smash"}},
     # A single-step episode is one agent step: 40 random warm-up steps are the same 40
     # episodes that 1,000 steps are in full-episode play.
+    # Beyond the thesis, at the full profile: the same four styles with SAC (the thesis's other
+    # settings), so the planning question is answered by a learner that plays too.
     "rows": {"fe": {"style": "fe"}, "he": {"style": "he"},
              "sfe": {"style": "sfe", "agent": {"random_steps": 40}},
-             "she": {"style": "she", "agent": {"random_steps": 40}}},
+             "she": {"style": "she", "agent": {"random_steps": 40}},
+             "fe-sac": {"style": "fe", "algo": "sac", "profiles": ["full"]},
+             "he-sac": {"style": "he", "algo": "sac", "profiles": ["full"]},
+             "sfe-sac": {"style": "sfe", "algo": "sac", "agent": {"random_steps": 40},
+                         "profiles": ["full"]},
+             "she-sac": {"style": "she", "algo": "sac", "agent": {"random_steps": 40},
+                         "profiles": ["full"]}},
     "labels": {"fe": "Full-Episode", "he": "Half-Episode", "sfe": "Single-Step Full-Episode",
-               "she": "Single-Step Half-Episode", "counter": "Counter", "smash": "Smash"},
+               "she": "Single-Step Half-Episode", "counter": "Counter", "smash": "Smash",
+               "fe-sac": "Full-Episode, SAC (beyond the thesis)",
+               "he-sac": "Half-Episode, SAC (beyond the thesis)",
+               "sfe-sac": "Single-Step Full-Episode, SAC (beyond the thesis)",
+               "she-sac": "Single-Step Half-Episode, SAC (beyond the thesis)"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR"],
     # Figs. 5.1-5.2 (learning curves of the four styles), 5.3-5.4 (hit speed / angle against
@@ -233,10 +245,14 @@ TABLE_5_1 = RLTable(**{
     # Thesis §5.3: full-episode planning is at least as good as half-episode, and both beat
     # the single-step styles.
     "claims": [
-        c for g in ("counter", "smash") for c in (
-            Claim("full-episode no worse than half-episode", g, "fe", "he", no_worse=True),
-            Claim("half-episode beats single-step", g, "he", "she"),
-            Claim("full-episode beats single-step", g, "fe", "sfe"),
+        c for g in ("counter", "smash") for sfx, learner in (("", "thesis"), ("-sac", "ours"))
+        for c in (
+            Claim("full-episode no worse than half-episode", g, f"fe{sfx}", f"he{sfx}",
+                  no_worse=True, learner=learner),
+            Claim("half-episode beats single-step", g, f"he{sfx}", f"she{sfx}",
+                  learner=learner),
+            Claim("full-episode beats single-step", g, f"fe{sfx}", f"sfe{sfx}",
+                  learner=learner),
         )
     ],
 })  # fmt: skip
@@ -263,8 +279,20 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
          "dynarl-dm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "dm"}},
          "dynarl-l2cdm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "l2cdm"}}}
         if rally
-        else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"}}
+        else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"},
+              # The thesis's other rows with SAC too (full profile only), so each question of
+              # the chapter has an answer from a learner that plays.
+              "dynarl-dm-sac": {"algo": "sac", "augment": {"predictor": "dm"},
+                                "profiles": ["full"]},
+              "dynarl-l2cdm-sac": {"algo": "sac", "augment": {"predictor": "l2cdm"},
+                                   "profiles": ["full"]},
+              "nonstationary-sac": {"algo": "sac", "dynamics": out_of_distribution,
+                                    "profiles": ["full"]}}
     )  # fmt: skip
+    if rally:  # the swing learner without DynARL, and trained nonstationary
+        nonstationary = {**SWING_SAC, "profiles": ["full"], "dynamics": out_of_distribution}
+        ours |= {"swing-self-play-sac": {**SWING_SAC, "profiles": ["full"]},
+                 "nonstationary-swing-self-play-sac": nonstationary}  # fmt: skip
     return {
         "vanilla": {},
         "dynarl-dm": {"augment": {"predictor": "dm"}},
@@ -296,6 +324,12 @@ DYNARL_LABELS = {
     "dynarl-dm-swing-self-play-sac": "DynARL + DM, one swing per return, SAC self-play "
     "(beyond the thesis)",
     "dynarl-l2cdm-swing-self-play-sac": "DynARL + L2CDM, one swing per return, SAC self-play "
+    "(beyond the thesis)",
+    "dynarl-dm-sac": "DynARL + DM, SAC (beyond the thesis)",
+    "dynarl-l2cdm-sac": "DynARL + L2CDM, SAC (beyond the thesis)",
+    "nonstationary-sac": "Nonstationary SAC (beyond the thesis)",
+    "swing-self-play-sac": "Vanilla, one swing per return, SAC self-play (beyond the thesis)",
+    "nonstationary-swing-self-play-sac": "Nonstationary, one swing per return, SAC self-play "
     "(beyond the thesis)",
 }
 
@@ -339,8 +373,11 @@ TABLE_7_1 = RLTable(**{
           for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
         *(Claim("DynARL beats vanilla", "counter", row, "vanilla", evaluation="out")
           for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
-        Claim("DynARL (true dynamics) beats vanilla", "counter", "dynarl-true-sac", "sac",
-              evaluation="out", learner="ours"),
+        *(Claim("DynARL no worse than vanilla", "counter", f"{row}-sac", "sac",
+                no_worse=True, learner="ours") for row in ("dynarl-dm", "dynarl-l2cdm",
+                                                           "dynarl-true")),
+        *(Claim("DynARL beats vanilla", "counter", f"{row}-sac", "sac", evaluation="out",
+                learner="ours") for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
     ],
 })  # fmt: skip
 
@@ -371,6 +408,9 @@ TABLE_7_2 = replace(TABLE_7_1, **{
                 no_worse=True) for row in ("dynarl-dm", "dynarl-l2cdm")),
         Claim("DynARL (true dynamics) beats vanilla", "smash", "dynarl-true-sac", "sac",
               evaluation="out", learner="ours"),
+        *(Claim("a learned model does not help", "smash", "sac", f"{row}-sac",
+                evaluation="out", no_worse=True, learner="ours")
+          for row in ("dynarl-dm", "dynarl-l2cdm")),
     ],
 })  # fmt: skip
 
@@ -411,8 +451,12 @@ TABLE_7_3 = RLTable(**{
               "average_hits", "out"),
         *(Claim("a learned model does not help", "rally", "vanilla", row, "average_hits",
                 "out", no_worse=True) for row in ("dynarl-dm", "dynarl-l2cdm")),
-        Claim("DynARL (true dynamics) beats vanilla", "rally", "dynarl-true-sac", "sac",
-              "average_hits", "out", learner="ours"),
+        Claim("DynARL (true dynamics) beats vanilla", "rally",
+              "dynarl-true-swing-self-play-sac", "swing-self-play-sac", "average_hits", "out",
+              learner="ours"),
+        *(Claim("a learned model does not help", "rally", "swing-self-play-sac",
+                f"{row}-swing-self-play-sac", "average_hits", "out", no_worse=True,
+                learner="ours") for row in ("dynarl-dm", "dynarl-l2cdm")),
     ],
 })  # fmt: skip
 

@@ -1,0 +1,113 @@
+"""What the full protocol of the thesis's tables still needs, and what it will cost, estimated
+from the runs that finished.
+
+For each table: the runs the full profile plans, split into the thesis's rows (those it gives
+numbers for or its claims compare) and the rows beyond it (ours), how many
+have finished (in ``results/<table>``), and the CPU-hours the missing ones need. A missing run's
+cost is the median CPU seconds (``result.json``'s ``compute``) of finished runs of the same kind
+(task, algorithm, style, self-play, episodes) anywhere under ``results/``; where none recorded
+one, ``FALLBACK_HOURS`` (the figures measured before runs recorded their compute).
+
+    .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3]
+
+Prints a Markdown table (results/README.md holds the one of its date).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+from pathlib import Path
+
+from tennis2d.experiments.reports import run_tags
+from tennis2d.experiments.specs import SPECS
+from tennis2d.experiments.tables import finished_result, plan_runs, profile_of
+
+TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "table-7.3")
+
+# CPU-hours per run where no finished run of the kind recorded its compute (measured on the
+# AMD EPYC these machines have, one core each: a thesis DDPG run 6-15 min, a SAC run 12-33 min,
+# a 2,000-episode DDPG rally about 80 min, a 40,000-rally swing run about 12 h).
+FALLBACK_HOURS = {("single", "ddpg"): 0.2, ("single", "td3"): 0.3, ("single", "sac"): 0.45,
+                  ("rally", "ddpg"): 1.3, ("rally", "td3"): 1.5, ("rally", "sac"): 1.8,
+                  ("swing", "sac"): 6.0}  # fmt: skip
+
+
+def kind(config: dict) -> tuple:
+    """What sets a run's cost: its task, learner, style, self-play and budget."""
+    augment = config.get("augment") or {}
+    return (config.get("task"), config.get("algo"), config.get("style"),
+            bool(config.get("self_play")), config.get("episodes"),
+            bool(augment.get("finetune")))  # fmt: skip
+
+
+def recorded_costs(root: Path) -> dict[tuple, list[float]]:
+    costs: dict[tuple, list[float]] = {}
+    for path in root.glob("*/runs/*/result.json"):
+        try:
+            result = json.loads(path.read_text())
+            seconds = float(result["compute"]["cpu_seconds"])
+        except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError):
+            continue
+        costs.setdefault(kind(result.get("config", {})), []).append(seconds / 3600)
+    return costs
+
+
+def fallback(config: dict) -> float:
+    protocol = "swing" if config.get("style") == "swing" else (
+        "rally" if config.get("task") == "rally" else "single")  # fmt: skip
+    hours = FALLBACK_HOURS.get((protocol, config.get("algo")), 0.5)
+    if protocol == "swing":
+        return hours * config.get("episodes", 20_000) / 20_000
+    return hours * config.get("episodes", 1000) / (2000 if protocol == "rally" else 1000)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--root", type=Path, default=Path("results"))
+    p.add_argument("--seeds-ours", type=int, default=3, help="seeds our rows need (default 3)")
+    args = p.parse_args(argv)
+    costs = recorded_costs(args.root)
+    print(
+        "| table | thesis rows: finished / 5 seeds | missing CPU-h | our rows: finished / "
+        f"{args.seeds_ours} seeds | missing CPU-h |"
+    )
+    print("|---|---|---|---|---|")
+    total = {"thesis": 0.0, "ours": 0.0}
+    for name in TABLES:
+        spec = SPECS[name]
+        runs = plan_runs(spec, profile_of(spec, "full"), "full")
+        cells = {}
+        for learner in ("thesis", "ours"):
+            mine = []
+            for run in runs:
+                group, row = run_tags(run.id)
+                # the thesis's rows: those it gives numbers for, and those its claims compare
+                claimed = {(c.group, r) for c in spec.claims if c.learner == "thesis"
+                           for r in (c.better, c.worse)}  # fmt: skip
+                thesis_row = row in spec.thesis.get(group, {}) or (group, row) in claimed
+                if thesis_row != (learner == "thesis"):
+                    continue
+                if learner == "ours" and run.config["seed"] >= args.seeds_ours:
+                    continue
+                mine.append(run)
+            done = [r for r in mine if finished_result(args.root / name, r) is not None]
+            hours = 0.0
+            for r in mine:
+                if r in done:
+                    continue
+                known = costs.get(kind(r.config))
+                hours += statistics.median(known) if known else fallback(r.config)
+            total[learner] += hours
+            cells[learner] = (f"{len(done)} / {len(mine)}", f"{hours:.1f}")
+        print(
+            f"| {name} | {cells['thesis'][0]} | {cells['thesis'][1]} | {cells['ours'][0]} | "
+            f"{cells['ours'][1]} |"
+        )
+    print(f"| **total** | | **{total['thesis']:.1f}** | | **{total['ours']:.1f}** |")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
