@@ -679,10 +679,46 @@ THESIS_DDPG = RLTable(**{
                "smash": {"thesis": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)}},
 })  # fmt: skip
 
+# Held-out figures of our agents (issue 34): the shipped agents' settings, frozen, trained on
+# fresh seeds (5-9) that no study used and scored on evaluation episodes that no selection,
+# calibration or tuning played (reset seeds 7,000,000 and up; the studies used 0-999 for final
+# evaluations, 10**6 + i for periodic ones, 3,000,000 + i for tuning, 3·10**9 + ... for goal
+# calibration). The shipped Serve and Counter agents are the calibrated row; Smash's the plain.
+HELD_OUT_FIRST_SEED, HELD_OUT_EPISODES = 5, 7_000_000
+HEADLINE = RLTable(**{
+    "name": "headline",
+    "title": "Our agents, held out: the shipped settings on fresh seeds and unseen episodes",
+    "protocol": "single",
+    "in_all": False,
+    "fixed": {**OURS_RELABEL, "algo": "sac", "reward": "rbf", "style": "fe"},
+    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
+               "smash": {"task": "smash"}},
+    "rows": {"sac-ours": {},
+             "sac-ours-gp": {"goal_calibration": {"episodes": 1000, "fit_steps": 3000,
+                                                  "model": "gp"}}},
+    "labels": {"sac-ours": "SAC, our settings + relabeling",
+               "sac-ours-gp": "SAC, our settings + relabeling, GP goal calibration",
+               "serve": "Serve", "counter": "Counter", "smash": "Smash"},
+    "profiles": {
+        "full": {"single": {"seeds": 5, "first_seed": HELD_OUT_FIRST_SEED, "episodes": 1000,
+                            "eval_every": 50, "eval_episodes": 100, "final_eval_episodes": 1000,
+                            "final_eval_seed": HELD_OUT_EPISODES}},
+        "quick": {"single": {"seeds": 1, "first_seed": HELD_OUT_FIRST_SEED, "episodes": 60,
+                             "eval_every": 20, "eval_episodes": 10, "final_eval_episodes": 50,
+                             "final_eval_seed": HELD_OUT_EPISODES}},
+    },
+    "evaluations": ["in"],
+    "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "target_slope"],
+    "curve": "SR",
+    "figures": {"learning_curves": True},
+    # No thesis rows: the goals compare these with the thesis's best row per task (Serve 95.5,
+    # Table 4.1's RBF; Counter 53.2 and Smash 50.7 in distribution, DynARL + true).
+})  # fmt: skip
+
 SPECS: dict[str, RLTable | DynamicsTable] = {
     spec.name: spec
     for spec in (
         TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
-        AGENTS, THESIS_DDPG,
+        AGENTS, THESIS_DDPG, HEADLINE,
     )
 }  # fmt: skip
