@@ -111,13 +111,19 @@ TABLE_4_1 = RLTable(**{
              # test of why rbf-sac-relabel lost on 4 of 9 seeds; not controlled for what a
              # bigger buffer does to the plain learner.
              "rbf-sac-relabel-mem": {"reward": "rbf", "algo": "sac", "relabel": "future:4",
-                                     "agent": {"buffer_size": 60_000}, "profiles": ["full"]}},
+                                     "agent": {"buffer_size": 60_000}, "profiles": ["full"]},
+             # The thesis's DDPG with its critic's TD targets clipped to the returns' range
+             # [0, 1]: the diagnosis's stability fix (results/thesis-ddpg; on its tuning seeds
+             # it raised NPR, AR and the late SR on every task tried), not a thesis setting.
+             "rbf-bounded": {"reward": "rbf", "agent": {"value_bounds": [0.0, 1.0]},
+                             "profiles": ["full"]}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
                "rbf-relabel": "RBF + target relabeling (beyond the thesis)",
                "rbf-sac": "RBF, SAC (beyond the thesis)",
                "rbf-sac-relabel": "RBF, SAC + target relabeling (beyond the thesis)",
                "rbf-sac-relabel-mem": "RBF, SAC + target relabeling, buffer 60,000 (the plain "
                                       "row's memory in episodes; beyond the thesis)",
+               "rbf-bounded": "RBF, critic targets clipped to [0, 1] (beyond the thesis)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR"],
