@@ -307,3 +307,18 @@ def test_a_report_gives_each_row_over_seeds_and_reads_each_claim_by_its_improvem
     stored = json.loads((tmp_path / "results.json").read_text())["claims"]
     assert [c["verdict"] for c in stored] == ["reproduced", "inconclusive", "contradicted"]
     assert stored[0]["n"] == [3, 3] and stored[0]["thesis"] == [37.0, 20.3]
+
+
+def test_the_compute_line_sums_what_the_runs_recorded_and_counts_the_rest():
+    from tennis2d.experiments.reports import compute_line
+
+    results = {
+        "a": {"compute": {"cpu_seconds": 3600.0, "wall_seconds": 5400.0, "cpu_model": "AMD"}},
+        "b": {"compute": {"cpu_seconds": 1800.0, "wall_seconds": 1800.0, "cpu_model": "Intel"}},
+        "c": {},  # before the record
+    }
+    assert compute_line(results) == (
+        "Compute: 1.5 CPU-hours (2.0 wall-hours) over the 2 runs that recorded it, on AMD, "
+        "Intel; 1 older runs did not record it."
+    )
+    assert compute_line({"c": {}}).startswith("Compute: none")

@@ -676,6 +676,20 @@ def run_tags(run_id: str) -> tuple[str, str]:
     return group, row
 
 
+def compute_line(results: dict[str, dict]) -> str:
+    """The compute the report's finished runs recorded: CPU and wall hours, the CPU models."""
+    records = [r["compute"] for r in results.values() if isinstance(r.get("compute"), dict)]
+    if not records:
+        return "Compute: none of these runs recorded its compute (they predate the record)."
+    cpu = sum(float(c.get("cpu_seconds", 0.0)) for c in records) / 3600
+    wall = sum(float(c.get("wall_seconds", 0.0)) for c in records) / 3600
+    models = sorted({str(c.get("cpu_model", "unknown")) for c in records})
+    line = (f"Compute: {cpu:.1f} CPU-hours ({wall:.1f} wall-hours) over the {len(records)} "
+            f"runs that recorded it, on {', '.join(models)}")  # fmt: skip
+    unrecorded = len(results) - len(records)
+    return line + (f"; {unrecorded} older runs did not record it." if unrecorded else ".")
+
+
 def _ranges(profile: dict[str, Any]) -> str:
     """Which training seeds and which evaluation episodes the report's figures come from."""
     first = int(profile.get("first_seed", 0))
@@ -715,6 +729,8 @@ def write_rl_report(
         "",
         _ranges(profile),
         *_own_budgets(runs, profile["episodes"]),
+        "",
+        compute_line(results),
         "",
         "Mean (std, ddof 1) over seeds; the thesis's numbers in the rows marked *thesis*. A row of "
         "one seed gives, where its result has it, the 95 % interval of its figure over its "
