@@ -113,8 +113,8 @@ TABLE_4_1 = RLTable(**{
              "rbf-sac-relabel-mem": {"reward": "rbf", "algo": "sac", "relabel": "future:4",
                                      "agent": {"buffer_size": 60_000}, "profiles": ["full"]},
              # The thesis's DDPG with its critic's TD targets clipped to the returns' range
-             # [0, 1]: the diagnosis's stability fix (results/thesis-ddpg; on its tuning seeds
-             # it raised NPR, AR and the late SR on every task tried), not a thesis setting.
+             # [0, 1]: the diagnosis's stability fix (results/thesis-ddpg), not a thesis
+             # setting.
              "rbf-bounded": {"reward": "rbf", "agent": {"value_bounds": [0.0, 1.0]},
                              "profiles": ["full"]}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
@@ -153,9 +153,7 @@ TABLE_4_1 = RLTable(**{
 
 # The rally played one swing per return (beyond the thesis; tennis2d.envs.swing), one policy
 # for both sides. An episode is a handful of decisions, not one per control step, so these rows
-# train 10× the protocol's episodes (20,000 rallies at full: 72 min of training for seed 0,
-# against 108 min for the 2,000 rallies of the per-step self-play SAC row, both on one core
-# beside other work). SAC: a discount of 0.95 (a return is worth more when it is returned in
+# train 10× the protocol's episodes (their cost: results/README.md). SAC: a discount of 0.95 (a return is worth more when it is returned in
 # turn, up to about 20 returns ahead), our agents' buffer and learning rates, 2,000 random
 # swings first, a low starting temperature that learns fast, 2 updates per swing.
 SWING_SAC: dict[str, Any] = {
@@ -478,8 +476,8 @@ OURS: dict[str, Any] = {
     "agent": {"buffer_size": 100_000, "critic_lr": 1e-3, "tau": 0.005},
 }
 
-# Our agents: the combination plus target relabeling (on Serve, seeds 0-1: +18 SR points for
-# DDPG, +6 for SAC; the algorithm, SAC, is the larger lever).
+# Our agents: the combination plus target relabeling (what each lever measured:
+# docs/learning-study.md).
 OURS_RELABEL: dict[str, Any] = {**OURS, "relabel": "future:4"}
 
 CALIBRATION = RLTable(**{
