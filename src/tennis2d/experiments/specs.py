@@ -153,9 +153,10 @@ TABLE_4_1 = RLTable(**{
 
 # The rally played one swing per return (beyond the thesis; tennis2d.envs.swing), one policy
 # for both sides. An episode is a handful of decisions, not one per control step, so these rows
-# train 10× the protocol's episodes (their cost: results/README.md). SAC: a discount of 0.95 (a return is worth more when it is returned in
-# turn, up to about 20 returns ahead), our agents' buffer and learning rates, 2,000 random
-# swings first, a low starting temperature that learns fast, 2 updates per swing.
+# train 10× the protocol's episodes (their cost: results/README.md). SAC: a discount of 0.95
+# (a return is worth more when it is returned in turn, up to about 20 returns ahead), our
+# agents' buffer and learning rates, 2,000 random swings first, a low starting temperature
+# that learns fast, 2 updates per swing.
 SWING_SAC: dict[str, Any] = {
     "algo": "sac", "self_play": True, "style": "swing", "episodes_factor": 10,
     "agent": {"gamma": 0.95, "buffer_size": 200_000, "critic_lr": 1e-3, "actor_lr": 3e-4,
