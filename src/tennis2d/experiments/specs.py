@@ -647,6 +647,10 @@ THESIS_DDPG = RLTable(**{
         # the combination the one-factor rows point to (chosen before its runs): the critic kept
         # inside the returns' range, and a reward that pays the target's precision
         "bounds-scale-100": {"agent": {"value_bounds": [0.0, 1.0]}, "distance_scale": 100.0},
+        # after torque-half's first seed: the torque limit's dose, and with the bounded critic
+        "torque-quarter": {"court": {"max_torque": 15000.0}},
+        "bounds-torque-half": {"agent": {"value_bounds": [0.0, 1.0]},
+                               "court": {"max_torque": 30000.0}},
     },
     "labels": {
         "thesis": "thesis settings (our unpublished details)",
@@ -663,6 +667,8 @@ THESIS_DDPG = RLTable(**{
         "angular-speed-5": "racket ≤ 5 rad/s (ours 8)",
         "torque-half": "racket torque halved",
         "bounds-scale-100": "critic targets clipped to [0, 1] + RBF distance / 100 px",
+        "torque-quarter": "racket torque a quarter",
+        "bounds-torque-half": "critic targets clipped to [0, 1] + racket torque halved",
         "serve": "Serve", "counter": "Counter", "smash": "Smash",
     },
     "profiles": {
