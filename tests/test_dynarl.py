@@ -66,7 +66,8 @@ def test_learnt_predictions_are_close_to_the_flight():
 @pytest.mark.parametrize("row", sorted(SPECS["table-7.1"].rows))
 def test_every_single_agent_variant_has_a_correct_space(row):
     spec = SPECS["table-7.1"]
-    cfg = _cfg(**{**spec.fixed, **spec.rows[row]})
+    planning = ("profiles", "episodes_factor")  # how the planner schedules a row, not config
+    cfg = _cfg(**{k: v for k, v in {**spec.fixed, **spec.rows[row]}.items() if k not in planning})
     env = rl.make_env(cfg)
     expected = 40 + (16 if cfg.augment else 0)
     assert env.observation_space.shape == (expected,)

@@ -279,7 +279,8 @@ def test_a_changed_spec_sets_the_old_run_aside_and_starts_afresh(tmp_path):
 def test_cli_errors_are_clear(tmp_path, capsys):
     assert main(["evaluate", "counter", "--checkpoint", str(tmp_path / "none")]) == 2
     assert "no run.json" in capsys.readouterr().err
-    assert main(["train", "serve", "--out", str(tmp_path / "x"), "--agent", "[1]"]) == 2
+    with pytest.raises(SystemExit):
+        main(["train", "serve", "--out", str(tmp_path / "x"), "--agent", "[1]"])
     assert "JSON object" in capsys.readouterr().err
     assert main(["train", "serve", "--out", str(tmp_path / "x"), "--finetune"]) == 2
     bad = tmp_path / "bad"
@@ -351,6 +352,7 @@ def test_train_flags_are_made_from_the_config_fields():
     assert set(RunConfig.keys()) - made == {"task", "agent", "augment", "env_version"}
     assert {f for a in ALGOS.values() for f in field_names(a.config_class)} <= made
     # a value of the wrong type, and a field the chosen algorithm does not have
-    assert main(["train", "serve", "--out", "x", "--agent.batch-size", "many"]) == 2
+    with pytest.raises(SystemExit):  # argparse refuses it, saying why
+        main(["train", "serve", "--out", "x", "--agent.batch-size", "many"])
     with pytest.raises(ValueError, match=r"unknown SACConfig key\(s\) \['noise_sigma'\]"):
         rl.resolve(config("--algo", "sac", "--agent.noise-sigma", "0.2"))

@@ -392,7 +392,7 @@ def cmd_train(args: argparse.Namespace) -> int:
         e.pop("flights", None)
     write_text_atomic(out / "result.json", json.dumps(result, indent=2, sort_keys=True) + "\n")
     m = result["evaluations"]["in"]
-    print(metrics_table([(args.task, f"{args.algo} ({out.name})", {"task": args.task, **m})]))
+    print(metrics_table([(args.task, f"{cfg['algo']} ({out.name})", {"task": args.task, **m})]))
     print(f"best model: {out / 'best.pt'}; logs: {out}/episodes.csv, evals.csv, tb/")
     return 0
 
@@ -708,10 +708,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    try:
-        args = build_parser().parse_args(argv)
-    except SystemExit as e:  # --help, or a flag argparse refused (it printed why)
-        return int(e.code or 0) if not isinstance(e.code, str) else 2
+    args = build_parser().parse_args(argv)
     for name in ("episodes", "rally_episodes", "gif_episodes", "scale", "trajectories", "workers",
                  "fit_steps", "ensemble"):  # fmt: skip
         value = getattr(args, name, 1)
