@@ -78,14 +78,14 @@ def main(argv: list[str] | None = None) -> int:
     for name in TABLES:
         spec = SPECS[name]
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
+        # the thesis's rows: those it gives numbers for, and those its claims compare
+        claimed = {(c.group, r) for c in spec.claims if c.learner == "thesis"
+                   for r in (c.better, c.worse)}  # fmt: skip
         cells = {}
         for learner in ("thesis", "ours"):
             mine = []
             for run in runs:
                 group, row = run_tags(run.id)
-                # the thesis's rows: those it gives numbers for, and those its claims compare
-                claimed = {(c.group, r) for c in spec.claims if c.learner == "thesis"
-                           for r in (c.better, c.worse)}  # fmt: skip
                 thesis_row = row in spec.thesis.get(group, {}) or (group, row) in claimed
                 if thesis_row != (learner == "thesis"):
                     continue

@@ -534,20 +534,20 @@ def _augment_flag(text: str) -> str | dict[str, Any]:
 _FLAG_TYPES = {"int": int, "float": float, "str": str}
 
 
+def _shown(default: Any) -> str:
+    return json.dumps(list(default) if isinstance(default, tuple) else default)
+
+
 def _add_config_flag(
-    t: argparse.ArgumentParser, flag: str, dest: str, type_: str, default: Any, doc: str
+    t: argparse.ArgumentParser, flag: str, dest: str, type_: str, default_text: str, doc: str
 ) -> None:
-    """One flag of ``train`` from a config field: its type, default and comment."""
+    """One flag of ``train`` from a config field: its type, default (as shown) and comment."""
     base = type_.replace(" | None", "").strip()
     shown = doc.replace("%", "%%")
     if base == "bool":
         t.add_argument(flag, dest=dest, action="store_true", help=shown or None)
         return
     kind = _FLAG_TYPES.get(base, _json_flag)
-    if isinstance(default, str) and ": " in default:  # per-algorithm defaults, already shown
-        default_text = default
-    else:
-        default_text = json.dumps(list(default) if isinstance(default, tuple) else default)
     t.add_argument(flag, dest=dest, type=kind, default=None,
                    metavar=base.upper() if kind is not _json_flag else "JSON",
                    help=f"{shown} (default {default_text})".strip())  # fmt: skip
@@ -570,7 +570,7 @@ def _add_train(sub: Any) -> None:
         if key in ("task", "agent", "augment", "env_version"):
             continue  # the positional task; the agent below; --augment by hand; fixed
         dest = f"run.{key}"
-        _add_config_flag(run, f"--{key.replace('_', '-')}", dest, type_, default, doc)
+        _add_config_flag(run, f"--{key.replace('_', '-')}", dest, type_, _shown(default), doc)
         flags[dest] = ("run", key)
     agent = t.add_argument_group("agent config (--agent.FIELD; the algorithm's config class)")
     seen: dict[str, tuple[str, str, dict[str, Any]]] = {}  # field: type, doc, algo: default
@@ -581,12 +581,12 @@ def _add_train(sub: Any) -> None:
     for field_name, (type_, doc, defaults) in sorted(seen.items()):
         dest = f"agent.{field_name}"
         only = "" if len(defaults) == len(ALGOS) else f"[{', '.join(defaults)}] "
-        values = {json.dumps(list(v) if isinstance(v, tuple) else v) for v in defaults.values()}
-        default: Any = next(iter(defaults.values()))
-        if len(values) > 1:  # e.g. the noise: OU for DDPG, Gaussian for TD3
-            default = ", ".join(f"{a}: {json.dumps(v)}" for a, v in defaults.items())
+        shown = {a: _shown(v) for a, v in defaults.items()}
+        default_text = next(iter(shown.values()))
+        if len(set(shown.values())) > 1:  # e.g. the noise: OU for DDPG, Gaussian for TD3
+            default_text = ", ".join(f"{a}: {v}" for a, v in shown.items())
         _add_config_flag(agent, f"--agent.{field_name.replace('_', '-')}", dest, type_,
-                         default, only + doc)  # fmt: skip
+                         default_text, only + doc)  # fmt: skip
         flags[dest] = ("agent", field_name)
     agent.add_argument("--agent", dest="agent_json", type=_json_object,
                        help="agent config overrides as one JSON object, e.g. "

@@ -462,6 +462,15 @@ def _span(values: list[float]) -> str:
     return f"{min(values):.2f} – {max(values):.2f}" if values else "–"
 
 
+def thesis_numbers(spec: RLTable, group: str, row: str, evaluation: str) -> dict[str, Any]:
+    """The thesis's ``{metric: (mean, std)}`` for a row and evaluation (empty where it gives
+    none); chapter 7's rows hold one such dict per evaluation."""
+    numbers = spec.thesis.get(group, {}).get(row) or {}
+    if set(numbers) <= set(EVAL_NAMES):
+        numbers = numbers.get(evaluation) or {}
+    return numbers
+
+
 def _summary_tables(spec: RLTable, results: dict[str, dict]) -> list[str]:
     """One Markdown table per group and evaluation: our rows (mean (std) over seeds) beside
     the thesis's."""
@@ -480,9 +489,7 @@ def _summary_tables(spec: RLTable, results: dict[str, dict]) -> list[str]:
                 if mine:
                     cells = [_cell(m, mine, evaluation) for m in spec.metrics]
                     lines.append(f"| {name} (ours, n={len(mine)}) | " + " | ".join(cells) + " |")
-                thesis = spec.thesis.get(group, {}).get(row)
-                if isinstance(thesis, dict) and thesis and set(thesis) <= set(EVAL_NAMES):
-                    thesis = thesis.get(evaluation)  # per-evaluation numbers (chapter 7)
+                thesis = thesis_numbers(spec, group, row, evaluation)
                 if thesis:
                     cells = [_thesis_cell(m, thesis.get(m)) for m in spec.metrics]
                     lines.append(f"| {name} (thesis) | " + " | ".join(cells) + " |")
@@ -538,10 +545,7 @@ def claim_records(spec: RLTable, results: dict[str, dict], cache: Any = None) ->
     for c in spec.claims:
         thesis = []
         for row in (c.better, c.worse):
-            t = spec.thesis.get(c.group, {}).get(row) or {}
-            if t and set(t) <= set(EVAL_NAMES):
-                t = t.get(c.evaluation) or {}
-            v = t.get(c.metric)
+            v = thesis_numbers(spec, c.group, row, c.evaluation).get(c.metric)
             thesis.append(None if v is None else float(v[0]))
         x = _values(results, c.group, c.better, c.metric, c.evaluation)
         y = _values(results, c.group, c.worse, c.metric, c.evaluation)

@@ -616,6 +616,21 @@ AGENTS = RLTable(**{
 # tuning episodes (reset seeds 3·10**6 + i) that no report of a thesis table uses; the thesis
 # tables' seeds (0-4) and evaluation episodes (0-999) stay unseen by every choice made here.
 TUNING_SEED, TUNING_EPISODES = 100, 3_000_000
+
+
+def _own_seeds_profiles(first_seed: int, seeds: int, episode_seed: int) -> dict[str, Any]:
+    """The single-task profiles of a study on seeds and episodes of its own: ``seeds``
+    training seeds from ``first_seed``, final evaluations from reset seed ``episode_seed``
+    (the quick profile: its first seed, a smoke test)."""
+    own = {"first_seed": first_seed, "final_eval_seed": episode_seed}
+    return {
+        "full": {"single": {"seeds": seeds, "episodes": 1000, "eval_every": 50,
+                            "eval_episodes": 100, "final_eval_episodes": 1000, **own}},
+        "quick": {"single": {"seeds": 1, "episodes": 60, "eval_every": 20, "eval_episodes": 10,
+                             "final_eval_episodes": 50, **own}},
+    }  # fmt: skip
+
+
 THESIS_DDPG = RLTable(**{
     "name": "thesis-ddpg",
     "title": "Diagnosis: the thesis's DDPG, one unpublished detail at a time (RBF reward)",
@@ -671,14 +686,7 @@ THESIS_DDPG = RLTable(**{
         "bounds-torque-half": "critic targets clipped to [0, 1] + racket torque halved",
         "serve": "Serve", "counter": "Counter", "smash": "Smash",
     },
-    "profiles": {
-        "full": {"single": {"seeds": 2, "first_seed": TUNING_SEED, "episodes": 1000,
-                            "eval_every": 50, "eval_episodes": 100, "final_eval_episodes": 1000,
-                            "final_eval_seed": TUNING_EPISODES}},
-        "quick": {"single": {"seeds": 1, "first_seed": TUNING_SEED, "episodes": 60,
-                             "eval_every": 20, "eval_episodes": 10, "final_eval_episodes": 50,
-                             "final_eval_seed": TUNING_EPISODES}},
-    },
+    "profiles": _own_seeds_profiles(TUNING_SEED, 2, TUNING_EPISODES),
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_80", "target_slope", "stability",
                 "q_overestimate_late", "saturated_late"],
@@ -710,14 +718,7 @@ HEADLINE = RLTable(**{
     "labels": {"sac-ours": "SAC, our settings + relabeling",
                "sac-ours-gp": "SAC, our settings + relabeling, GP goal calibration",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
-    "profiles": {
-        "full": {"single": {"seeds": 5, "first_seed": HELD_OUT_FIRST_SEED, "episodes": 1000,
-                            "eval_every": 50, "eval_episodes": 100, "final_eval_episodes": 1000,
-                            "final_eval_seed": HELD_OUT_EPISODES}},
-        "quick": {"single": {"seeds": 1, "first_seed": HELD_OUT_FIRST_SEED, "episodes": 60,
-                             "eval_every": 20, "eval_episodes": 10, "final_eval_episodes": 50,
-                             "final_eval_seed": HELD_OUT_EPISODES}},
-    },
+    "profiles": _own_seeds_profiles(HELD_OUT_FIRST_SEED, 5, HELD_OUT_EPISODES),
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "target_slope"],
     "curve": "SR",

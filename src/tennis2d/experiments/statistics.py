@@ -111,6 +111,21 @@ class StatisticsCache:
             write_json_atomic(self.path, self.used)
 
 
+def _cached(cache: StatisticsCache | None, key: str, kind: type, compute: Any) -> Any:
+    """``kind(**cache[key])`` if the cache has a well-formed entry, else ``compute()``
+    (recorded in the cache)."""
+    known = cache.get(key) if cache is not None else None
+    if known is not None:
+        try:
+            return kind(**known)
+        except TypeError:
+            pass  # an entry of another shape: computed again
+    value = compute()
+    if cache is not None:
+        cache.put(key, asdict(value))
+    return value
+
+
 def _key(kind: str, *arrays: np.ndarray, reps: int, seed: int) -> str:
     return json.dumps([kind, [a.ravel().tolist() for a in arrays], reps, seed, CONFIDENCE])
 
@@ -122,16 +137,7 @@ def over_seeds(
     (``cache``: see the module docstring)."""
     x = _scores(values, "over_seeds")
     key = _key("over_seeds", x, reps=reps, seed=seed)
-    known = cache.get(key) if cache is not None else None
-    if known is not None:
-        try:
-            return SeedStats(**known)
-        except TypeError:
-            pass  # an entry of another shape: computed again
-    stats = _over_seeds(x, reps, seed)
-    if cache is not None:
-        cache.put(key, asdict(stats))
-    return stats
+    return _cached(cache, key, SeedStats, lambda: _over_seeds(x, reps, seed))
 
 
 def _over_seeds(x: np.ndarray, reps: int, seed: int) -> SeedStats:
@@ -162,16 +168,7 @@ def improvement(
     """P(a run of ``x`` scores above a run of ``y``) with its 95 % bootstrap interval."""
     sx, sy = _scores(x, "improvement (x)"), _scores(y, "improvement (y)")
     key = _key("improvement", sx, sy, reps=reps, seed=seed)
-    known = cache.get(key) if cache is not None else None
-    if known is not None:
-        try:
-            return Improvement(**known)
-        except TypeError:
-            pass
-    result = _improvement(sx, sy, reps, seed)
-    if cache is not None:
-        cache.put(key, asdict(result))
-    return result
+    return _cached(cache, key, Improvement, lambda: _improvement(sx, sy, reps, seed))
 
 
 def _improvement(sx: np.ndarray, sy: np.ndarray, reps: int, seed: int) -> Improvement:

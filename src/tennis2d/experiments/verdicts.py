@@ -12,6 +12,7 @@ where their evidence is, so the page never looks more complete than it is.
 from __future__ import annotations
 
 import json
+import os
 from collections import Counter
 from pathlib import Path
 
@@ -55,7 +56,7 @@ def write_verdicts(root: str | Path, out: str | Path | None = None, command: str
     records, missing = collect(root)
     labels = {name: spec.labels for name, spec in SPECS.items() if spec.kind == "rl"}
     counts = Counter((r["learner"], r["verdict"]) for r in records)
-    rel = Path("..") if out.parent.resolve() != root.resolve() else Path(".")
+    rel = Path(os.path.relpath(root, out.parent))  # links from the page to the reports
     lines = [
         "# The thesis's claims: verdicts",
         "",
