@@ -309,6 +309,83 @@ def test_a_report_gives_each_row_over_seeds_and_reads_each_claim_by_its_improvem
     assert stored[0]["n"] == [3, 3] and stored[0]["thesis"] == [37.0, 20.3]
 
 
+def test_a_claim_may_compare_two_tasks_and_a_lower_is_better_metric_reads_lower_as_better(
+    tmp_path,
+):
+    from tennis2d.experiments.table_spec import Claim
+
+    spec = _table(**{"protocol": "single", "groups": {"serve": {}, "counter": {}},
+            "rows": {"rbf": {}}, "evaluations": ["in"], "labels": {"rbf": "RBF",
+            "serve": "Serve", "counter": "Counter"}, "metrics": ["SR", "median_error"],
+            "thesis": {"serve": {"rbf": {"SR": (95.5, 1.4)}},
+                       "counter": {"rbf": {"SR": (37.0, 7.1)}}},
+            "claims": [Claim("Serve is easy", "serve", "rbf", "rbf", worse_group="counter"),
+                       Claim("Serve lands closer", "serve", "rbf", "rbf", "median_error",
+                             worse_group="counter")]})  # fmt: skip
+    numbers = {
+        "serve": ([90.0, 92.0, 95.0], [10.0, 12.0, 9.0]),
+        "counter": ([30.0, 40.0, 35.0], [80.0, 90.0, 70.0]),
+    }
+    results = {
+        f"{g}-rbf-seed{i}": {"id": f"{g}-rbf-seed{i}", "group": g, "row": "rbf", "seed": i,
+                             "train": {}, "evaluations": {"in": {
+                                 "SR": sr[i], "landing_error": {"median": err[i]}}}}
+        for g, (sr, err) in numbers.items() for i in range(3)
+    }  # fmt: skip
+    profile = {"seeds": 3, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
+               "final_eval_episodes": 1}  # fmt: skip
+    text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
+    assert (
+        "| Serve is easy: RBF vs RBF, Serve vs Counter | thesis | SR (in-distribution) | "
+        "95.5 vs 37.0 | 92.3 vs 35.0 (n = 3, 3) | 1.00 [1.00, 1.00] | reproduced |"
+    ) in text
+    # Serve's errors are the lower: "lands closer" holds, not its opposite
+    closer = next(line for line in text.splitlines() if line.startswith("| Serve lands"))
+    assert closer.endswith("| 10.3 vs 80.0 (n = 3, 3) | 1.00 [1.00, 1.00] | reproduced |")
+    with pytest.raises(ValueError, match="names a group or row it does not have"):
+        replace(spec, claims=[Claim("x", "serve", "rbf", "rbf", worse_group="smash")])
+
+
+def test_episodes_to_plateau_times_the_smoothed_curve_to_nine_tenths_of_its_peak():
+    from tennis2d.experiments.reports import PLATEAU_WINDOW, episodes_to_plateau
+
+    assert PLATEAU_WINDOW == 5
+    sr = [0, 0, 10, 40, 60, 60, 60, 60, 60, 60]
+    run = {"periodic": [{"episode": 50.0 * i, "SR": v} for i, v in enumerate(sr)]}
+    # trailing means: ..., 22 (i = 4), 34 (5), 46 (6), 56 (7), 60 (8): peak 60, 90 % is 54
+    assert episodes_to_plateau(run) == 350.0  # i = 7
+    flat = {"periodic": [{"episode": 50.0 * i, "SR": 0.0} for i in range(5)]}
+    assert episodes_to_plateau(flat) is None  # nothing learned: no plateau to time
+    rally = {"periodic": [{"episode": 100.0 * i, "average_hits": float(i)} for i in range(3)]}
+    assert episodes_to_plateau(rally) == 200.0
+    assert episodes_to_plateau({"periodic": []}) is None
+
+
+def test_table_6_1s_claims_read_the_lower_rmse_as_better():
+    from tennis2d.experiments.dynamics import claim_records
+
+    def runs(variant: str, pos: list[float], vel: list[float]) -> list[dict]:
+        return [{"config": {"variant": variant, "seed": i},
+                 "metrics": {s: {"position_rmse": p, "velocity_rmse": v}
+                             for s in ("training", "interpolation", "extrapolation")}}
+                for i, (p, v) in enumerate(zip(pos, vel, strict=True))]  # fmt: skip
+
+    per_variant = {
+        "dm": runs("dm", [0.2, 0.21, 0.19], [0.5, 0.6, 0.55]),
+        "bilinear-cdm": runs("bilinear-cdm", [0.3, 0.31, 0.29], [0.9, 0.8, 0.85]),
+        "l2cdm": runs("l2cdm", [0.1, 0.11, 0.12], [0.9, 0.95, 0.85]),
+    }
+    records = claim_records(per_variant)
+    by = {(r["claim"], r["group"], r["worse"]): r for r in records}
+    lowest = by[("L2CDM has the lowest position RMSE", "extrapolation", "dm")]
+    assert lowest["verdict"] == "reproduced" and lowest["thesis"] == [9.40, 9.60]
+    assert lowest["ours"] == [pytest.approx(0.11), pytest.approx(0.2)]
+    velocity = by[("the contrastive loss does not help velocity prediction", "training",
+                   "l2cdm")]  # fmt: skip
+    assert velocity["verdict"] == "reproduced" and velocity["no_worse"]
+    assert len(records) == 12 and all(r["evaluation"] is None for r in records)
+
+
 def test_the_compute_line_sums_what_the_runs_recorded_and_counts_the_rest():
     from tennis2d.experiments.reports import compute_line
 

@@ -31,3 +31,7 @@ def test_the_page_counts_each_learners_verdicts_links_reports_and_lists_what_is_
     missing = next(line for line in text.splitlines() if line.startswith("Tables with claims"))
     assert "`table-7.1`" in missing and "`table-5.1`" in missing and "table-4.1" not in missing
     assert all(claim in text for claim, _ in NOT_BY_RULE)
+    # the summary: one line per claim, its comparisons counted per learner; a table with no
+    # results counts its claims as not run
+    assert "| RBF beats linear | Table 4.1 | 1 reproduced, 1 inconclusive | 1 not run |" in text
+    assert "| half-episode beats single-step | Table 5.1 | 2 not run | 2 not run |" in text

@@ -17,12 +17,18 @@ from typing import Any
 import numpy as np
 
 from tennis2d.dynamics import datasets
-from tennis2d.experiments.reports import failures_section
+from tennis2d.experiments.reports import (
+    STATISTICS_CACHE,
+    VERDICT_RULE,
+    claims_table,
+    failures_section,
+    read_claim,
+)
 from tennis2d.experiments.runner import Run, run_all
 from tennis2d.experiments.specs import TABLE_6_1
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
-__all__ = ["make_data", "plan_runs", "reproduce_table_6_1", "write_report"]
+__all__ = ["claim_records", "make_data", "plan_runs", "reproduce_table_6_1", "write_report"]
 
 
 def make_data(
@@ -203,6 +209,23 @@ def _probe_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[st
     return lines
 
 
+def claim_records(per_variant: dict[str, list[dict]], cache: Any = None) -> list[dict[str, Any]]:
+    """The thesis's Table 6.1 claims read on the finished runs: one-step RMSE per seed
+    (reports.read_claim; lower is better)."""
+    spec, records = TABLE_6_1, []
+    column = {"position_rmse": 0, "velocity_rmse": 2}  # in the thesis's (pos, std, vel, std)
+    for c in spec.claims:
+        thesis = [float(spec.thesis[v][c.group][column[c.metric]]) for v in (c.better, c.worse)]
+        x, y = (
+            [float(r["metrics"][c.group][c.metric])
+             for r in sorted(per_variant[v], key=lambda r: r["config"]["seed"])]
+            for v in (c.better, c.worse)
+        )  # fmt: skip
+        record = read_claim(c, thesis, x, y, cache)
+        records.append({"table": spec.name, **record, "evaluation": None})
+    return records
+
+
 def _tsne_figures(out_dir: Path, per_variant: dict[str, list[dict]]) -> list[str]:
     """Draw the t-SNE figure of each model's first seed (when its model file is here)."""
     figures = []
@@ -227,10 +250,14 @@ def write_report(
     command: str,
 ) -> Path:
     """Markdown Table 6.1 (ours beside the thesis's), rollout errors, the probe, t-SNE figures."""
+    from tennis2d.experiments.statistics import StatisticsCache
+
     spec, sets = TABLE_6_1, TABLE_6_1.eval_sets
     per_variant: dict[str, list[dict]] = {
         v: [r for r in results.values() if r["config"]["variant"] == v] for v in spec.variants
     }
+    cache = StatisticsCache.load(out_dir / STATISTICS_CACHE)
+    claims = claim_records(per_variant, cache)
     lines = [
         f"# {spec.title}",
         "",
@@ -263,12 +290,22 @@ def write_report(
         "## t-SNE of z (thesis Figs. 6.5, 6.6)",
         "",
         *_tsne_figures(out_dir, per_variant),
+        "",
+        "## The thesis's claims",
+        "",
+        VERDICT_RULE + " Here the row with the lower one-step RMSE scores higher.",
+        "",
+        *claims_table(claims, {spec.name: spec.labels}),
         *failures_section(failures),
     ]
     path = out_dir / "report.md"
     write_text_atomic(path, "\n".join(lines) + "\n")
     runs = sorted(results.values(), key=lambda r: r["id"])
-    write_json_atomic(out_dir / "results.json", {"profile": profile_name, **profile, "runs": runs})
+    write_json_atomic(
+        out_dir / "results.json",
+        {"profile": profile_name, **profile, "runs": runs, "claims": claims},
+    )
+    cache.save()
     return path
 
 

@@ -17,10 +17,10 @@ from typing import Any
 import numpy as np
 
 from tennis2d.experiments.statistics import StatisticsCache
-from tennis2d.experiments.table_spec import RLTable
+from tennis2d.experiments.table_spec import LOWER_IS_BETTER, Claim, RLTable
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
-__all__ = ["claim_records", "claims_table", "write_rl_report"]
+__all__ = ["claim_records", "claims_table", "read_claim", "write_rl_report"]
 
 
 def _fmt(values: list[float], digits: int = 1) -> str:
@@ -33,6 +33,10 @@ def _fmt(values: list[float], digits: int = 1) -> str:
 
 
 def _digits(metric: str) -> int:
+    if metric == "episodes_to_plateau":
+        return 0
+    if metric in ("position_rmse", "velocity_rmse"):
+        return 3
     return 2 if metric in ("AR", "average_hits", "target_slope", *LATE_INSTRUMENTS) else 1
 
 
@@ -68,11 +72,41 @@ def late_mean(run: dict, key: str, window: int = STABILITY_WINDOW) -> float | No
     return float(np.mean([r[key] for r in rows if r["episode"] >= last - window]))
 
 
+# How fast a run converges (thesis Figs. 7.2-7.4 compare learning curves by eye): the first
+# periodic evaluation at which the curve, smoothed over PLATEAU_WINDOW evaluations, reaches
+# PLATEAU_SHARE of its own peak.
+PLATEAU_WINDOW = 5
+PLATEAU_SHARE = 0.9
+
+
+def episodes_to_plateau(run: dict) -> float | None:
+    """Training episodes until a run's smoothed periodic SR (the rally's: average hits) first
+    reaches ``PLATEAU_SHARE`` of its peak; None without evaluations, or where the curve never
+    rises above 0 (nothing learned: no plateau to time)."""
+    rows = sorted(run.get("periodic") or [], key=lambda r: r["episode"])
+    key = "SR" if any("SR" in r for r in rows) else "average_hits"
+    rows = [r for r in rows if key in r]
+    if not rows:
+        return None
+    values = np.array([float(r[key]) for r in rows])
+    # a trailing mean: each evaluation with up to PLATEAU_WINDOW - 1 before it
+    smoothed = np.array([values[max(0, i - PLATEAU_WINDOW + 1): i + 1].mean()
+                         for i in range(len(values))])  # fmt: skip
+    peak = float(smoothed.max())
+    if peak <= 0:
+        return None
+    first = int(np.argmax(smoothed >= PLATEAU_SHARE * peak))
+    return float(rows[first]["episode"])
+
+
 def run_metric(metric: str, run: dict, evaluation: str) -> float | None:
     """One number of one run: a final-evaluation metric, ``median_error`` (px),
-    ``stability`` or a late instrument (``LATE_INSTRUMENTS``); None where the run has none."""
+    ``stability``, ``episodes_to_plateau`` or a late instrument (``LATE_INSTRUMENTS``); None
+    where the run has none."""
     if metric == "stability":
         return stability(run)
+    if metric == "episodes_to_plateau":
+        return episodes_to_plateau(run)
     if metric in LATE_INSTRUMENTS:
         return late_mean(run, LATE_INSTRUMENTS[metric])
     e = run.get("evaluations", {}).get(evaluation)
@@ -120,6 +154,8 @@ METRIC_NAMES = {
     "q_overestimate_late": f"Q(s₀) − return, last {STABILITY_WINDOW} ep.",
     "saturated_late": f"saturated actions, last {STABILITY_WINDOW} ep.",
     "preact_abs_late": f"mean pre-tanh, last {STABILITY_WINDOW} ep.",
+    "episodes_to_plateau": f"episodes to {PLATEAU_SHARE * 100:.0f} % of the peak",
+    "position_rmse": "position RMSE (px)", "velocity_rmse": "velocity RMSE (px/s)",
 }  # fmt: skip
 EVAL_NAMES = {"in": "in-distribution", "out": "out-of-distribution"}
 
@@ -535,32 +571,42 @@ def _over_seeds(spec: RLTable, results: dict[str, dict], cache: Any) -> list[str
     return lines
 
 
-def claim_records(spec: RLTable, results: dict[str, dict], cache: Any = None) -> list[dict]:
-    """Each thesis claim of the table read on ``results``: the thesis's two figures, our two
-    means and seed counts, P(better > worse) with its 95 % bootstrap interval and the verdict
-    (statistics.verdict's rule; ``not run`` while a row has no finished run)."""
+def read_claim(
+    claim: Claim, thesis: list[float | None], x: list[float], y: list[float], cache: Any = None
+) -> dict[str, Any]:
+    """One claim read on its two rows' values over seeds (``x``: the better row's): the
+    thesis's two figures, our means and seed counts, P(better > worse) with its 95 % bootstrap
+    interval and the verdict (statistics.verdict's rule; ``not run`` while a row has no value).
+    On a metric of ``LOWER_IS_BETTER`` the probability is of the lower value."""
     from tennis2d.experiments.statistics import improvement, verdict
 
+    c = claim
+    record: dict[str, Any] = {
+        "claim": c.text, "group": c.group, "worse_group": c.against, "better": c.better,
+        "worse": c.worse, "metric": c.metric, "evaluation": c.evaluation,
+        "learner": c.learner, "no_worse": c.no_worse, "thesis": thesis,
+        "ours": [float(np.mean(v)) if v else None for v in (x, y)],
+        "n": [len(x), len(y)], "improvement": None, "verdict": "not run",
+    }  # fmt: skip
+    if x and y:
+        sign = -1.0 if c.metric in LOWER_IS_BETTER else 1.0
+        p = improvement([sign * v for v in x], [sign * v for v in y], cache=cache)
+        record["improvement"] = [p.probability, p.low, p.high]
+        record["verdict"] = verdict(p)
+    return record
+
+
+def claim_records(spec: RLTable, results: dict[str, dict], cache: Any = None) -> list[dict]:
+    """Each thesis claim of the table read on ``results`` (:func:`read_claim`)."""
     records = []
     for c in spec.claims:
         thesis = []
-        for row in (c.better, c.worse):
-            v = thesis_numbers(spec, c.group, row, c.evaluation).get(c.metric)
+        for group, row in ((c.group, c.better), (c.against, c.worse)):
+            v = thesis_numbers(spec, group, row, c.evaluation).get(c.metric)
             thesis.append(None if v is None else float(v[0]))
         x = _values(results, c.group, c.better, c.metric, c.evaluation)
-        y = _values(results, c.group, c.worse, c.metric, c.evaluation)
-        record: dict[str, Any] = {
-            "table": spec.name, "claim": c.text, "group": c.group, "better": c.better,
-            "worse": c.worse, "metric": c.metric, "evaluation": c.evaluation,
-            "learner": c.learner, "no_worse": c.no_worse, "thesis": thesis,
-            "ours": [float(np.mean(v)) if v else None for v in (x, y)],
-            "n": [len(x), len(y)], "improvement": None, "verdict": "not run",
-        }  # fmt: skip
-        if x and y:
-            p = improvement(x, y, cache=cache)
-            record["improvement"] = [p.probability, p.low, p.high]
-            record["verdict"] = verdict(p)
-        records.append(record)
+        y = _values(results, c.against, c.worse, c.metric, c.evaluation)
+        records.append({"table": spec.name, **read_claim(c, thesis, x, y, cache)})
     return records
 
 
@@ -591,7 +637,12 @@ def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list
             said += " (not contradicted)"
         rows = f"{names.get(r['better'], r['better'])} vs {names.get(r['worse'], r['worse'])}"
         where = names.get(r["group"], r["group"])
-        metric = f"{METRIC_NAMES[r['metric']]} ({EVAL_NAMES.get(r['evaluation'], r['evaluation'])})"
+        against = r.get("worse_group") or r["group"]  # records from before cross-task claims
+        if against != r["group"]:
+            where += f" vs {names.get(against, against)}"
+        metric = METRIC_NAMES[r["metric"]]
+        if r["evaluation"] is not None:  # Table 6.1's claims have a set, not an evaluation
+            metric += f" ({EVAL_NAMES.get(r['evaluation'], r['evaluation'])})"
         lines.append(f"| {r['claim']}: {rows}, {where} | {r['learner']} | {metric} | {thesis} | "
                      f"{ours} | {poi} | {said} |")  # fmt: skip
     return lines

@@ -58,6 +58,28 @@ TABLE_6_1 = DynamicsTable(
                 "extrapolation": (9.40, 0.30, 45.42, 0.36),
             },
         },
+        # Thesis §6.6: "L2CDM has the lowest RMSE among other models in all datasets" for
+        # position, and "our contrastive learning framework does not improve velocity
+        # predictions" (the vanilla DM, trained without it, is no worse than either CDM).
+        "claims": [
+            *(
+                Claim("L2CDM has the lowest position RMSE", s, "l2cdm", other, "position_rmse")
+                for s in ("training", "interpolation", "extrapolation")
+                for other in ("dm", "bilinear-cdm")
+            ),
+            *(
+                Claim(
+                    "the contrastive loss does not help velocity prediction",
+                    s,
+                    "dm",
+                    cdm,
+                    "velocity_rmse",
+                    no_worse=True,
+                )
+                for s in ("training", "interpolation", "extrapolation")
+                for cdm in ("bilinear-cdm", "l2cdm")
+            ),
+        ],
     }
 )
 
@@ -142,12 +164,17 @@ TABLE_4_1 = RLTable(**{
                   "polynomial": _m(100.0, 0, 80.3, 2.2, 33.9, 3.4),
                   "rbf": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)},
     },
-    # Thesis §4.3: the RBF reward beats the linear and the polynomial one (on every task).
+    # Thesis §4.3: the RBF reward beats the linear and the polynomial one (on every task), and
+    # Serve is the easy task (SR 95.5 % against 37.0 and 44.6 %).
     "claims": [
         Claim("RBF beats linear", g, "rbf", "linear") for g in ("serve", "counter", "smash")
     ] + [
         Claim("RBF beats polynomial", g, "rbf", "polynomial")
         for g in ("serve", "counter", "smash")
+    ] + [
+        Claim("Serve is easy", "serve", row, row, worse_group=g, learner=learner)
+        for row, learner in (("rbf", "thesis"), ("rbf-sac", "ours"))
+        for g in ("counter", "smash")
     ],
 })  # fmt: skip
 
@@ -347,6 +374,20 @@ def _t7(rows: dict[str, tuple]) -> dict[str, dict[str, dict]]:
     }
 
 
+def _converges(group: str, vanilla: tuple[str, str]) -> list[Claim]:
+    """Thesis Figs. 7.2-7.4: DynARL does not converge faster than vanilla — the vanilla row
+    reaches its plateau no later (reports.episodes_to_plateau). ``vanilla``: the thesis
+    learner's vanilla row and ours; our DynARL rows carry our vanilla row's name as suffix."""
+    claims = []
+    for base, learner in zip(vanilla, ("thesis", "ours"), strict=True):
+        suffix = "" if learner == "thesis" else f"-{base}"
+        for model in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true"):
+            claims.append(Claim("DynARL does not converge faster", group, base,
+                                model + suffix, "episodes_to_plateau", no_worse=True,
+                                learner=learner))  # fmt: skip
+    return claims
+
+
 TABLE_7_1 = RLTable(**{
     "name": "table-7.1",
     "title": "Table 7.1: DynARL on Counter, in- and out-of-distribution dynamics",
@@ -383,6 +424,7 @@ TABLE_7_1 = RLTable(**{
                                                            "dynarl-true")),
         *(Claim("DynARL beats vanilla", "counter", f"{row}-sac", "sac", evaluation="out",
                 learner="ours") for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
+        *_converges("counter", ("vanilla", "sac")),
     ],
 })  # fmt: skip
 
@@ -416,6 +458,7 @@ TABLE_7_2 = replace(TABLE_7_1, **{
         *(Claim("a learned model does not help", "smash", "sac", f"{row}-sac",
                 evaluation="out", no_worse=True, learner="ours")
           for row in ("dynarl-dm", "dynarl-l2cdm")),
+        *_converges("smash", ("vanilla", "sac")),
     ],
 })  # fmt: skip
 
@@ -462,6 +505,7 @@ TABLE_7_3 = RLTable(**{
         *(Claim("a learned model does not help", "rally", "swing-self-play-sac",
                 f"{row}-swing-self-play-sac", "average_hits", "out", no_worse=True,
                 learner="ours") for row in ("dynarl-dm", "dynarl-l2cdm")),
+        *_converges("rally", ("vanilla", "swing-self-play-sac")),
     ],
 })  # fmt: skip
 

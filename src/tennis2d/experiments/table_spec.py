@@ -13,14 +13,17 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["METRICS", "Claim", "DynamicsTable", "RLTable"]
+__all__ = ["LOWER_IS_BETTER", "METRICS", "Claim", "DynamicsTable", "RLTable"]
 
 # What an RL report can show in a column (reports.METRIC_NAMES names each).
 METRICS = (
     "HR", "NPR", "SR", "AR", "average_hits", "max_hits", "min_hits", "median_error",
     "SR_10", "SR_20", "SR_40", "SR_80", "stability", "q_overestimate_late", "saturated_late",
-    "preact_abs_late", "target_slope",
+    "preact_abs_late", "target_slope", "episodes_to_plateau",
 )  # fmt: skip
+# Metrics where less is better (a claim "X beats Y" on them means X's is the lower).
+LOWER_IS_BETTER = frozenset({"median_error", "episodes_to_plateau", "position_rmse",
+                             "velocity_rmse"})  # fmt: skip
 PROTOCOLS = ("single", "rally")
 CURVES = ("score", "SR")
 
@@ -28,9 +31,12 @@ CURVES = ("score", "SR")
 @dataclass(frozen=True)
 class Claim:
     """A claim of the thesis a table tests: row ``better`` beats row ``worse`` (``no_worse``:
-    is at least as good) on ``metric`` of ``evaluation``, in ``group``. ``learner`` says whose
-    rows they are: ``thesis`` (the thesis's DDPG) or ``ours`` (our agent on the same question).
-    The report reads it by the probability of improvement (statistics.verdict)."""
+    is at least as good) on ``metric`` of ``evaluation``, in ``group`` (``worse_group``: the
+    worse row's group, where the claim compares two tasks). ``learner`` says whose rows they
+    are: ``thesis`` (the thesis's DDPG) or ``ours`` (our agent on the same question). The report
+    reads it by the probability of improvement (statistics.verdict); on a metric of
+    ``LOWER_IS_BETTER``, "beats" means "is lower". Table 6.1's claims use the same record: its
+    group is an evaluation set, its rows are model variants, ``evaluation`` is unused."""
 
     text: str
     group: str
@@ -40,6 +46,12 @@ class Claim:
     evaluation: str = "in"
     no_worse: bool = False
     learner: str = "thesis"
+    worse_group: str | None = None
+
+    @property
+    def against(self) -> str:
+        """The worse row's group."""
+        return self.worse_group or self.group
 
 
 @dataclass(frozen=True)
@@ -112,7 +124,12 @@ class RLTable:
                 raise bad(f"sample_efficiency {row!r} -> {base!r} names a row it does not have")
         object.__setattr__(self, "claims", tuple(self.claims))
         for c in self.claims:
-            if c.group not in self.groups or c.better not in self.rows or c.worse not in self.rows:
+            if (
+                c.group not in self.groups
+                or c.against not in self.groups
+                or c.better not in self.rows
+                or c.worse not in self.rows
+            ):
                 raise bad(f"claim {c.text!r} names a group or row it does not have")
             if c.metric not in METRICS or c.evaluation not in self.evaluations:
                 raise bad(f"claim {c.text!r}: metric {c.metric!r} / {c.evaluation!r} not shown")
@@ -139,6 +156,7 @@ class DynamicsTable:
     profiles: dict[str, dict[str, int]]
     thesis: dict[str, dict[str, tuple[float, ...]]]
     in_all: bool = True
+    claims: tuple[Claim, ...] = ()  # metric position_rmse or velocity_rmse, group a set
 
     kind = "dynamics"
 
@@ -150,3 +168,15 @@ class DynamicsTable:
             raise ValueError(
                 f"table spec {self.name!r}: variants without label or thesis: {missing}"
             )
+        object.__setattr__(self, "claims", tuple(self.claims))
+        for c in self.claims:
+            if (
+                c.group not in self.eval_sets
+                or c.better not in self.variants
+                or c.worse not in self.variants
+                or c.metric not in ("position_rmse", "velocity_rmse")
+            ):
+                raise ValueError(
+                    f"table spec {self.name!r}: claim {c.text!r} names a set, "
+                    "variant or metric it does not have"
+                )

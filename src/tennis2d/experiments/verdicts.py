@@ -2,9 +2,10 @@
 
 Each RL table's report stores its claims, read on its finished runs, in its ``results.json``
 (``reports.claim_records``); this page gathers them from ``root/<table>/results.json``, says
-the rule once (``reports.VERDICT_RULE``), counts the verdicts and links each table's report. The
-claims no table reads by the rule yet (Table 6.1's and the convergence figures') are listed with
-where their evidence is, so the page never looks more complete than it is.
+the rule once (``reports.VERDICT_RULE``), counts the verdicts and links each table's report
+(Table 6.1's claims too: its report stores them the same way). The claims no rule reads yet
+(the t-SNE figures') are listed with where their evidence is, so the page never looks more
+complete than it is.
 
     tennis2d verdicts --root results --out results/verdicts.md
 """
@@ -20,15 +21,12 @@ from tennis2d.experiments.reports import VERDICT_RULE, claims_table
 from tennis2d.experiments.specs import SPECS
 from tennis2d.files import write_text_atomic
 
-__all__ = ["NOT_BY_RULE", "collect", "write_verdicts"]
+__all__ = ["NOT_BY_RULE", "by_claim", "collect", "write_verdicts"]
 
-# Thesis claims that are not a comparison of two RL rows' final evaluations, with the report
-# (relative to the root) where their evidence is.
+# Thesis claims no rule reads yet, with the report (relative to the root) where their
+# evidence is: the t-SNE figures are read by eye (the runs keep z's linear probe, not z).
 NOT_BY_RULE = (
-    ("L2CDM has the lowest position RMSE (Table 6.1)", "table-6.1/report.md"),
-    ("the contrastive loss does not help velocity prediction (Table 6.1)", "table-6.1/report.md"),
     ("L2CDM's latent z separates the physical parameters (Figs. 6.5-6.6)", "table-6.1/report.md"),
-    ("DynARL does not converge faster than vanilla (Figs. 7.2-7.4)", "table-7.1/report.md"),
 )
 
 
@@ -37,7 +35,7 @@ def collect(root: Path) -> tuple[list[dict], list[str]]:
     them, and the names of the tables with claims that have none yet."""
     records, missing = [], []
     for name, spec in SPECS.items():
-        if spec.kind != "rl" or not spec.claims:
+        if not spec.claims:
             continue
         path = root / name / "results.json"
         try:
@@ -49,12 +47,42 @@ def collect(root: Path) -> tuple[list[dict], list[str]]:
     return records, missing
 
 
+def by_claim(records: list[dict], missing: list[str] = ()) -> list[str]:
+    """One line per thesis claim (a table's claim text): its comparisons' verdicts counted for
+    each learner — the page's summary; the tables below have each comparison. The claims of
+    the ``missing`` tables (no results yet) count as not run."""
+    claims: dict[tuple[str, str], dict[str, Counter]] = {}
+    for r in records:
+        learners = claims.setdefault((r["table"], r["claim"]), {})
+        learners.setdefault(r["learner"], Counter())[r["verdict"]] += 1
+    for name in missing:
+        for c in SPECS[name].claims:
+            learners = claims.setdefault((name, c.text), {})
+            learners.setdefault(c.learner, Counter())["not run"] += 1
+
+    def cell(counts: Counter | None) -> str:
+        if not counts:
+            return "–"
+        order = ("reproduced", "contradicted", "inconclusive", "not run")
+        return ", ".join(f"{counts[v]} {v}" for v in order if counts[v])
+
+    lines = ["## By claim", "",
+             "Each claim's comparisons (rows, tasks, evaluation sets), by verdict; – where the "
+             "claim is not asked of that learner.", "",
+             "| claim | table | thesis's learner | our agent |", "|---|---|---|---|"]  # fmt: skip
+    for (table, text), learners in claims.items():
+        title = SPECS[table].title.split(":")[0] if table in SPECS else table
+        lines.append(f"| {text} | {title} | {cell(learners.get('thesis'))} | "
+                     f"{cell(learners.get('ours'))} |")  # fmt: skip
+    return lines
+
+
 def write_verdicts(root: str | Path, out: str | Path | None = None, command: str = "") -> Path:
     """Write the verdicts page of the tables under ``root`` (default ``root/verdicts.md``)."""
     root = Path(root)
     out = Path(out) if out is not None else root / "verdicts.md"
     records, missing = collect(root)
-    labels = {name: spec.labels for name, spec in SPECS.items() if spec.kind == "rl"}
+    labels = {name: spec.labels for name, spec in SPECS.items()}
     counts = Counter((r["learner"], r["verdict"]) for r in records)
     rel = Path(os.path.relpath(root, out.parent))  # links from the page to the reports
     lines = [
@@ -72,6 +100,7 @@ def write_verdicts(root: str | Path, out: str | Path | None = None, command: str
         cells = [str(counts[(learner, v)]) for v in
                  ("reproduced", "contradicted", "inconclusive", "not run")]  # fmt: skip
         lines.append(f"| {learner} | " + " | ".join(cells) + " |")
+    lines += ["", *by_claim(records, missing)]
     for name in dict.fromkeys(r["table"] for r in records):
         title = SPECS[name].title.split(":")[0]
         link = (rel / name / "report.md").as_posix()
