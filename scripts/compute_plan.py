@@ -3,7 +3,8 @@ from the runs that finished.
 
 For each table: the runs the full profile plans, split into the thesis's rows (those it gives
 numbers for or its claims compare) and the rows beyond it (ours), how many
-have finished (in ``results/<table>``), and the CPU-hours the missing ones need. A missing run's
+have finished (in ``results/<table>``), the CPU-hours the missing ones need and the CPU-hours
+the finished ones recorded (spent, set-aside runs included). A missing run's
 cost is the median CPU seconds (``result.json``'s ``compute``) of finished runs of the same kind
 (task, algorithm, style, self-play, episodes) anywhere under ``results/``; where none recorded
 one, ``FALLBACK_HOURS`` (the figures measured before runs recorded their compute).
@@ -54,6 +55,19 @@ def recorded_costs(root: Path) -> dict[tuple, list[float]]:
     return costs
 
 
+def spent_hours(table_dir: Path) -> tuple[float, int]:
+    """The CPU-hours the table's finished runs (every planned or set-aside run with a
+    ``result.json``) recorded, and how many recorded it (runs from before the record did not)."""
+    hours, recorded = 0.0, 0
+    for path in table_dir.glob("runs/*/result.json"):
+        try:
+            hours += float(json.loads(path.read_text())["compute"]["cpu_seconds"]) / 3600
+            recorded += 1
+        except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError):
+            continue
+    return hours, recorded
+
+
 def fallback(config: dict) -> float:
     protocol = "swing" if config.get("style") == "swing" else (
         "rally" if config.get("task") == "rally" else "single")  # fmt: skip
@@ -71,10 +85,10 @@ def main(argv: list[str] | None = None) -> int:
     costs = recorded_costs(args.root)
     print(
         "| table | thesis rows: finished / 5 seeds | missing CPU-h | our rows: finished / "
-        f"{args.seeds_ours} seeds | missing CPU-h |"
+        f"{args.seeds_ours} seeds | missing CPU-h | spent CPU-h (runs that recorded it) |"
     )
-    print("|---|---|---|---|---|")
-    total = {"thesis": 0.0, "ours": 0.0}
+    print("|---|---|---|---|---|---|")
+    total = {"thesis": 0.0, "ours": 0.0, "spent": 0.0}
     for name in TABLES:
         spec = SPECS[name]
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
@@ -101,11 +115,16 @@ def main(argv: list[str] | None = None) -> int:
                 hours += statistics.median(known) if known else fallback(r.config)
             total[learner] += hours
             cells[learner] = (f"{len(done)} / {len(mine)}", f"{hours:.1f}")
+        spent, recorded = spent_hours(args.root / name)
+        total["spent"] += spent
         print(
             f"| {name} | {cells['thesis'][0]} | {cells['thesis'][1]} | {cells['ours'][0]} | "
-            f"{cells['ours'][1]} |"
+            f"{cells['ours'][1]} | {spent:.1f} ({recorded}) |"
         )
-    print(f"| **total** | | **{total['thesis']:.1f}** | | **{total['ours']:.1f}** |")
+    print(
+        f"| **total** | | **{total['thesis']:.1f}** | | **{total['ours']:.1f}** | "
+        f"**{total['spent']:.1f}** |"
+    )
     return 0
 
 
