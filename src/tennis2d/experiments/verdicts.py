@@ -15,6 +15,7 @@ from __future__ import annotations
 import json
 import os
 from collections import Counter
+from collections.abc import Sequence
 from pathlib import Path
 
 from tennis2d.experiments.reports import VERDICT_RULE, claims_table
@@ -25,6 +26,8 @@ __all__ = ["NOT_BY_RULE", "by_claim", "collect", "write_verdicts"]
 
 # Thesis claims no rule reads yet, with the report (relative to the root) where their
 # evidence is: the t-SNE figures are read by eye (the runs keep z's linear probe, not z).
+VERDICTS = ("reproduced", "contradicted", "inconclusive", "not run")  # the page's column order
+
 NOT_BY_RULE = (
     ("L2CDM's latent z separates the physical parameters (Figs. 6.5-6.6)", "table-6.1/report.md"),
 )
@@ -47,7 +50,7 @@ def collect(root: Path) -> tuple[list[dict], list[str]]:
     return records, missing
 
 
-def by_claim(records: list[dict], missing: list[str] = ()) -> list[str]:
+def by_claim(records: list[dict], missing: Sequence[str] = ()) -> list[str]:
     """One line per thesis claim (a table's claim text): its comparisons' verdicts counted for
     each learner — the page's summary; the tables below have each comparison. The claims of
     the ``missing`` tables (no results yet) count as not run."""
@@ -63,8 +66,7 @@ def by_claim(records: list[dict], missing: list[str] = ()) -> list[str]:
     def cell(counts: Counter | None) -> str:
         if not counts:
             return "–"
-        order = ("reproduced", "contradicted", "inconclusive", "not run")
-        return ", ".join(f"{counts[v]} {v}" for v in order if counts[v])
+        return ", ".join(f"{counts[v]} {v}" for v in VERDICTS if counts[v])
 
     lines = ["## By claim", "",
              "Each claim's comparisons (rows, tasks, evaluation sets), by verdict; – where the "
@@ -93,12 +95,11 @@ def write_verdicts(root: str | Path, out: str | Path | None = None, command: str
         "",
         "**The rule.** " + VERDICT_RULE,
         "",
-        "| learner | reproduced | contradicted | inconclusive | not run |",
-        "|---|---|---|---|---|",
+        "| learner | " + " | ".join(VERDICTS) + " |",
+        "|---|" + "---|" * len(VERDICTS),
     ]
     for learner in ("thesis", "ours"):
-        cells = [str(counts[(learner, v)]) for v in
-                 ("reproduced", "contradicted", "inconclusive", "not run")]  # fmt: skip
+        cells = [str(counts[(learner, v)]) for v in VERDICTS]
         lines.append(f"| {learner} | " + " | ".join(cells) + " |")
     lines += ["", *by_claim(records, missing)]
     for name in dict.fromkeys(r["table"] for r in records):
