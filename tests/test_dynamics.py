@@ -86,6 +86,41 @@ def test_dataset_is_seeded_independent_of_workers_and_round_trips(tmp_path):
     assert not np.array_equal(a.states, d.states)
 
 
+def test_each_transition_knows_its_flight(small_training_set):
+    ds = small_training_set
+    x, _, labels = datasets.transitions(ds, history=3)
+    flights = datasets.transition_flights(ds, history=3)
+    assert flights.shape == labels.shape
+    for i in (0, 7, 24):
+        for j in (0, ds.states.shape[1] - 1):
+            mine = (labels == i) & (flights == j)
+            # the flight's own states, in order: its current states are traj[2 : length - 1]
+            traj = ds.states[i, j, : ds.lengths[i, j]]
+            assert np.array_equal(x[mine][:, :4], traj[2:-1])
+    with pytest.raises(ValueError, match="history"):
+        datasets.transition_flights(ds, history=0)
+
+
+def test_the_separation_score_reads_whether_zs_neighbours_share_a_parameter():
+    from tennis2d.experiments.dynamics import separation_score
+
+    rng = np.random.default_rng(0)
+    labels = np.repeat(np.arange(10), 40)
+    flights = np.tile(np.repeat(np.arange(8), 5), 10)  # 8 flights of 5 transitions each
+    clustered = np.eye(10)[labels] * 3.0 + rng.normal(0, 0.3, (400, 10))
+    noise = rng.normal(0, 1, (400, 10))
+    assert separation_score(clustered, labels, flights) == 1.0
+    assert separation_score(noise, labels, flights) < 0.25  # chance is 0.1
+    # z that only tells flights apart (its own flight's other transitions) scores nothing:
+    # whole flights are held out
+    by_flight = np.eye(80)[labels * 8 + flights] * 3.0 + rng.normal(0, 0.05, (400, 80))
+    assert separation_score(by_flight, labels, flights) < 0.25
+    with pytest.raises(ValueError, match="differ in length"):
+        separation_score(noise[:10], labels, flights)
+    with pytest.raises(ValueError, match="even and odd"):
+        separation_score(noise, labels, np.zeros(400, dtype=int))
+
+
 def test_flights_are_free_flights(small_training_set):
     ds = small_training_set
     court = CourtConfig()
@@ -189,6 +224,11 @@ def test_runner_skips_finished_runs_and_retries_once(tmp_path, workers):
     )
     again, _ = run_all(runs[:2], _flaky, tmp_path, workers=workers, progress=False)
     assert again["a"]["value"] == 99  # finished: not run again
+    # a result the caller rejects (measured before it had what the caller reads) is run again
+    fresh, _ = run_all(runs[:1], _flaky, tmp_path, workers=workers, progress=False,
+                       current=lambda result: result["value"] != 99)  # fmt: skip
+    assert fresh["a"]["value"] == 2
+    assert '"value": 2' in (tmp_path / "runs" / "a" / "result.json").read_text()
 
 
 def test_runner_will_not_run_a_run_another_process_holds(tmp_path):

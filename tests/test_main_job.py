@@ -23,7 +23,7 @@ def test_every_run_the_quick_profile_plans_is_committed():
     for run in dynamics.plan_runs(profile):
         planned += 1
         done = load_result(QUICK / "table-6.1", run)
-        if done is None or done.get("config") != run.config:
+        if done is None or done.get("config") != run.config or not dynamics.result_is_current(done):
             missing.append(f"table-6.1/{run.id}")
     assert planned > 100
     assert missing == [], f"{len(missing)} planned quick runs are not committed: {missing}"

@@ -363,17 +363,20 @@ def test_episodes_to_plateau_times_the_smoothed_curve_to_nine_tenths_of_its_peak
 
 def test_table_6_1s_claims_read_the_lower_rmse_as_better():
     from tennis2d.experiments.dynamics import claim_records
+    from tennis2d.experiments.reports import claims_table
 
-    def runs(variant: str, pos: list[float], vel: list[float]) -> list[dict]:
+    sets = ("training", "interpolation", "extrapolation")
+
+    def runs(variant: str, pos: list[float], vel: list[float], sep: list[float]) -> list[dict]:
         return [{"config": {"variant": variant, "seed": i},
-                 "metrics": {s: {"position_rmse": p, "velocity_rmse": v}
-                             for s in ("training", "interpolation", "extrapolation")}}
-                for i, (p, v) in enumerate(zip(pos, vel, strict=True))]  # fmt: skip
+                 "metrics": {s: {"position_rmse": p, "velocity_rmse": v} for s in sets},
+                 "separation": {s: {"accuracy": a, "chance": 0.04} for s in sets}}
+                for i, (p, v, a) in enumerate(zip(pos, vel, sep, strict=True))]  # fmt: skip
 
     per_variant = {
-        "dm": runs("dm", [0.2, 0.21, 0.19], [0.5, 0.6, 0.55]),
-        "bilinear-cdm": runs("bilinear-cdm", [0.3, 0.31, 0.29], [0.9, 0.8, 0.85]),
-        "l2cdm": runs("l2cdm", [0.1, 0.11, 0.12], [0.9, 0.95, 0.85]),
+        "dm": runs("dm", [0.2, 0.21, 0.19], [0.5, 0.6, 0.55], [0.5, 0.45, 0.4]),
+        "bilinear-cdm": runs("bilinear-cdm", [0.3, 0.31, 0.29], [0.9, 0.8, 0.85], [0.6] * 3),
+        "l2cdm": runs("l2cdm", [0.1, 0.11, 0.12], [0.9, 0.95, 0.85], [0.45, 0.5, 0.42]),
     }
     records = claim_records(per_variant)
     by = {(r["claim"], r["group"], r["worse"]): r for r in records}
@@ -383,7 +386,28 @@ def test_table_6_1s_claims_read_the_lower_rmse_as_better():
     velocity = by[("the contrastive loss does not help velocity prediction", "training",
                    "l2cdm")]  # fmt: skip
     assert velocity["verdict"] == "reproduced" and velocity["no_worse"]
-    assert len(records) == 12 and all(r["evaluation"] is None for r in records)
+    # the t-SNE claim, read on the separation score (higher is better; no thesis figure)
+    separates = by[("L2CDM's z separates the parameters better than the vanilla DM's",
+                    "training", "dm")]  # fmt: skip
+    assert separates["thesis"] == [None, None] and separates["verdict"] == "inconclusive"
+    assert separates["ours"] == [pytest.approx(0.4567, abs=1e-4), pytest.approx(0.45)]
+    assert len(records) == 14 and all(r["evaluation"] is None for r in records)
+    rows = claims_table(records, {"table-6.1": {"l2cdm": "L2CDM", "dm": "Vanilla DM"}})
+    assert (
+        "| L2CDM's z separates the parameters better than the vanilla DM's: L2CDM vs Vanilla "
+        "DM, training | thesis | z's separation (held-out k-NN accuracy) | – vs – | 0.457 vs "
+        "0.450 (n = 3, 3) |"
+    ) in "\n".join(rows)
+    # runs from before the score count for the RMSE claims and leave this one not run
+    for rs in per_variant.values():
+        for r in rs:
+            del r["separation"]
+    old = {(r["claim"], r["group"], r["worse"]): r for r in claim_records(per_variant)}
+    assert old[("L2CDM's z separates the parameters better than the vanilla DM's",
+                "extrapolation", "dm")]["verdict"] == "not run"  # fmt: skip
+    assert old[("L2CDM has the lowest position RMSE", "extrapolation", "dm")]["verdict"] == (
+        "reproduced"
+    )
 
 
 def test_the_compute_line_sums_what_the_runs_recorded_and_counts_the_rest():

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from tennis2d.experiments.verdicts import NOT_BY_RULE, write_verdicts
+from tennis2d.experiments.verdicts import write_verdicts
 
 
 def _record(verdict: str, learner: str = "thesis") -> dict:
@@ -30,7 +30,11 @@ def test_the_page_counts_each_learners_verdicts_links_reports_and_lists_what_is_
     ) in text
     missing = next(line for line in text.splitlines() if line.startswith("Tables with claims"))
     assert "`table-7.1`" in missing and "`table-5.1`" in missing and "table-4.1" not in missing
-    assert all(claim in text for claim, _ in NOT_BY_RULE)
+    # every claim is read by the rule: Table 6.1's t-SNE claim too, with no results yet
+    assert (
+        "| L2CDM's z separates the parameters better than the vanilla DM's | Table 6.1 | "
+        "2 not run | – |"
+    ) in text
     # the summary: one line per claim, its comparisons counted per learner; a table with no
     # results counts its claims as not run
     assert "| RBF beats linear | Table 4.1 | 1 reproduced, 1 inconclusive | 1 not run |" in text

@@ -29,7 +29,14 @@ from tennis2d.params import param_set
 from tennis2d.physics import CourtConfig, PhysicalParams, Physics
 from tennis2d.tasks import Counter, RallyTask, Serve, Smash
 
-__all__ = ["FORMAT_VERSION", "TrajectoryDataset", "generate", "load", "transitions"]
+__all__ = [
+    "FORMAT_VERSION",
+    "TrajectoryDataset",
+    "generate",
+    "load",
+    "transition_flights",
+    "transitions",
+]
 
 FORMAT_VERSION = 1
 STATE_DIM = 4  # x, y, vx, vy
@@ -245,3 +252,14 @@ def transitions(
             ds.append(traj[t + 1] - traj[t])
             ls.append(np.full(len(t), i))
     return np.concatenate(xs), np.concatenate(ds), np.concatenate(ls)
+
+
+def transition_flights(dataset: TrajectoryDataset, history: int = 2) -> np.ndarray:
+    """The flight (trajectory index within its parameter) of each of :func:`transitions`'
+    transitions, in its order: what splits them by flight, so that no flight is on both
+    sides of a held-out score."""
+    if history < 1:
+        raise ValueError(f"history must be >= 1, got {history}")
+    counts = np.maximum(dataset.lengths.astype(np.int64) - history, 0)  # (P, T)
+    flights = np.broadcast_to(np.arange(counts.shape[1]), counts.shape)
+    return np.repeat(flights.ravel(), counts.ravel())

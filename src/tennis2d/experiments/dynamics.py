@@ -3,10 +3,15 @@
 Data: ``data/train.npz`` (the training set, seed ``s``) and ``data/eval-{set}.npz`` for the
 training, interpolation and extrapolation sets (seed ``s + 1``: the same parameters, other
 flights — the thesis's "Training Dataset is only for evaluation"). Each run trains one
-(variant, seed) model, evaluates it on the three sets and probes its z (beyond the thesis,
-§6.7.2): a linear regression from z to (mass, wind) fitted on the training set's z, scored by R²
-on the interpolation and extrapolation sets — does z *estimate* the parameters or only cluster
-them?
+(variant, seed) model, evaluates it on the three sets and probes its z twice:
+
+- *does z separate the parameters?* (the thesis's Figs. 6.5-6.6, read by a rule): in each set,
+  a 5-nearest-neighbour classifier fitted on the z of the even flights names the parameter of
+  each transition of the odd ones; its accuracy (chance: one over the set's parameters) is
+  what a t-SNE picture shows by eye — whether z's neighbours share a parameter — as a number;
+- *does z estimate them?* (beyond the thesis, §6.7.2): a linear regression from z to (mass,
+  wind) fitted on the training set's z, scored by R² on every set — does z *measure* the
+  parameters or only cluster them?
 """
 
 from __future__ import annotations
@@ -28,7 +33,17 @@ from tennis2d.experiments.runner import Run, run_all
 from tennis2d.experiments.specs import TABLE_6_1
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
-__all__ = ["claim_records", "make_data", "plan_runs", "reproduce_table_6_1", "write_report"]
+__all__ = [
+    "claim_records",
+    "make_data",
+    "plan_runs",
+    "reproduce_table_6_1",
+    "result_is_current",
+    "separation_score",
+    "write_report",
+]
+
+SEPARATION_NEIGHBOURS = 5  # the k of the separation score's k-NN classifier
 
 
 def make_data(
@@ -85,6 +100,36 @@ def _probe(model: Any, data_dir: Path) -> dict[str, dict[str, float]]:
     return out
 
 
+def separation_score(
+    z: np.ndarray, labels: np.ndarray, flights: np.ndarray, k: int = SEPARATION_NEIGHBOURS
+) -> float:
+    """How well z separates the parameters: the accuracy of a k-NN classifier naming each
+    transition's parameter (``labels``) from its z, fitted on the even ``flights`` and scored
+    on the odd ones — whole flights held out, so a transition's own flight never votes."""
+    from sklearn.neighbors import KNeighborsClassifier
+
+    if not (len(z) == len(labels) == len(flights)):
+        raise ValueError(f"z, labels and flights differ in length: {len(z)}, {len(labels)}, "
+                         f"{len(flights)}")  # fmt: skip
+    fit = flights % 2 == 0
+    if fit.all() or not fit.any():
+        raise ValueError("the separation score needs both even and odd flights")
+    knn = KNeighborsClassifier(k).fit(z[fit], labels[fit])
+    return float(knn.score(z[~fit], labels[~fit]))
+
+
+def _separation(model: Any, data_dir: Path) -> dict[str, dict[str, float]]:
+    """z's separation score per set; ``chance`` is one over the set's parameters."""
+    out = {}
+    for name in TABLE_6_1.eval_sets:
+        ds = datasets.load(data_dir / f"eval-{name}.npz")
+        z, labels = _latents(model, ds)
+        flights = datasets.transition_flights(ds, model.config.history)
+        out[name] = {"accuracy": separation_score(z, labels, flights),
+                     "chance": 1.0 / ds.n_params}  # fmt: skip
+    return out
+
+
 def execute(run: Run, run_dir: Path) -> dict[str, Any]:
     """Train, evaluate and probe one model (a runner's ``execute``)."""
     from tennis2d.dynamics.model_training import ModelTrainingConfig, evaluate_model, train_model
@@ -97,7 +142,18 @@ def execute(run: Run, run_dir: Path) -> dict[str, Any]:
         s: evaluate_model(model, datasets.load(data_dir / f"eval-{s}.npz"))
         for s in TABLE_6_1.eval_sets
     }
-    return {"metrics": metrics, "probe": _probe(model, data_dir), "final_loss": history[-1]}
+    return {
+        "metrics": metrics,
+        "separation": _separation(model, data_dir),
+        "probe": _probe(model, data_dir),
+        "final_loss": history[-1],
+    }
+
+
+def result_is_current(result: dict) -> bool:
+    """Whether a finished run has every measure :func:`execute` takes now: a run finished
+    before z's separation score existed is run again by the next sweep to measure it."""
+    return "separation" in result
 
 
 def _fmt(values: list[float], digits: int = 2) -> str:
@@ -191,6 +247,24 @@ def _rollout_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[
     return lines
 
 
+def _separation_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[str]:
+    """z's separation score per set: held-out k-NN accuracy of the parameter from z."""
+    lines = ["| model | " + " | ".join(sets) + " |", "|---|" + "---|" * len(sets)]
+    chance = {}
+    for v in TABLE_6_1.variants:
+        rs = [r for r in per_variant[v] if "separation" in r]
+        if rs:
+            for s in sets:
+                chance[s] = rs[0]["separation"][s]["chance"]
+            cells = [_fmt([r["separation"][s]["accuracy"] for r in rs], 3) for s in sets]
+            lines.append(f"| {TABLE_6_1.labels[v]} (n={len(rs)}) | " + " | ".join(cells) + " |")
+    if not chance:
+        return ["No finished run has a separation score yet (runs measured before it had "
+                "none; the next sweep measures it)."]  # fmt: skip
+    lines.append("| chance | " + " | ".join(f"{chance[s]:.3f}" for s in sets) + " |")
+    return lines
+
+
 def _probe_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[str]:
     """R² of a linear regression from z to (mass, wind), per evaluation set."""
     lines = [
@@ -209,16 +283,29 @@ def _probe_table(per_variant: dict[str, list[dict]], sets: list[str]) -> list[st
     return lines
 
 
+def _claim_value(result: dict, metric: str, set_name: str) -> float | None:
+    """A run's value of a claim's metric on a set; None where the run predates the metric
+    (a result without a separation score)."""
+    if metric == "separation":
+        score = result.get("separation", {}).get(set_name)
+        return None if score is None else float(score["accuracy"])
+    return float(result["metrics"][set_name][metric])
+
+
 def claim_records(per_variant: dict[str, list[dict]], cache: Any = None) -> list[dict[str, Any]]:
-    """The thesis's Table 6.1 claims read on the finished runs: one-step RMSE per seed
-    (reports.read_claim; lower is better)."""
+    """The thesis's Table 6.1 claims read on the finished runs, per seed (reports.read_claim):
+    one-step RMSE (lower is better) and z's separation score (the thesis has no figure for it:
+    Figs. 6.5-6.6 are pictures)."""
     spec, records = TABLE_6_1, []
     column = {"position_rmse": 0, "velocity_rmse": 2}  # in the thesis's (pos, std, vel, std)
     for c in spec.claims:
-        thesis = [float(spec.thesis[v][c.group][column[c.metric]]) for v in (c.better, c.worse)]
+        thesis = [
+            float(spec.thesis[v][c.group][column[c.metric]]) if c.metric in column else None
+            for v in (c.better, c.worse)
+        ]
         x, y = (
-            [float(r["metrics"][c.group][c.metric])
-             for r in sorted(per_variant[v], key=lambda r: r["config"]["seed"])]
+            [value for r in sorted(per_variant[v], key=lambda r: r["config"]["seed"])
+             if (value := _claim_value(r, c.metric, c.group)) is not None]
             for v in (c.better, c.worse)
         )  # fmt: skip
         record = read_claim(c, thesis, x, y, cache)
@@ -279,6 +366,16 @@ def write_report(
         "",
         *_rollout_table(per_variant, sets),
         "",
+        "## Does z separate the parameters? (thesis Figs. 6.5, 6.6, by rule)",
+        "",
+        f"In each set, a {SEPARATION_NEIGHBOURS}-nearest-neighbour classifier fitted on the z "
+        "of the even flights names the parameter of each transition of the odd ones (whole "
+        "flights held out); accuracy mean (std) over seeds, and chance (one over the set's "
+        "parameters). It is what the t-SNE pictures below show by eye — do z's neighbours "
+        "share a parameter? — as a number; the claims below read it.",
+        "",
+        *_separation_table(per_variant, sets),
+        "",
         "## Does z estimate the parameters? (beyond the thesis, §6.7.2)",
         "",
         "A linear regression from z to (mass, wind) fitted on the training set's z; R² mean "
@@ -293,7 +390,8 @@ def write_report(
         "",
         "## The thesis's claims",
         "",
-        VERDICT_RULE + " Here the row with the lower one-step RMSE scores higher.",
+        VERDICT_RULE + " Here the row with the lower one-step RMSE scores higher, and the "
+        "one with the higher separation score.",
         "",
         *claims_table(claims, {spec.name: spec.labels}),
         *failures_section(failures),
@@ -342,5 +440,7 @@ def reproduce_table_6_1(
             raise ValueError(f"no finished runs of profile {profile_name!r} in {out_dir}")
         return write_report(out_dir, profile_name, profile, results, failures, command)
     make_data(out_dir / "data", profile["trajectories"], seed, workers, progress)
-    results, failures = run_all(plan_runs(profile), execute, out_dir, workers, progress)
+    results, failures = run_all(
+        plan_runs(profile), execute, out_dir, workers, progress, current=result_is_current
+    )
     return write_report(out_dir, profile_name, profile, results, failures, command)

@@ -35,7 +35,7 @@ def _fmt(values: list[float], digits: int = 1) -> str:
 def _digits(metric: str) -> int:
     if metric == "episodes_to_plateau":
         return 0
-    if metric in ("position_rmse", "velocity_rmse"):
+    if metric in ("position_rmse", "velocity_rmse", "separation"):
         return 3
     return 2 if metric in ("AR", "average_hits", "target_slope", *LATE_INSTRUMENTS) else 1
 
@@ -156,6 +156,7 @@ METRIC_NAMES = {
     "preact_abs_late": f"mean pre-tanh, last {STABILITY_WINDOW} ep.",
     "episodes_to_plateau": f"episodes to {PLATEAU_SHARE * 100:.0f} % of the peak",
     "position_rmse": "position RMSE (px)", "velocity_rmse": "velocity RMSE (px/s)",
+    "separation": "z's separation (held-out k-NN accuracy)",
 }  # fmt: skip
 EVAL_NAMES = {"in": "in-distribution", "out": "out-of-distribution"}
 

@@ -255,11 +255,14 @@ def run_all(
     retries: int = 1,
     backend: str = "local",
     address: str | None = None,
+    current: Callable[[dict], bool] | None = None,
 ) -> tuple[dict[str, dict], dict[str, str]]:
     """Run what is not finished yet; return ``(results by id, failures by id)``.
 
     ``backend``: ``local`` (``workers`` processes on this machine) or ``ray`` (see the module
-    docstring; ``workers`` is the CPU count of a local Ray instance).
+    docstring; ``workers`` is the CPU count of a local Ray instance). ``current``: a finished
+    run whose result it rejects (measured before the result had what the caller reads) is
+    run again, its result replaced.
     """
     from tqdm.auto import tqdm
 
@@ -273,7 +276,11 @@ def run_all(
     todo = []
     for run in runs:
         done = load_result(out_dir, run)
-        if done is not None and done.get("config") == run.config:
+        if (
+            done is not None
+            and done.get("config") == run.config
+            and (current is None or current(done))
+        ):
             results[run.id] = done
         else:
             todo.append(run)

@@ -79,6 +79,20 @@ TABLE_6_1 = DynamicsTable(
                 for s in ("training", "interpolation", "extrapolation")
                 for cdm in ("bilinear-cdm", "l2cdm")
             ),
+            # Thesis §6.6, Figs. 6.5-6.6: "L2CDM can disentangle trajectories with different
+            # physical parameters in both Training and Extrapolation Datasets", while the
+            # vanilla DM "cannot" on the training set and "slightly" on the extrapolation set;
+            # read on z's separation score (the t-SNE pictures' neighbourhoods as a number).
+            *(
+                Claim(
+                    "L2CDM's z separates the parameters better than the vanilla DM's",
+                    s,
+                    "l2cdm",
+                    "dm",
+                    "separation",
+                )
+                for s in ("training", "extrapolation")
+            ),
         ],
     }
 )

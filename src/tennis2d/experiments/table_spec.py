@@ -24,6 +24,9 @@ METRICS = (
 # Metrics where less is better (a claim "X beats Y" on them means X's is the lower).
 LOWER_IS_BETTER = frozenset({"median_error", "episodes_to_plateau", "position_rmse",
                              "velocity_rmse"})  # fmt: skip
+# What a Table 6.1 claim can compare: the one-step errors, and z's separation score (the
+# held-out k-NN accuracy of the parameter from z; experiments.dynamics).
+DYNAMICS_METRICS = ("position_rmse", "velocity_rmse", "separation")
 PROTOCOLS = ("single", "rally")
 CURVES = ("score", "SR")
 
@@ -156,7 +159,7 @@ class DynamicsTable:
     profiles: dict[str, dict[str, int]]
     thesis: dict[str, dict[str, tuple[float, ...]]]
     in_all: bool = True
-    claims: tuple[Claim, ...] = ()  # metric position_rmse or velocity_rmse, group a set
+    claims: tuple[Claim, ...] = ()  # metric one of DYNAMICS_METRICS, group a set
 
     kind = "dynamics"
 
@@ -174,7 +177,7 @@ class DynamicsTable:
                 c.group not in self.eval_sets
                 or c.better not in self.variants
                 or c.worse not in self.variants
-                or c.metric not in ("position_rmse", "velocity_rmse")
+                or c.metric not in DYNAMICS_METRICS
             ):
                 raise ValueError(
                     f"table spec {self.name!r}: claim {c.text!r} names a set, "

@@ -3,9 +3,8 @@
 Each RL table's report stores its claims, read on its finished runs, in its ``results.json``
 (``reports.claim_records``); this page gathers them from ``root/<table>/results.json``, says
 the rule once (``reports.VERDICT_RULE``), counts the verdicts and links each table's report
-(Table 6.1's claims too: its report stores them the same way). The claims no rule reads yet
-(the t-SNE figures') are listed with where their evidence is, so the page never looks more
-complete than it is.
+(Table 6.1's claims too: its report stores them the same way; its t-SNE claim is read on z's
+separation score).
 
     tennis2d verdicts --root results --out results/verdicts.md
 """
@@ -22,15 +21,9 @@ from tennis2d.experiments.reports import VERDICT_RULE, claims_table
 from tennis2d.experiments.specs import SPECS
 from tennis2d.files import write_text_atomic
 
-__all__ = ["NOT_BY_RULE", "by_claim", "collect", "write_verdicts"]
+__all__ = ["VERDICTS", "by_claim", "collect", "write_verdicts"]
 
-# Thesis claims no rule reads yet, with the report (relative to the root) where their
-# evidence is: the t-SNE figures are read by eye (the runs keep z's linear probe, not z).
 VERDICTS = ("reproduced", "contradicted", "inconclusive", "not run")  # the page's column order
-
-NOT_BY_RULE = (
-    ("L2CDM's latent z separates the physical parameters (Figs. 6.5-6.6)", "table-6.1/report.md"),
-)
 
 
 def collect(root: Path) -> tuple[list[dict], list[str]]:
@@ -110,7 +103,5 @@ def write_verdicts(root: str | Path, out: str | Path | None = None, command: str
     if missing:
         lines += ["", "Tables with claims but no `results.json` yet: "
                   + ", ".join(f"`{m}`" for m in missing) + "."]  # fmt: skip
-    lines += ["", "## Claims not read by the rule yet", ""]
-    lines += [f"- {text}: see [{path}]({(rel / path).as_posix()})" for text, path in NOT_BY_RULE]
     write_text_atomic(out, "\n".join(lines) + "\n")
     return out
