@@ -26,6 +26,7 @@ from tennis2d.experiments.reports import (
     STATISTICS_CACHE,
     VERDICT_RULE,
     claims_table,
+    compute_line,
     failures_section,
     read_claim,
 )
@@ -259,8 +260,8 @@ def _separation_table(per_variant: dict[str, list[dict]], sets: list[str]) -> li
             cells = [_fmt([r["separation"][s]["accuracy"] for r in rs], 3) for s in sets]
             lines.append(f"| {TABLE_6_1.labels[v]} (n={len(rs)}) | " + " | ".join(cells) + " |")
     if not chance:
-        return ["No finished run has a separation score yet (runs measured before it had "
-                "none; the next sweep measures it)."]  # fmt: skip
+        return ["No finished run has a separation score yet (runs finished before it was "
+                "added have none; the next sweep runs them again to measure it)."]  # fmt: skip
     lines.append("| chance | " + " | ".join(f"{chance[s]:.3f}" for s in sets) + " |")
     return lines
 
@@ -351,6 +352,8 @@ def write_report(
         f"Profile `{profile_name}`: {profile['seeds']} seeds × "
         f"{profile['epochs']} epochs, {profile['trajectories']} flights per parameter. "
         f"Command: `{command}`.",
+        "",
+        compute_line(results),
         "",
         "Mean (std) over seeds of the one-step RMSE, position in px and velocity in px/s; "
         "the thesis's Table 6.1 in the second row of each model.",
