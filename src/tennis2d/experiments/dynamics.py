@@ -83,16 +83,19 @@ def _latents(model: Any, ds: datasets.TrajectoryDataset) -> tuple[np.ndarray, np
         return model.latent(torch.from_numpy(x)).numpy(), labels
 
 
-def _probe(model: Any, data_dir: Path) -> dict[str, dict[str, float]]:
+def _probe(
+    sets: dict[str, datasets.TrajectoryDataset], latents: dict[str, tuple[np.ndarray, np.ndarray]]
+) -> dict[str, dict[str, float]]:
+    """How linearly z encodes (mass, wind): R² per set of a regression fitted on the training
+    set's z."""
     from sklearn.linear_model import LinearRegression
     from sklearn.metrics import r2_score
 
-    sets = {s: datasets.load(data_dir / f"eval-{s}.npz") for s in TABLE_6_1.eval_sets}
-    z, labels = _latents(model, sets["training"])
+    z, labels = latents["training"]
     reg = LinearRegression().fit(z, sets["training"].param_array()[labels])
     out = {}
     for name, ds in sets.items():
-        z, labels = _latents(model, ds)
+        z, labels = latents[name]
         truth, pred = ds.param_array()[labels], reg.predict(z)
         out[name] = {
             "mass_r2": float(r2_score(truth[:, 0], pred[:, 0])),
@@ -119,13 +122,16 @@ def separation_score(
     return float(knn.score(z[~fit], labels[~fit]))
 
 
-def _separation(model: Any, data_dir: Path) -> dict[str, dict[str, float]]:
+def _separation(
+    sets: dict[str, datasets.TrajectoryDataset],
+    latents: dict[str, tuple[np.ndarray, np.ndarray]],
+    history: int,
+) -> dict[str, dict[str, float]]:
     """z's separation score per set; ``chance`` is one over the set's parameters."""
     out = {}
-    for name in TABLE_6_1.eval_sets:
-        ds = datasets.load(data_dir / f"eval-{name}.npz")
-        z, labels = _latents(model, ds)
-        flights = datasets.transition_flights(ds, model.config.history)
+    for name, ds in sets.items():
+        z, labels = latents[name]
+        flights = datasets.transition_flights(ds, history)
         out[name] = {"accuracy": separation_score(z, labels, flights),
                      "chance": 1.0 / ds.n_params}  # fmt: skip
     return out
@@ -139,14 +145,13 @@ def execute(run: Run, run_dir: Path) -> dict[str, Any]:
     model, history = train_model(
         ModelTrainingConfig.from_dict(run.config), datasets.load(data_dir / "train.npz"), run_dir
     )
-    metrics = {
-        s: evaluate_model(model, datasets.load(data_dir / f"eval-{s}.npz"))
-        for s in TABLE_6_1.eval_sets
-    }
+    # each evaluation set is loaded, and its z computed, once for every measure below
+    sets = {s: datasets.load(data_dir / f"eval-{s}.npz") for s in TABLE_6_1.eval_sets}
+    latents = {name: _latents(model, ds) for name, ds in sets.items()}
     return {
-        "metrics": metrics,
-        "separation": _separation(model, data_dir),
-        "probe": _probe(model, data_dir),
+        "metrics": {name: evaluate_model(model, ds) for name, ds in sets.items()},
+        "separation": _separation(sets, latents, model.config.history),
+        "probe": _probe(sets, latents),
         "final_loss": history[-1],
     }
 
