@@ -2,12 +2,14 @@
 from the runs that finished.
 
 For each table: the runs the full profile plans, split into the thesis's rows (those it gives
-numbers for or its claims compare) and the rows beyond it (ours), how many
-have finished (in ``results/<table>``), the CPU-hours the missing ones need and the CPU-hours
-the finished ones recorded (spent, set-aside runs included). A missing run's
-cost is the median CPU seconds (``result.json``'s ``compute``) of finished runs of the same kind
-(task, algorithm, style, self-play, episodes) anywhere under ``results/``; where none recorded
-one, ``FALLBACK_HOURS`` (the figures measured before runs recorded their compute).
+numbers for or its claims compare), our agent's rows (those our claims compare, and the
+``OURS_ALSO`` rows the plan asks for beside them) and the other rows beyond the thesis
+(studies of our own, optional), how many have finished (in ``results/<table>``), the CPU-hours
+the missing ones need and the CPU-hours the finished ones recorded (spent, set-aside runs
+included). A missing run's cost is the median CPU seconds (``result.json``'s ``compute``) of
+finished runs of the same kind (task, algorithm, style, self-play, episodes) anywhere under
+``results/``; where none recorded one, ``FALLBACK_HOURS`` (the figures measured before runs
+recorded their compute).
 
     .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3]
 
@@ -23,6 +25,7 @@ from pathlib import Path
 
 from tennis2d.experiments.reports import run_tags
 from tennis2d.experiments.specs import SPECS
+from tennis2d.experiments.table_spec import RLTable
 from tennis2d.experiments.tables import finished_result, plan_runs, profile_of
 
 TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "table-7.3")
@@ -33,6 +36,27 @@ TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "tabl
 FALLBACK_HOURS = {("single", "ddpg"): 0.2, ("single", "td3"): 0.3, ("single", "sac"): 0.45,
                   ("rally", "ddpg"): 1.3, ("rally", "td3"): 1.5, ("rally", "sac"): 1.8,
                   ("swing", "sac"): 6.0}  # fmt: skip
+
+
+# Our agent's rows that no claim compares but the plan (issue 34) asks for: RBF SAC on every
+# task of Table 4.1 (only Serve's is claimed), and nonstationary SAC beside the thesis's
+# nonstationary row, the bound DynARL is read against.
+OURS_ALSO = {"table-4.1": {("counter", "rbf-sac"), ("smash", "rbf-sac")},
+             "table-7.1": {("counter", "nonstationary-sac")},
+             "table-7.2": {("smash", "nonstationary-sac")}}  # fmt: skip
+LEARNERS = ("thesis", "ours", "other")
+
+
+def learner_of(spec: RLTable, group: str, row: str) -> str:
+    """Whose row it is: the thesis's, our agent's (compared by our claims, or in
+    ``OURS_ALSO``), or another row beyond the thesis."""
+    thesis = {
+        (c.group, r) for c in spec.claims if c.learner == "thesis" for r in (c.better, c.worse)
+    }
+    ours = {(c.group, r) for c in spec.claims if c.learner == "ours" for r in (c.better, c.worse)}
+    if row in spec.thesis.get(group, {}) or (group, row) in thesis:
+        return "thesis"
+    return "ours" if (group, row) in ours | OURS_ALSO.get(spec.name, set()) else "other"
 
 
 def kind(config: dict) -> tuple:
@@ -85,45 +109,29 @@ def main(argv: list[str] | None = None) -> int:
     costs = recorded_costs(args.root)
     print(
         "| table | thesis rows: finished / 5 seeds | missing CPU-h | our rows: finished / "
+        f"{args.seeds_ours} seeds | missing CPU-h | other rows beyond the thesis: finished / "
         f"{args.seeds_ours} seeds | missing CPU-h | spent CPU-h (runs that recorded it) |"
     )
-    print("|---|---|---|---|---|---|")
-    total = {"thesis": 0.0, "ours": 0.0, "spent": 0.0}
+    print("|---|---|---|---|---|---|---|---|")
+    total = dict.fromkeys((*LEARNERS, "spent"), 0.0)
     for name in TABLES:
         spec = SPECS[name]
-        runs = plan_runs(spec, profile_of(spec, "full"), "full")
-        # the thesis's rows: those it gives numbers for, and those its claims compare
-        claimed = {(c.group, r) for c in spec.claims if c.learner == "thesis"
-                   for r in (c.better, c.worse)}  # fmt: skip
-        cells = {}
-        for learner in ("thesis", "ours"):
-            mine = []
-            for run in runs:
-                group, row = run_tags(run.id)
-                thesis_row = row in spec.thesis.get(group, {}) or (group, row) in claimed
-                if thesis_row != (learner == "thesis"):
-                    continue
-                if learner == "ours" and run.config["seed"] >= args.seeds_ours:
-                    continue
-                mine.append(run)
-            done = [r for r in mine if finished_result(args.root / name, r) is not None]
-            hours = 0.0
-            for r in mine:
-                if r in done:
-                    continue
-                known = costs.get(kind(r.config))
-                hours += statistics.median(known) if known else fallback(r.config)
+        cells = []
+        for learner in LEARNERS:
+            mine = [run for run in plan_runs(spec, profile_of(spec, "full"), "full")
+                    if learner_of(spec, *run_tags(run.id)) == learner
+                    and (learner == "thesis" or run.config["seed"] < args.seeds_ours)]  # fmt: skip
+            missing = [r for r in mine if finished_result(args.root / name, r) is None]
+            hours = sum(statistics.median(costs[kind(r.config)]) if kind(r.config) in costs
+                        else fallback(r.config) for r in missing)  # fmt: skip
             total[learner] += hours
-            cells[learner] = (f"{len(done)} / {len(mine)}", f"{hours:.1f}")
+            cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
         spent, recorded = spent_hours(args.root / name)
         total["spent"] += spent
-        print(
-            f"| {name} | {cells['thesis'][0]} | {cells['thesis'][1]} | {cells['ours'][0]} | "
-            f"{cells['ours'][1]} | {spent:.1f} ({recorded}) |"
-        )
+        print(f"| {name} | {' | '.join(cells)} | {spent:.1f} ({recorded}) |")
     print(
-        f"| **total** | | **{total['thesis']:.1f}** | | **{total['ours']:.1f}** | "
-        f"**{total['spent']:.1f}** |"
+        f"| **total** | | **{total['thesis']:.1f}** | | **{total['ours']:.1f}** | | "
+        f"**{total['other']:.1f}** | **{total['spent']:.1f}** |"
     )
     return 0
 

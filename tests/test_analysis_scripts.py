@@ -119,3 +119,23 @@ def test_thesis_ar_bounds_the_misses_reward_from_the_thesiss_own_figures():
     assert rows[("table-7.2", "smash", "vanilla (out)")] == pytest.approx(0.094 / 0.222)
     assert all(0.0 < m < 1.0 for m in rows.values())
     assert abs(thesis_ar.FLOOR - 0.4449) < 1e-4
+
+
+def test_compute_plan_sorts_each_row_by_whose_it_is():
+    from tennis2d.experiments.specs import SPECS
+
+    plan = load_script("compute_plan")
+    t71, t41 = SPECS["table-7.1"], SPECS["table-4.1"]
+    assert plan.learner_of(t71, "counter", "vanilla") == "thesis"  # a row the thesis gives
+    assert plan.learner_of(t71, "counter", "dynarl-dm-sac") == "ours"  # our claims compare it
+    assert plan.learner_of(t71, "counter", "nonstationary-sac") == "ours"  # OURS_ALSO
+    assert plan.learner_of(t71, "counter", "dynarl-true-relabel") == "other"
+    assert plan.learner_of(t41, "smash", "rbf-sac") == "ours"
+    assert plan.learner_of(t41, "smash", "rbf-sac-relabel") == "other"
+    # OURS_ALSO names only rows the tables have
+    for table, rows in plan.OURS_ALSO.items():
+        assert all(row in SPECS[table].rows and g in SPECS[table].groups for g, row in rows)
+    # a missing run with no recorded cost of its kind costs the fallback, scaled by its budget
+    assert plan.fallback({"task": "rally", "algo": "ddpg", "episodes": 1000}) == 0.65
+    assert plan.fallback({"task": "rally", "algo": "sac", "style": "swing",
+                          "episodes": 40_000}) == 12.0  # fmt: skip
