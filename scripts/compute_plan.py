@@ -60,11 +60,12 @@ def learner_of(spec: RLTable, group: str, row: str) -> str:
 
 
 def kind(config: dict) -> tuple:
-    """What sets a run's cost: its task, learner, style, self-play and budget."""
+    """What sets a run's cost: its task, learner, style, self-play, budget and DynARL's
+    predictor (a learned model costs a forward pass per imagined transition)."""
     augment = config.get("augment") or {}
     return (config.get("task"), config.get("algo"), config.get("style"),
             bool(config.get("self_play")), config.get("episodes"),
-            bool(augment.get("finetune")))  # fmt: skip
+            augment.get("predictor"), bool(augment.get("finetune")))  # fmt: skip
 
 
 def recorded_costs(root: Path) -> dict[tuple, list[float]]:
