@@ -139,3 +139,39 @@ def test_compute_plan_sorts_each_row_by_whose_it_is():
     assert plan.fallback({"task": "rally", "algo": "ddpg", "episodes": 1000}) == 0.65
     assert plan.fallback({"task": "rally", "algo": "sac", "style": "swing",
                           "episodes": 40_000}) == 12.0  # fmt: skip
+
+
+def test_carry_checkpoints_unignores_part_way_runs_only(tmp_path):
+    import shutil
+    import subprocess
+    from pathlib import Path
+
+    carry = load_script("carry_checkpoints")
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    root = tmp_path / "results"
+    part_way, finished, fresh = (root / "table-x" / "runs" / n for n in ("a", "b", "c"))
+    for d in (part_way, finished, fresh):
+        d.mkdir(parents=True)
+        (d / "episodes.csv").write_text("episode\n")
+    for d in (part_way, finished):
+        (d / "checkpoint.pt").write_bytes(b"x")
+        (d / "best.pt").write_bytes(b"x")
+    (finished / "result.json").write_text("{}")
+    (finished / ".gitignore").write_text(carry.TEXT)  # marked while it ran
+    assert carry.mark(root) == ([part_way], [finished])
+    assert carry.mark(root) == ([], [])  # nothing changes a second time
+    # with the project's own .gitignore, git sees the part-way run's checkpoints and no mark
+    shutil.copy(Path(__file__).parents[1] / ".gitignore", tmp_path / ".gitignore")
+    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True)
+    status = subprocess.run(["git", "status", "--porcelain", "-uall"], cwd=tmp_path, check=True,
+                            capture_output=True, text=True).stdout.split("\n")  # fmt: skip
+    seen = {line[3:] for line in status if line.startswith("?? results/")}
+    assert "results/table-x/runs/a/checkpoint.pt" in seen
+    assert "results/table-x/runs/a/best.pt" in seen
+    assert not any(p.endswith((".gitignore", ".pt")) for p in seen - {
+        "results/table-x/runs/a/checkpoint.pt", "results/table-x/runs/a/best.pt"})  # fmt: skip
+    # a .gitignore the script did not write is not removed
+    (finished / ".gitignore").write_text("*.csv\n")
+    with pytest.raises(RuntimeError, match="not this script's"):
+        carry.mark(root)
