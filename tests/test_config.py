@@ -123,3 +123,24 @@ def test_an_archived_key_at_its_off_value_is_read_as_the_same_run():
     old = RunConfig.from_dict({"task": "serve", "action_repeat": 1, "release_end": False,
                                "decisive_search": None, "confirm_eval_episodes": 0})  # fmt: skip
     assert old == plain and old.to_dict() == plain.to_dict()
+
+
+def test_the_headline_runs_are_held_out_from_every_other_spec():
+    """Its training seeds are ones no other table trains, and its final evaluations start
+    past every other table's range (periodic 10**6 + i, tuning 3 * 10**6 + i, thesis 0 + i)."""
+    headline = SPECS["headline"]
+    runs = tables.plan_runs(headline, tables.profile_of(headline, "full"), "full")
+    configs = [RunConfig.from_dict(r.config) for r in runs]
+    assert {c.seed for c in configs} == set(range(5, 10))
+    assert {c.evaluation.final_seed for c in configs} == {7_000_000}
+    assert {c.task for c in configs} == {"serve", "counter", "smash"}
+    assert all(set(r.config["evaluations"]) == {"in", "out"} for r in runs)
+    for name, spec in SPECS.items():
+        if name == "headline" or spec.kind != "rl":
+            continue
+        for profile in ("quick", "full"):
+            for run in tables.plan_runs(spec, tables.profile_of(spec, profile), profile):
+                cfg = RunConfig.from_dict(run.config)
+                assert cfg.seed not in range(5, 10), (name, run.id)
+                last = cfg.evaluation.final_seed + cfg.evaluation.final_episodes
+                assert last <= 7_000_000 or cfg.evaluation.final_seed > 7_010_000, (name, run.id)

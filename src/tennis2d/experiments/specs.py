@@ -777,12 +777,16 @@ HEADLINE = RLTable(**{
                "sac-ours-gp": "SAC, our settings + relabeling, GP goal calibration",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "profiles": _own_seeds_profiles(HELD_OUT_FIRST_SEED, 5, HELD_OUT_EPISODES),
-    "evaluations": ["in"],
+    # Out of distribution as in Tables 7.1-7.2 (new extrapolation-set parameters every episode):
+    # the goals read Counter's NPR and Smash's SR there.
+    "evaluation_dynamics": {"in": None, "out": "extrapolation"},
+    "evaluations": ["in", "out"],
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "target_slope"],
     "curve": "SR",
     "figures": {"learning_curves": True},
     # No thesis rows: the goals compare these with the thesis's best row per task (Serve 95.5,
-    # Table 4.1's RBF; Counter 53.2 and Smash 50.7 in distribution, DynARL + true).
+    # Table 4.1's RBF; Counter 53.2 and Smash 50.7 in distribution, DynARL + true; out of
+    # distribution Counter's NPR 83.7, nonstationary, and Smash's SR 17.1).
 })  # fmt: skip
 
 SPECS: dict[str, RLTable | DynamicsTable] = {
