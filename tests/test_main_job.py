@@ -3,6 +3,8 @@ quick profile) finds every run it plans already committed, so it only rewrites t
 
 from pathlib import Path
 
+import pytest
+
 from tennis2d.experiments import dynamics, tables
 from tennis2d.experiments.runner import load_result
 from tennis2d.experiments.specs import SPECS, TABLE_6_1
@@ -35,3 +37,27 @@ def test_a_row_limited_to_the_full_profile_is_planned_there_only():
     full = {r.id for r in tables.plan_runs(spec, tables.profile_of(spec, "full"), "full")}
     assert not any("rbf-sac-relabel-mem" in r for r in quick)
     assert "serve-rbf-sac-relabel-mem-seed0" in full
+
+
+def test_only_finished_runs_and_no_checkpoints_are_committed():
+    """A run directory in git has its result.json in git too (a part-way run's logs mean
+    nothing without the checkpoint that stays behind), and no checkpoint (*.pt) under results/
+    is in git: ``git add results/<table>`` during a sweep must not sweep either in."""
+    import re
+    import shutil
+    import subprocess
+
+    root = QUICK.parents[1]
+    if shutil.which("git") is None or not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    tracked = subprocess.run(["git", "ls-files", "results"], cwd=root, check=True,
+                             capture_output=True, text=True).stdout.split("\n")  # fmt: skip
+    assert len(tracked) > 1000
+    assert [p for p in tracked if p.endswith(".pt")] == []
+    files: dict[str, set[str]] = {}
+    for path in tracked:
+        if m := re.match(r"(.*/runs/[^/]+)/(.*)", path):
+            files.setdefault(m.group(1), set()).add(m.group(2))
+    assert len(files) > 500
+    part_way = sorted(d for d, names in files.items() if "result.json" not in names)
+    assert part_way == [], f"run directories committed without their result: {part_way}"
