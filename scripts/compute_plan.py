@@ -7,9 +7,9 @@ numbers for or its claims compare), our agent's rows (those our claims compare, 
 (studies of our own, optional), how many have finished (in ``results/<table>``), the CPU-hours
 the missing ones need and the CPU-hours the finished ones recorded (spent, set-aside runs
 included). A missing run's cost is the median CPU seconds (``result.json``'s ``compute``) of
-finished runs of the same kind (task, algorithm, style, self-play, episodes) anywhere under
-``results/``; where none recorded one, ``FALLBACK_HOURS`` (the figures measured before runs
-recorded their compute).
+finished runs of the same kind (``kind``: task, algorithm, style, self-play, episodes,
+DynARL's predictor) anywhere under ``results/``; where none recorded one, ``FALLBACK_HOURS``
+(the figures measured before runs recorded their compute).
 
     .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3]
 
@@ -117,9 +117,10 @@ def main(argv: list[str] | None = None) -> int:
     total = dict.fromkeys((*LEARNERS, "spent"), 0.0)
     for name in TABLES:
         spec = SPECS[name]
+        runs = plan_runs(spec, profile_of(spec, "full"), "full")
         cells = []
         for learner in LEARNERS:
-            mine = [run for run in plan_runs(spec, profile_of(spec, "full"), "full")
+            mine = [run for run in runs
                     if learner_of(spec, *run_tags(run.id)) == learner
                     and (learner == "thesis" or run.config["seed"] < args.seeds_ours)]  # fmt: skip
             missing = [r for r in mine if finished_result(args.root / name, r) is None]
