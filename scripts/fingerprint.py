@@ -54,7 +54,8 @@ RUNS = {
 }
 SHORT = {"episodes": 8, "eval_every": 4, "eval_episodes": 3, "final_eval_episodes": 4,
          "checkpoint_every": 4, "agent": {"random_steps": 60, "batch_size": 16}}  # fmt: skip
-TIMING = {"train_seconds", "seconds", "wall_seconds", "cpu_seconds"}
+TIMING = {"train_seconds", "train_cpu_seconds", "seconds", "wall_seconds", "cpu_seconds",
+          "earlier_compute"}  # fmt: skip
 
 
 def _digest(h: hashlib._Hash, value: object) -> None:
@@ -101,6 +102,7 @@ def training(cfg: dict) -> dict[str, str]:
         run_dir = Path(tmp) / "run"
         result = rl.execute(Run("fp", {**SHORT, **cfg}), run_dir)
         result["train"] = {k: v for k, v in result["train"].items() if k not in TIMING}
+        result.pop("earlier_compute")
         h = hashlib.sha256()
         _digest(h, result)
         out["result"] = h.hexdigest()

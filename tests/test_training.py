@@ -77,6 +77,37 @@ def test_a_finished_run_records_its_compute_and_cpu_model(tmp_path):
     assert compute["cpu_model"] and compute["cpu_model"] != "unknown"
 
 
+def test_a_resumed_run_counts_the_compute_of_the_processes_before_it(tmp_path):
+    run = Run("r", _tiny(episodes=2, eval_every=0))
+    run_all([run], rl.execute, tmp_path, workers=1, progress=False)
+    run_dir = tmp_path / "runs" / "r"
+    first = json.loads((run_dir / "result.json").read_text())
+    assert "this_process" not in first["compute"]  # one process did it all
+    assert first["train"]["train_cpu_seconds"] > 0 and "earlier_compute" not in first
+    # Its earlier processes trained for an hour (wall) and 50 min (CPU) up to the checkpoint;
+    # the next process finds the checkpoint at the last episode and only evaluates.
+    state = torch.load(run_dir / "checkpoint.pt", weights_only=True)
+    torch.save(state | {"elapsed": 3600.0, "cpu_elapsed": 3000.0}, run_dir / "checkpoint.pt")
+    (run_dir / "result.json").unlink()
+    run_all([run], rl.execute, tmp_path, workers=1, progress=False)
+    again = json.loads((run_dir / "result.json").read_text())
+    compute, this = again["compute"], again["compute"]["this_process"]
+    assert compute["wall_seconds"] == pytest.approx(3600.0 + this["wall_seconds"], abs=0.11)
+    assert compute["cpu_seconds"] == pytest.approx(3000.0 + this["cpu_seconds"], abs=0.11)
+    assert 0 < this["wall_seconds"] < 600
+    assert again["train"]["train_seconds"] == 3600.0
+    assert again["train"]["train_cpu_seconds"] == 3000.0
+    assert again["evaluations"] == first["evaluations"]
+    # A checkpoint from before CPU seconds were kept: its wall seconds stand in for them.
+    state.pop("cpu_elapsed")
+    torch.save(state | {"elapsed": 1800.0}, run_dir / "checkpoint.pt")
+    (run_dir / "result.json").unlink()
+    run_all([run], rl.execute, tmp_path, workers=1, progress=False)
+    old = json.loads((run_dir / "result.json").read_text())["compute"]
+    this = old["this_process"]
+    assert old["cpu_seconds"] == pytest.approx(1800.0 + this["cpu_seconds"], abs=0.11)
+
+
 def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     args = ["train", "counter", "--episodes", "30", "--eval-every", "10", "--eval-episodes", "2",
             "--final-eval-episodes", "5", "--checkpoint-every", "3",

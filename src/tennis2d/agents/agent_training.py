@@ -240,7 +240,10 @@ class AgentTraining:
         )
         self.start, self.episode_rows, self.eval_rows = 0, [], []
         self.best: dict[str, Any] = {"score": -math.inf, "episode": -1}
-        self.elapsed = 0.0  # training seconds before this process's start (restored)
+        # Training seconds (wall, CPU) before this process's start, restored from the
+        # checkpoint: a run resumed across sessions reports what all its processes spent.
+        self.elapsed, self.cpu_elapsed = 0.0, 0.0
+        self.cpu_seconds = 0.0
         self.writer: Any = None
 
     @property
@@ -266,6 +269,9 @@ class AgentTraining:
         self.start = int(ckpt["episode"])
         self.episode_rows, self.eval_rows = json.loads(ckpt["episodes"]), json.loads(ckpt["evals"])
         self.best, self.elapsed = json.loads(ckpt["best"]), float(ckpt["elapsed"])
+        # Checkpoints written before CPU time was kept: one torch thread trains, so the wall
+        # seconds stand in for the CPU seconds.
+        self.cpu_elapsed = float(ckpt.get("cpu_elapsed", self.elapsed))
 
     def _set_aside_orphaned_logs(self) -> None:
         """Move logs left without a checkpoint to ``restarted-N/``, so the restart from episode
@@ -362,6 +368,7 @@ class AgentTraining:
     def checkpoint(self, episode: int) -> None:
         """Everything needed to continue after ``episode``, and the CSV logs, atomically."""
         self.seconds = self.elapsed + (time.perf_counter() - self._t0)
+        self.cpu_seconds = self.cpu_elapsed + (time.process_time() - self._cpu0)
         state = {
             "identity": self.identity,
             "episode": episode,
@@ -371,6 +378,7 @@ class AgentTraining:
             "evals": json.dumps(self.eval_rows),
             "best": json.dumps(self.best),
             "elapsed": self.seconds,
+            "cpu_elapsed": self.cpu_seconds,
         }
         save_atomic(state, self.checkpoint_path)
         write_text_atomic(self.out / "episodes.csv", _csv(self.episode_rows))
@@ -397,6 +405,7 @@ class AgentTraining:
             # purge_step drops events logged after the checkpoint by a run that was then killed.
             self.writer = SummaryWriter(str(self.out / "tb"), purge_step=self.start or None)
         self._t0, self.seconds = time.perf_counter(), self.elapsed
+        self._cpu0, self.cpu_seconds = time.process_time(), self.cpu_elapsed
         bar = tqdm(total=config.episodes, initial=self.start, desc="train", unit="ep",
                    disable=not config.progress)  # fmt: skip
         if self.start == 0 and self.evaluate_fn is not None and config.eval_every:
@@ -422,6 +431,10 @@ class AgentTraining:
             "steps": sum(a.steps for a in self.unique.values()),
             "updates": sum(a.updates for a in self.unique.values()),
             "train_seconds": float(self.seconds),
+            "train_cpu_seconds": float(self.cpu_seconds),
+            # what the processes before this one spent (a resumed run); the runner adds it to
+            # this process's compute
+            "earlier_compute": {"wall_seconds": self.elapsed, "cpu_seconds": self.cpu_elapsed},
         }
 
 

@@ -262,4 +262,8 @@ def execute(
         name: final_evaluation(cfg, policy, dyn, best_predictor, progress)
         for name, dyn in ev.dynamics.items()
     }
-    return {"train": summary, "evaluations": evaluations, "periodic": periodic(run_dir)}
+    earlier = summary.pop("earlier_compute")  # the runner's to count, not a training figure
+    return {
+        "train": summary, "evaluations": evaluations, "periodic": periodic(run_dir),
+        "earlier_compute": earlier,
+    }  # fmt: skip

@@ -82,18 +82,28 @@ def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
         _set_aside_if_stale(directory, run)
         wall, cpu = time.perf_counter(), time.process_time()
         result = execute(run, directory)
-        compute = {
-            # this process's share (a resumed run's earlier processes are not counted here;
-            # its training seconds over all of them are in the result's ``train``)
-            "wall_seconds": round(time.perf_counter() - wall, 1),
-            "cpu_seconds": round(time.process_time() - cpu, 1),
-            # the same seed trains another agent on another CPU: keep which one it was
-            "cpu_model": cpu_model(),
-            "machine": platform.machine(),
-        }
+        earlier = result.pop("earlier_compute", None)
+        compute = _compute_record(time.perf_counter() - wall, time.process_time() - cpu, earlier)
         result = {"id": run.id, "config": run.config, **result, "compute": compute}
         write_json_atomic(_result_path(out_dir, run), result)
     return result
+
+
+def _compute_record(wall: float, cpu: float, earlier: dict | None) -> dict[str, Any]:
+    """A run's compute: this process's seconds plus ``earlier`` — what the processes before it
+    spent, when ``execute`` resumed the run from a checkpoint and says so (its training seconds
+    up to that checkpoint; work done after it and lost is not counted)."""
+    before = {k: float((earlier or {}).get(k, 0.0)) for k in ("wall_seconds", "cpu_seconds")}
+    record: dict[str, Any] = {
+        "wall_seconds": round(wall + before["wall_seconds"], 1),
+        "cpu_seconds": round(cpu + before["cpu_seconds"], 1),
+        # the same seed trains another agent on another CPU: keep which one it was
+        "cpu_model": cpu_model(),
+        "machine": platform.machine(),
+    }
+    if before["wall_seconds"] or before["cpu_seconds"]:
+        record["this_process"] = {"wall_seconds": round(wall, 1), "cpu_seconds": round(cpu, 1)}
+    return record
 
 
 def cpu_model() -> str:
