@@ -1,15 +1,17 @@
 """What the full protocol of the thesis's tables still needs, and what it will cost, estimated
 from the runs that finished.
 
-For each table: the runs the full profile plans, split into the thesis's rows (those it gives
-numbers for or its claims compare), our agent's rows (those our claims compare, and the
-``OURS_ALSO`` rows the plan asks for beside them) and the other rows beyond the thesis
+For each table (and the held-out ``headline`` runs): the runs the full profile plans, split
+into the thesis's rows (those it gives numbers for or its claims compare), our agent's rows
+(those our claims compare, the ``OURS_ALSO`` rows the plan asks for beside them, and every
+held-out run at all its seeds) and the other rows beyond the thesis
 (studies of our own, optional), how many have finished (in ``results/<table>``), the CPU-hours
 the missing ones need and the CPU-hours the finished ones recorded (spent, set-aside runs
 included). A missing run's cost is the median CPU seconds (``result.json``'s ``compute``) of
 finished runs of the same kind (``kind``: task, algorithm, style, self-play, episodes,
-DynARL's predictor) anywhere under ``results/``; where none recorded one, ``FALLBACK_HOURS``
-(the figures measured before runs recorded their compute).
+DynARL's predictor, and whether it starts from its twin's training) anywhere under
+``results/``; where none recorded one, ``FALLBACK_HOURS`` (the figures measured before runs
+recorded their compute).
 
     .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3]
 
@@ -23,12 +25,17 @@ import json
 import statistics
 from pathlib import Path
 
+from tennis2d.experiments.calibration import PHASES
 from tennis2d.experiments.reports import run_tags
+from tennis2d.experiments.runner import Run
 from tennis2d.experiments.specs import SPECS
 from tennis2d.experiments.table_spec import RLTable
 from tennis2d.experiments.tables import finished_result, plan_runs, profile_of
 
-TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "table-7.3")
+TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "table-7.3",
+          "headline")  # fmt: skip
+# The held-out figures of our agents: every row is ours, at all of its (fresh) seeds.
+HELD_OUT = "headline"
 
 # CPU-hours per run where no finished run of the kind recorded its compute (measured on the
 # AMD EPYC these machines have, one core each: a thesis DDPG run 6-15 min, a SAC run 12-33 min,
@@ -36,6 +43,9 @@ TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "tabl
 FALLBACK_HOURS = {("single", "ddpg"): 0.2, ("single", "td3"): 0.3, ("single", "sac"): 0.45,
                   ("rally", "ddpg"): 1.3, ("rally", "td3"): 1.5, ("rally", "sac"): 1.8,
                   ("swing", "sac"): 6.0}  # fmt: skip
+# A run that starts from its twin's training (``tables.start_from_twin``) costs its phase and
+# evaluations alone: a GP calibration on 1,000 episodes, then two final evaluations.
+FALLBACK_FROM_TWIN_HOURS = 0.15
 
 
 # Our agent's rows that no claim compares but the plan (issue 34) asks for: RBF SAC on every
@@ -48,8 +58,10 @@ LEARNERS = ("thesis", "ours", "other")
 
 
 def learner_of(spec: RLTable, group: str, row: str) -> str:
-    """Whose row it is: the thesis's, our agent's (compared by our claims, or in
-    ``OURS_ALSO``), or another row beyond the thesis."""
+    """Whose row it is: the thesis's, our agent's (compared by our claims, in ``OURS_ALSO``,
+    or held out), or another row beyond the thesis."""
+    if spec.name == HELD_OUT:
+        return "ours"
     thesis = {
         (c.group, r) for c in spec.claims if c.learner == "thesis" for r in (c.better, c.worse)
     }
@@ -59,13 +71,23 @@ def learner_of(spec: RLTable, group: str, row: str) -> str:
     return "ours" if (group, row) in ours | OURS_ALSO.get(spec.name, set()) else "other"
 
 
-def kind(config: dict) -> tuple:
-    """What sets a run's cost: its task, learner, style, self-play, budget and DynARL's
-    predictor (a learned model costs a forward pass per imagined transition)."""
+def kind(config: dict, from_twin: bool = False) -> tuple:
+    """What sets a run's cost: its task, learner, style, self-play, budget, DynARL's
+    predictor (a learned model costs a forward pass per imagined transition), and whether it
+    trains at all or starts from its twin's training."""
     augment = config.get("augment") or {}
     return (config.get("task"), config.get("algo"), config.get("style"),
             bool(config.get("self_play")), config.get("episodes"),
-            augment.get("predictor"), bool(augment.get("finetune")))  # fmt: skip
+            augment.get("predictor"), bool(augment.get("finetune")), from_twin)  # fmt: skip
+
+
+def from_twin(run: Run, planned: list[Run]) -> bool:
+    """Whether ``run`` (a row with a post-training phase) will start from a twin the table
+    plans: the same config without the phase (``tables.start_from_twin``)."""
+    if not any(key in run.config for key in PHASES):
+        return False
+    plain = {k: v for k, v in run.config.items() if k not in PHASES}
+    return any(other.config == plain for other in planned)
 
 
 def recorded_costs(root: Path) -> dict[tuple, list[float]]:
@@ -76,7 +98,8 @@ def recorded_costs(root: Path) -> dict[tuple, list[float]]:
             seconds = float(result["compute"]["cpu_seconds"])
         except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError):
             continue
-        costs.setdefault(kind(result.get("config", {})), []).append(seconds / 3600)
+        twin = "trained_by" in (result.get("train") or {})
+        costs.setdefault(kind(result.get("config", {}), twin), []).append(seconds / 3600)
     return costs
 
 
@@ -93,7 +116,9 @@ def spent_hours(table_dir: Path) -> tuple[float, int]:
     return hours, recorded
 
 
-def fallback(config: dict) -> float:
+def fallback(config: dict, twin: bool = False) -> float:
+    if twin:
+        return FALLBACK_FROM_TWIN_HOURS
     protocol = "swing" if config.get("style") == "swing" else (
         "rally" if config.get("task") == "rally" else "single")  # fmt: skip
     hours = FALLBACK_HOURS.get((protocol, config.get("algo")), 0.5)
@@ -122,10 +147,14 @@ def main(argv: list[str] | None = None) -> int:
         for learner in LEARNERS:
             mine = [run for run in runs
                     if learner_of(spec, *run_tags(run.id)) == learner
-                    and (learner == "thesis" or run.config["seed"] < args.seeds_ours)]  # fmt: skip
+                    and (learner == "thesis" or name == HELD_OUT
+                         or run.config["seed"] < args.seeds_ours)]  # fmt: skip
             missing = [r for r in mine if finished_result(args.root / name, r) is None]
-            hours = sum(statistics.median(costs[kind(r.config)]) if kind(r.config) in costs
-                        else fallback(r.config) for r in missing)  # fmt: skip
+            hours = 0.0
+            for r in missing:
+                twin = from_twin(r, runs)
+                recorded = costs.get(kind(r.config, twin))
+                hours += statistics.median(recorded) if recorded else fallback(r.config, twin)
             total[learner] += hours
             cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
         spent, recorded = spent_hours(args.root / name)

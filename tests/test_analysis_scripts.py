@@ -122,7 +122,9 @@ def test_thesis_ar_bounds_the_misses_reward_from_the_thesiss_own_figures():
 
 
 def test_compute_plan_sorts_each_row_by_whose_it_is():
+    from tennis2d.experiments.reports import run_tags
     from tennis2d.experiments.specs import SPECS
+    from tennis2d.experiments.tables import plan_runs, profile_of
 
     plan = load_script("compute_plan")
     t71, t41 = SPECS["table-7.1"], SPECS["table-4.1"]
@@ -139,6 +141,13 @@ def test_compute_plan_sorts_each_row_by_whose_it_is():
     assert plan.fallback({"task": "rally", "algo": "ddpg", "episodes": 1000}) == 0.65
     assert plan.fallback({"task": "rally", "algo": "sac", "style": "swing",
                           "episodes": 40_000}) == 12.0  # fmt: skip
+    # every held-out run is ours; its GP-calibrated row starts from the plain row's training
+    headline = SPECS["headline"]
+    runs = plan_runs(headline, profile_of(headline, "full"), "full")
+    assert {plan.learner_of(headline, *run_tags(r.id)) for r in runs} == {"ours"}
+    twins = {r.id for r in runs if plan.from_twin(r, runs)}
+    assert twins == {r.id for r in runs if "-sac-ours-gp-" in r.id} and len(twins) == 15
+    assert not plan.from_twin(runs[0], runs[1:]) and plan.fallback({}, twin=True) < 0.5
 
 
 def test_carry_checkpoints_unignores_part_way_runs_only(tmp_path):

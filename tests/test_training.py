@@ -108,6 +108,40 @@ def test_a_resumed_run_counts_the_compute_of_the_processes_before_it(tmp_path):
     assert old["cpu_seconds"] == pytest.approx(1800.0 + this["cpu_seconds"], abs=0.11)
 
 
+def test_a_phase_row_starts_from_its_plain_twins_training_to_the_same_numbers(tmp_path):
+    plain = Run("serve-plain-seed0", _tiny())
+    gp = Run("serve-gp-seed0", _tiny(goal_calibration={"episodes": 32, "fit_steps": 30}))
+    assert tables.twins_last([gp, plain]) == [plain, gp]
+    alone, failures = run_all([gp], tables.execute, tmp_path / "alone", workers=1,
+                              progress=False)  # fmt: skip
+    assert not failures
+    both, failures = run_all([plain, gp], tables.execute, tmp_path / "both", workers=1,
+                             progress=False)  # fmt: skip
+    assert not failures
+    shared, trained = both[gp.id], alone[gp.id]
+    assert shared["train"]["trained_by"] == plain.id and "trained_by" not in trained["train"]
+    assert shared["evaluations"] == trained["evaluations"]
+    timing = {"train_seconds", "train_cpu_seconds", "trained_by", "seconds"}
+
+    def untimed(train):
+        return {k: untimed(v) if isinstance(v, dict) else v
+                for k, v in train.items() if k not in timing}  # fmt: skip
+
+    assert untimed(shared["train"]) == untimed(trained["train"])  # the calibrator's figures too
+    runs = tmp_path / "both" / "runs"
+    for name in ("episodes.csv", "evals.csv"):
+        assert (runs / gp.id / name).read_text() == (runs / plain.id / name).read_text()
+    # Its record counts the phase and the evaluations, not the twin's training again.
+    assert "this_process" not in shared["compute"]
+    # Started again (the mark kept): still the twin's training, not trained a second time.
+    (runs / gp.id / "result.json").unlink()
+    again, _ = run_all([gp], tables.execute, tmp_path / "both", workers=1, progress=False)
+    assert again[gp.id]["train"]["trained_by"] == plain.id
+    assert again[gp.id]["evaluations"] == trained["evaluations"]
+    # No finished twin (or a start of its own): it trains itself.
+    assert tables.start_from_twin(gp, tmp_path / "alone" / "runs" / gp.id) is None
+
+
 def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
     args = ["train", "counter", "--episodes", "30", "--eval-every", "10", "--eval-episodes", "2",
             "--final-eval-episodes", "5", "--checkpoint-every", "3",

@@ -8,6 +8,9 @@ continued across days and machines (``backend="ray"``).
 from __future__ import annotations
 
 import fnmatch
+import json
+import os
+import shutil
 from pathlib import Path
 from typing import Any
 
@@ -17,10 +20,11 @@ from tennis2d.experiments.reports import run_tags, write_rl_report
 from tennis2d.experiments.runner import Run, load_result, run_all, run_dir
 from tennis2d.experiments.specs import RL_PROFILES, SPECS
 from tennis2d.experiments.table_spec import RLTable
+from tennis2d.files import write_json_atomic
 
 __all__ = [
     "execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec",
-    "unfinished_state",
+    "start_from_twin", "twins_last", "unfinished_state",
 ]  # fmt: skip
 
 
@@ -97,7 +101,62 @@ def execute(run: Run, run_dir: Path) -> dict[str, Any]:
     """The runner's execute: one training run and its evaluations, tagged for the report."""
     group, row = run_tags(run.id)
     seed = rl.resolve(run.config).seed
-    return {"group": group, "row": row, "seed": seed, **rl.execute(run, run_dir)}
+    twin = start_from_twin(run, run_dir)
+    result = rl.execute(run, run_dir)
+    if twin is not None:
+        result["train"]["trained_by"] = twin
+        result["earlier_compute"] = None  # the twin's training, counted in the twin's record
+    return {"group": group, "row": row, "seed": seed, **result}
+
+
+TWIN_MARK = "trained-by.json"
+_TWIN_FILES = ("best.pt", "episodes.csv", "evals.csv")
+
+
+def _has_phase(run: Run) -> bool:
+    return any(key in run.config for key in rl.PHASES)
+
+
+def start_from_twin(run: Run, run_dir: Path) -> str | None:
+    """A run that differs from a finished run of its table only by a post-training phase (the
+    headline's GP-calibrated row beside its plain one) starts from that run's training: the
+    twin's checkpoint and logs are copied in, the trainer finds its checkpoint at the last
+    episode, and only the phase and the evaluations run. Same settings and seed, so on one
+    machine the numbers are those of training again (tested), at a fraction of the cost; the
+    trainer still checks the checkpoint's identity. Returns the twin's id (also after a restart:
+    ``trained-by.json`` says so), None where the run trains itself: no phase, a start of its own
+    already there, or no finished twin with its checkpoint in the same directory of runs."""
+    mark = run_dir / TWIN_MARK
+    if mark.exists():
+        return str(json.loads(mark.read_text())["run"])
+    if not _has_phase(run) or any(
+        (run_dir / name).exists() for name in ("checkpoint.pt", *_TWIN_FILES)
+    ):
+        return None
+    plain = {k: v for k, v in run.config.items() if k not in rl.PHASES}
+    for other in sorted(p for p in run_dir.parent.iterdir() if p.is_dir() and p != run_dir):
+        done = load_result(run_dir.parent.parent, Run(other.name, plain))
+        if done is None or done.get("config") != plain or not (other / "checkpoint.pt").exists():
+            continue
+        if not all((other / name).exists() for name in _TWIN_FILES):
+            continue
+        run_dir.mkdir(parents=True, exist_ok=True)
+        write_json_atomic(mark, {"run": other.name})
+        for name in _TWIN_FILES:
+            shutil.copyfile(other / name, run_dir / name)
+        # The checkpoint last, through a temporary name: a copy cut short leaves no checkpoint
+        # (the logs are then set aside and the run trains itself).
+        partial = run_dir / "checkpoint.pt.copying"
+        shutil.copyfile(other / "checkpoint.pt", partial)
+        os.replace(partial, run_dir / "checkpoint.pt")
+        return other.name
+    return None
+
+
+def twins_last(runs: list[Run]) -> list[Run]:
+    """The runs with a post-training phase after the others, so each finds its twin finished
+    (``start_from_twin``); the order among each kind is kept."""
+    return sorted(runs, key=_has_phase)
 
 
 def reproduce(
@@ -138,8 +197,8 @@ def reproduce(
                 failures[run.id] = unfinished_state(out_dir, run)
         if not report_only:
             new, failed = run_all(
-                [r for r in todo if r.id not in results], execute, out_dir, workers, progress,
-                backend=backend, address=address,
+                twins_last([r for r in todo if r.id not in results]), execute, out_dir,
+                workers, progress, backend=backend, address=address,
             )  # fmt: skip
             results |= new
             failures |= failed
@@ -147,8 +206,9 @@ def reproduce(
             raise ValueError(f"no finished runs of {name} ({profile_name}) in {out_dir}")
     else:
         results, failures = run_all(
-            runs, execute, out_dir, workers, progress, backend=backend, address=address
-        )
+            twins_last(runs), execute, out_dir, workers, progress, backend=backend,
+            address=address,
+        )  # fmt: skip
     path = write_rl_report(spec, out_dir, profile_name, profile, runs, results, failures, command)
     if progress:
         print(f"{name}: report rewritten from {len(results)} of {len(runs)} runs: {path}")
