@@ -1,10 +1,10 @@
 """What the full protocol of the thesis's tables still needs, and what it will cost, estimated
 from the runs that finished.
 
-For each table (and the held-out ``headline`` runs): the runs the full profile plans, split
-into the thesis's rows (those it gives numbers for or its claims compare), our agent's rows
-(those our claims compare, the ``OURS_ALSO`` rows the plan asks for beside them, and every
-held-out run at all its seeds) and the other rows beyond the thesis
+For each table (and the held-out runs, ``headline`` and ``headline-rally``): the runs the full
+profile plans, split into the thesis's rows (those it gives numbers for or its claims
+compare), our agent's rows (those our claims compare, the ``OURS_ALSO`` rows the plan asks for
+beside them, and every held-out run at all its seeds) and the other rows beyond the thesis
 (studies of our own, optional), how many have finished (in ``results/<table>``), the CPU-hours
 the missing ones need and the CPU-hours the finished ones recorded (spent, set-aside runs
 included). A missing run's cost is the median CPU seconds (``result.json``'s ``compute``) of
@@ -33,9 +33,7 @@ from tennis2d.experiments.table_spec import RLTable
 from tennis2d.experiments.tables import finished_result, plan_runs, profile_of
 
 TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "table-7.3",
-          "headline")  # fmt: skip
-# The held-out figures of our agents: every row is ours, at all of its (fresh) seeds.
-HELD_OUT = "headline"
+          "headline", "headline-rally")  # fmt: skip
 
 # CPU-hours per run where no finished run of the kind recorded its compute (measured on the
 # AMD EPYC these machines have, one core each: a thesis DDPG run 6-15 min, a SAC run 12-33 min,
@@ -60,7 +58,7 @@ LEARNERS = ("thesis", "ours", "other")
 def learner_of(spec: RLTable, group: str, row: str) -> str:
     """Whose row it is: the thesis's, our agent's (compared by our claims, in ``OURS_ALSO``,
     or held out), or another row beyond the thesis."""
-    if spec.name == HELD_OUT:
+    if spec.held_out:  # our agents' held-out figures
         return "ours"
     thesis = {
         (c.group, r) for c in spec.claims if c.learner == "thesis" for r in (c.better, c.worse)
@@ -147,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
         for learner in LEARNERS:
             mine = [run for run in runs
                     if learner_of(spec, *run_tags(run.id)) == learner
-                    and (learner == "thesis" or name == HELD_OUT
+                    and (learner == "thesis" or spec.held_out
                          or run.config["seed"] < args.seeds_ours)]  # fmt: skip
             missing = [r for r in mine if finished_result(args.root / name, r) is None]
             hours = 0.0

@@ -126,17 +126,34 @@ def test_an_archived_key_at_its_off_value_is_read_as_the_same_run():
 
 
 def test_the_headline_runs_are_held_out_from_every_other_spec():
-    """Its training seeds are ones no other table trains, and its final evaluations start
+    """Their training seeds are ones no other table trains, and their final evaluations start
     past every other table's range (periodic 10**6 + i, tuning 3 * 10**6 + i, thesis 0 + i)."""
-    headline = SPECS["headline"]
-    runs = tables.plan_runs(headline, tables.profile_of(headline, "full"), "full")
+    held_out = [name for name, spec in SPECS.items() if getattr(spec, "held_out", False)]
+    assert held_out == ["headline", "headline-rally"]
+    runs = []
+    for name in held_out:
+        spec = SPECS[name]
+        runs += tables.plan_runs(spec, tables.profile_of(spec, "full"), "full")
     configs = [RunConfig.from_dict(r.config) for r in runs]
     assert {c.seed for c in configs} == set(range(5, 10))
     assert {c.evaluation.final_seed for c in configs} == {7_000_000}
-    assert {c.task for c in configs} == {"serve", "counter", "smash"}
+    assert {c.task for c in configs} == {"serve", "counter", "smash", "rally"}
     assert all(set(r.config["evaluations"]) == {"in", "out"} for r in runs)
+    # the rally's: the shipped rally agent's run, only its seed and evaluation episodes new
+    (shipped,) = [
+        r
+        for r in tables.plan_runs(
+            SPECS["table-7.3"], tables.profile_of(SPECS["table-7.3"], "full"), "full"
+        )
+        if r.id.endswith("swing-self-play-sac-long-seed0")
+    ]
+    rally = [r for r in runs if r.config["task"] == "rally"]
+    assert len(rally) == 3
+    assert all({k for k in shipped.config.keys() | r.config.keys()
+                if shipped.config.get(k) != r.config.get(k)} == {"seed", "final_eval_seed"}
+               for r in rally)  # fmt: skip
     for name, spec in SPECS.items():
-        if name == "headline" or spec.kind != "rl":
+        if name in held_out or spec.kind != "rl":
             continue
         for profile in ("quick", "full"):
             for run in tables.plan_runs(spec, tables.profile_of(spec, profile), profile):

@@ -746,19 +746,20 @@ def compute_line(results: dict[str, dict]) -> str:
     return line + (f"; {unrecorded} older runs did not record it." if unrecorded else ".")
 
 
-def _ranges(profile: dict[str, Any]) -> str:
+def _ranges(profile: dict[str, Any], held_out: bool = False) -> str:
     """Which training seeds and which evaluation episodes the report's figures come from."""
     first = int(profile.get("first_seed", 0))
     episode = int(profile.get("final_eval_seed", 0))
     n = int(profile["final_eval_episodes"])
+    if held_out:
+        why = " (held out: no other table trains these seeds or plays these episodes)."
+    elif episode == 0:
+        why = " (the protocol's evaluation episodes)."
+    else:
+        why = " (a tuning range of its own: no thesis table reports these episodes)."
     return (
         f"Training seeds {first}–{first + profile['seeds'] - 1}; the final evaluation plays the "
-        f"episodes of reset seeds {episode:,}–{episode + n - 1:,}"
-        + (
-            " (the protocol's evaluation episodes)."
-            if episode == 0
-            else " (a tuning range of its own: no thesis table reports these episodes)."
-        )
+        f"episodes of reset seeds {episode:,}–{episode + n - 1:,}{why}"
     )
 
 
@@ -783,7 +784,7 @@ def write_rl_report(
         f"{profile['eval_every']} episodes) evaluated on {profile['final_eval_episodes']} "
         f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
         "",
-        _ranges(profile),
+        _ranges(profile, spec.held_out),
         *_own_budgets(runs, profile["episodes"]),
         "",
         compute_line(results),

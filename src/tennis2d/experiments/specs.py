@@ -767,6 +767,7 @@ HEADLINE = RLTable(**{
     "title": "Our agents, held out: the shipped settings on fresh seeds and unseen episodes",
     "protocol": "single",
     "in_all": False,
+    "held_out": True,
     "fixed": {**OURS_RELABEL, "algo": "sac", "reward": "rbf", "style": "fe"},
     "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
                "smash": {"task": "smash"}},
@@ -789,10 +790,44 @@ HEADLINE = RLTable(**{
     # distribution Counter's NPR 83.7, nonstationary, and Smash's SR 17.1).
 })  # fmt: skip
 
+# The rally's held-out figure: the shipped rally agent's row (Table 7.3's DynARL + true
+# dynamics, one swing per return, SAC self-play, 40,000 rallies; about 12 CPU-hours a seed) on
+# fresh seeds 5-7 and rallies from reset seed 7,000,000. Three seeds, not five: 36 CPU-hours,
+# checkpointed across sessions.
+HEADLINE_RALLY = RLTable(**{
+    "name": "headline-rally",
+    "title": "Our rally agent, held out: the shipped settings on fresh seeds and unseen rallies",
+    "protocol": "rally",
+    "in_all": False,
+    "held_out": True,
+    "fixed": {"algo": "ddpg", "task": "rally", "reward": "counter_hit"},
+    "groups": {"rally": {}},
+    "rows": {"dynarl-true-swing-self-play-sac-long": {
+        k: v for k, v in TABLE_7_3.rows["dynarl-true-swing-self-play-sac-long"].items()
+        if k != "profiles"}},
+    "labels": {"dynarl-true-swing-self-play-sac-long":
+               DYNARL_LABELS["dynarl-true-swing-self-play-sac-long"], "rally": "Multi-agent"},
+    "profiles": {
+        "full": {"rally": {**RL_PROFILES["full"]["rally"], "seeds": 3,
+                           "first_seed": HELD_OUT_FIRST_SEED,
+                           "final_eval_seed": HELD_OUT_EPISODES}},
+        # a smoke test: 5 x 20 = 100 rallies
+        "quick": {"rally": {**RL_PROFILES["quick"]["rally"], "seeds": 1, "episodes": 5,
+                            "eval_every": 5, "first_seed": HELD_OUT_FIRST_SEED,
+                            "final_eval_seed": HELD_OUT_EPISODES}},
+    },
+    "evaluation_dynamics": TABLE_7_3.evaluation_dynamics,
+    "evaluations": ["in", "out"],
+    "metrics": ["average_hits", "max_hits", "min_hits"],
+    "figures": {"learning_curves": True},
+    # No thesis rows: the goal compares it with the thesis's best rally row (DynARL + L2CDM,
+    # 76.3 returns in distribution).
+})  # fmt: skip
+
 SPECS: dict[str, RLTable | DynamicsTable] = {
     spec.name: spec
     for spec in (
         TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
-        AGENTS, THESIS_DDPG, HEADLINE,
+        AGENTS, THESIS_DDPG, HEADLINE, HEADLINE_RALLY,
     )
 }  # fmt: skip

@@ -69,7 +69,9 @@ class RLTable:
     the best-model rule's, or ``SR``); ``sample_efficiency``: row → the row it is timed
     against; ``collapse_check``: the random policy's AR to beat; ``notes``: a file in the
     output directory shown above the tables; ``in_all``: part of ``reproduce all``;
-    ``claims``: the thesis's claims the table tests (:class:`Claim`).
+    ``held_out``: its seeds and evaluation episodes are ones no other spec trains or plays
+    (our agents' headline figures); ``claims``: the thesis's claims the table tests
+    (:class:`Claim`).
     A row may carry ``episodes_factor`` (its own training budget) and ``profiles`` (the
     profiles it is planned under)."""
 
@@ -91,6 +93,7 @@ class RLTable:
     collapse_check: dict[str, Any] | None = None
     notes: str | None = None
     in_all: bool = True
+    held_out: bool = False
     claims: tuple[Claim, ...] = ()
 
     kind = "rl"
