@@ -172,6 +172,8 @@ def test_a_run_killed_with_sigkill_resumes_to_the_same_result(tmp_path):
         json.loads((ref / "result.json").read_text()),
     )
     assert rk["evaluations"] == rr["evaluations"]
+    # every process's training seconds are in ``train``; no runner here to count the rest
+    assert "earlier_compute" not in rk and rk["train"]["train_cpu_seconds"] > 0
 
 
 def test_a_checkpoint_of_other_settings_is_refused(tmp_path):

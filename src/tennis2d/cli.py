@@ -387,6 +387,8 @@ def cmd_train(args: argparse.Namespace) -> int:
     cfg = rl.resolve(config).to_dict()  # a bad key or value fails now, before anything is built
     out = Path(args.out)
     result = rl.execute(Run(out.name, cfg), out, progress=True, device=args.device)
+    # the runner's to add to its compute record; here ``train`` has every process's seconds
+    result.pop("earlier_compute", None)
     result = {"config": cfg, **result}
     for e in result["evaluations"].values():
         e.pop("flights", None)
