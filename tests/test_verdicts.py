@@ -39,3 +39,52 @@ def test_the_page_counts_each_learners_verdicts_links_reports_and_lists_what_is_
     # results counts its claims as not run
     assert "| RBF beats linear | Table 4.1 | 1 reproduced, 1 inconclusive | 1 not run |" in text
     assert "| half-episode beats single-step | Table 5.1 | 2 not run | 2 not run |" in text
+
+
+def test_goals_are_read_on_the_shipped_row_by_its_iqm_interval_and_listed_until_run(tmp_path):
+    from dataclasses import replace
+
+    import pytest
+
+    from tennis2d.experiments.reports import goal_records, write_rl_report
+    from tennis2d.experiments.specs import SPECS
+    from tennis2d.experiments.statistics import SeedStats, goal_verdict
+    from tennis2d.experiments.table_spec import Goal
+
+    assert goal_verdict(SeedStats(5, 97.0, 1.0, 97.0, 96.0, 98.0), 95.5) == "met"
+    assert goal_verdict(SeedStats(5, 90.0, 1.0, 90.0, 89.0, 91.0), 95.5) == "short"
+    assert goal_verdict(SeedStats(5, 95.0, 2.0, 95.0, 93.0, 97.0), 95.5) == "inconclusive"
+    assert goal_verdict(SeedStats(1, 99.0, None, 99.0, 99.0, 99.0), 95.5) == "inconclusive"
+    # Serve's goal reads the calibrated row, not the plain one (which scores higher here)
+    headline = SPECS["headline"]
+    results = {}
+    for seed, (gp, plain) in enumerate([(90.1, 99.0), (91.0, 99.5), (90.5, 99.2)], start=5):
+        for row, sr in (("sac-ours-gp", gp), ("sac-ours", plain)):
+            results[f"serve-{row}-seed{seed}"] = {
+                "group": "serve", "row": row, "seed": seed,
+                "evaluations": {"in": {"SR": sr}, "out": {"SR": sr}}}  # fmt: skip
+    (serve, *others) = goal_records(headline, results)
+    assert serve["row"] == "sac-ours-gp" and serve["n"] == 3
+    assert serve["verdict"] == "short" and 90.1 <= serve["iqm"] <= 91.0
+    assert serve["short_by"] == 95.5 - serve["iqm"]
+    assert [r["verdict"] for r in others] == ["not run"] * 3  # no Counter or Smash runs
+    # The report writes them (its section and results.json), the page reads them from there;
+    # a held-out spec without results lists its goals as not run.
+    profile = {"seeds": 3, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
+               "final_eval_episodes": 1, "first_seed": 5, "final_eval_seed": 7_000_000}  # fmt: skip
+    for r in results.values():
+        r |= {"id": f"{r['group']}-{r['row']}-seed{r['seed']}", "train": {}, "periodic": []}
+    report = write_rl_report(headline, tmp_path / "headline", "full", profile, [], results, {},
+                             "cmd").read_text()  # fmt: skip
+    assert "## Goals: the thesis's best rows to beat" in report and "| short |" in report
+    assert "(held out: no other table trains these seeds" in report
+    stored = json.loads((tmp_path / "headline" / "results.json").read_text())["goals"]
+    assert stored == json.loads(json.dumps([serve, *others]))
+    text = write_verdicts(tmp_path).read_text()
+    line = next(ln for ln in text.splitlines() if ln.startswith("| Serve |"))
+    assert "95.5 (Table 4.1, DDPG + RBF)" in line and "(n = 3)" in line
+    assert line.endswith(f"| {serve['short_by']:.1f} | short |")
+    rally = next(ln for ln in text.splitlines() if ln.startswith("| Rally, in distribution |"))
+    assert rally.endswith("| – (n = 0) | – | not run |") and "76.30" in rally
+    with pytest.raises(ValueError, match="goal 'x' names a group or row it does not have"):
+        replace(headline, goals=[Goal("x", "serve", "sac", "SR", "in", 1.0, "-")])

@@ -656,6 +656,65 @@ def _claims(records: list[dict], spec: RLTable) -> list[str]:
             *claims_table(records, {spec.name: spec.labels})]  # fmt: skip
 
 
+GOAL_RULE = (
+    "Each goal names the row we ship for that task, fixed before its runs: its IQM over "
+    "seeds with the 95 % stratified-bootstrap interval (rliable). Verdict: *met* when the "
+    "interval lies above the figure to beat, *short* when it lies below (by the figure less the "
+    "IQM), *inconclusive* otherwise or with n < 2."
+)
+
+
+def goal_records(spec: RLTable, results: dict[str, dict], cache: Any = None) -> list[dict]:
+    """Each goal of the table read on ``results``: the row's IQM and interval over seeds,
+    the verdict (statistics.goal_verdict; ``not run`` while the row has no finished run) and
+    how far the IQM falls short of the figure, where it does."""
+    from tennis2d.experiments.statistics import goal_verdict, over_seeds
+
+    records = []
+    for g in spec.goals:
+        values = _values(results, g.group, g.row, g.metric, g.evaluation)
+        record: dict[str, Any] = {
+            "table": spec.name, "goal": g.text, "group": g.group, "row": g.row,
+            "metric": g.metric, "evaluation": g.evaluation, "threshold": g.threshold,
+            "source": g.source, "n": len(values), "iqm": None, "interval": None,
+            "short_by": None, "verdict": "not run",
+        }  # fmt: skip
+        if values:
+            stats = over_seeds(values, cache=cache)
+            record |= {"iqm": stats.iqm, "interval": [stats.low, stats.high],
+                       "short_by": max(0.0, g.threshold - stats.iqm),
+                       "verdict": goal_verdict(stats, g.threshold)}  # fmt: skip
+        records.append(record)
+    return records
+
+
+def goals_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list[str]:
+    """Markdown rows of goal records (``labels``: per table, its spec's labels)."""
+    lines = ["| goal | row | metric | to beat | ours: IQM [95 % CI] (n) | short by | verdict |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for r in records:
+        names = labels.get(r["table"], {})
+        d = _digits(r["metric"])
+        metric = f"{METRIC_NAMES[r['metric']]} ({EVAL_NAMES.get(r['evaluation'], r['evaluation'])})"
+        if r["iqm"] is None:
+            ours, short = "– (n = 0)", "–"
+        else:
+            low, high = r["interval"]
+            ours = f"{r['iqm']:.{d}f} [{low:.{d}f}, {high:.{d}f}] (n = {r['n']})"
+            short = f"{r['short_by']:.{d}f}" if r["short_by"] else "–"
+        lines.append(f"| {r['goal']} | {names.get(r['row'], r['row'])} | {metric} | "
+                     f"{r['threshold']:.{d}f} ({r['source']}) | {ours} | {short} | "
+                     f"{r['verdict']} |")  # fmt: skip
+    return lines
+
+
+def _goals(records: list[dict], spec: RLTable) -> list[str]:
+    if not records:
+        return []
+    return ["", "## Goals: the thesis's best rows to beat", "", GOAL_RULE, "",
+            *goals_table(records, {spec.name: spec.labels})]  # fmt: skip
+
+
 def _figures(spec: RLTable, results: dict[str, dict], out_dir: Path) -> list[str]:
     """Draw the spec's figures (learning curves, flights, hits); their Markdown lines."""
     labels, figures, fig_lines = spec.labels, spec.figures, []
@@ -801,6 +860,8 @@ def write_rl_report(
     lines += _over_seeds(spec, results, cache)
     claims = claim_records(spec, results, cache)
     lines += _claims(claims, spec)
+    goals = goal_records(spec, results, cache)
+    lines += _goals(goals, spec)
     lines += _per_seed(spec, results)  # every run, so a collapsed seed is seen
     if spec.collapse_check:
         lines += _collapse_check(spec, results, out_dir)
@@ -814,5 +875,7 @@ def write_rl_report(
     write_text_atomic(path, "\n".join(lines) + "\n")
     cache.save()
     summary = {**_results_json(spec, profile_name, profile, results), "claims": claims}
+    if goals:
+        summary["goals"] = goals
     write_json_atomic(out_dir / "results.json", summary)
     return path

@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import replace
 from typing import Any
 
-from tennis2d.experiments.table_spec import Claim, DynamicsTable, RLTable
+from tennis2d.experiments.table_spec import Claim, DynamicsTable, Goal, RLTable
 
 __all__ = [
     "AGENTS",
@@ -785,9 +785,17 @@ HEADLINE = RLTable(**{
     "metrics": ["HR", "NPR", "SR", "AR", "median_error", "SR_40", "SR_80", "target_slope"],
     "curve": "SR",
     "figures": {"learning_curves": True},
-    # No thesis rows: the goals compare these with the thesis's best row per task (Serve 95.5,
-    # Table 4.1's RBF; Counter 53.2 and Smash 50.7 in distribution, DynARL + true; out of
-    # distribution Counter's NPR 83.7, nonstationary, and Smash's SR 17.1).
+    # No thesis rows: the goals (issue 34) compare the row we ship for each task with the
+    # thesis's best row there.
+    "goals": [
+        Goal("Serve", "serve", "sac-ours-gp", "SR", "in", 95.5, "Table 4.1, DDPG + RBF"),
+        Goal("Counter, in distribution", "counter", "sac-ours-gp", "SR", "in", 53.2,
+             "Table 7.1, DynARL + true dynamics"),
+        Goal("Counter, out of distribution", "counter", "sac-ours-gp", "NPR", "out", 83.7,
+             "Table 7.1, trained nonstationary"),
+        Goal("Smash, out of distribution", "smash", "sac-ours", "SR", "out", 17.1,
+             "Table 7.2, DynARL + true dynamics"),
+    ],
 })  # fmt: skip
 
 # The rally's held-out figure: the shipped rally agent's row (Table 7.3's DynARL + true
@@ -820,8 +828,9 @@ HEADLINE_RALLY = RLTable(**{
     "evaluations": ["in", "out"],
     "metrics": ["average_hits", "max_hits", "min_hits"],
     "figures": {"learning_curves": True},
-    # No thesis rows: the goal compares it with the thesis's best rally row (DynARL + L2CDM,
-    # 76.3 returns in distribution).
+    # No thesis rows: the goal compares it with the thesis's best rally row.
+    "goals": [Goal("Rally, in distribution", "rally", "dynarl-true-swing-self-play-sac-long",
+                   "average_hits", "in", 76.3, "Table 7.3, DynARL + L2CDM")],
 })  # fmt: skip
 
 SPECS: dict[str, RLTable | DynamicsTable] = {

@@ -7,7 +7,8 @@ A row of a table is a handful of seeds, each one final evaluation. Over them:
   (IQM) and its 95 % stratified-bootstrap interval;
 * :func:`improvement`: the probability that a run of one row scores higher than a run of the
   other (ties count half), with its bootstrap interval — how a thesis claim "X beats Y" is read;
-* :func:`verdict`: the rule the verdicts apply to it (written once, here).
+* :func:`verdict`: the rule the verdicts apply to it (written once, here);
+* :func:`goal_verdict`: whether a row's IQM clears a figure it is to beat.
 
 The bootstrap is seeded, so a report rebuilt from the same runs says the same. It is also slow
 (rliable resamples in Python: seconds per row), so a report keeps what it computed in a
@@ -30,7 +31,8 @@ import numpy as np
 from tennis2d.files import write_json_atomic
 
 __all__ = [
-    "REPS", "Improvement", "SeedStats", "StatisticsCache", "improvement", "over_seeds", "verdict",
+    "REPS", "Improvement", "SeedStats", "StatisticsCache", "goal_verdict", "improvement",
+    "over_seeds", "verdict",
 ]  # fmt: skip
 
 REPS = 2000  # bootstrap resamples: at n ≤ 10 seeds there are few distinct resamples to draw
@@ -200,4 +202,20 @@ def verdict(p: Improvement) -> str:
         return "reproduced"
     if p.high < 0.5:
         return "contradicted"
+    return "inconclusive"
+
+
+def goal_verdict(stats: SeedStats, threshold: float) -> str:
+    """Whether a row beats a figure (a goal), from its IQM's 95 % interval over seeds:
+
+    * ``met``: the interval lies above ``threshold``;
+    * ``short``: it lies below (the row falls short by ``threshold`` less its IQM);
+    * ``inconclusive``: it holds ``threshold`` — and always with fewer than 2 seeds.
+    """
+    if stats.n < 2 or any(math.isnan(v) for v in (stats.low, stats.high)):
+        return "inconclusive"
+    if stats.low > threshold:
+        return "met"
+    if stats.high < threshold:
+        return "short"
     return "inconclusive"

@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["LOWER_IS_BETTER", "METRICS", "Claim", "DynamicsTable", "RLTable"]
+__all__ = ["LOWER_IS_BETTER", "METRICS", "Claim", "DynamicsTable", "Goal", "RLTable"]
 
 # What an RL report can show in a column (reports.METRIC_NAMES names each).
 METRICS = (
@@ -58,6 +58,22 @@ class Claim:
 
 
 @dataclass(frozen=True)
+class Goal:
+    """A figure our agent is to beat: row ``row`` of ``group`` above ``threshold`` on
+    ``metric`` of ``evaluation``; ``source`` says where the threshold comes from (the thesis's
+    best row there). The row is fixed in the spec, before any of its runs: the row we ship,
+    never the best of several on the same held-out episodes."""
+
+    text: str
+    group: str
+    row: str
+    metric: str
+    evaluation: str
+    threshold: float
+    source: str
+
+
+@dataclass(frozen=True)
 class RLTable:
     """One RL table (see the module docstring). The optional parts:
 
@@ -71,7 +87,7 @@ class RLTable:
     output directory shown above the tables; ``in_all``: part of ``reproduce all``;
     ``held_out``: its seeds and evaluation episodes are ones no other spec trains or plays
     (our agents' headline figures); ``claims``: the thesis's claims the table tests
-    (:class:`Claim`).
+    (:class:`Claim`); ``goals``: figures its rows are to beat (:class:`Goal`).
     A row may carry ``episodes_factor`` (its own training budget) and ``profiles`` (the
     profiles it is planned under)."""
 
@@ -95,6 +111,7 @@ class RLTable:
     in_all: bool = True
     held_out: bool = False
     claims: tuple[Claim, ...] = ()
+    goals: tuple[Goal, ...] = ()
 
     kind = "rl"
 
@@ -141,6 +158,12 @@ class RLTable:
                 raise bad(f"claim {c.text!r}: metric {c.metric!r} / {c.evaluation!r} not shown")
             if c.learner not in ("thesis", "ours"):
                 raise bad(f"claim {c.text!r}: learner must be 'thesis' or 'ours'")
+        object.__setattr__(self, "goals", tuple(self.goals))
+        for g in self.goals:
+            if g.group not in self.groups or g.row not in self.rows:
+                raise bad(f"goal {g.text!r} names a group or row it does not have")
+            if g.metric not in METRICS or g.evaluation not in self.evaluations:
+                raise bad(f"goal {g.text!r}: metric {g.metric!r} / {g.evaluation!r} not shown")
         for group, by_row in self.thesis.items():
             if group not in self.groups:
                 raise bad(f"thesis numbers for a group it does not have: {group!r}")

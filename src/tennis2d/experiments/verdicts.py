@@ -17,11 +17,17 @@ from collections import Counter
 from collections.abc import Sequence
 from pathlib import Path
 
-from tennis2d.experiments.reports import VERDICT_RULE, claims_table
+from tennis2d.experiments.reports import (
+    GOAL_RULE,
+    VERDICT_RULE,
+    claims_table,
+    goal_records,
+    goals_table,
+)  # fmt: skip
 from tennis2d.experiments.specs import SPECS
 from tennis2d.files import write_text_atomic
 
-__all__ = ["VERDICTS", "by_claim", "collect", "write_verdicts"]
+__all__ = ["VERDICTS", "by_claim", "collect", "collect_goals", "write_verdicts"]
 
 VERDICTS = ("reproduced", "contradicted", "inconclusive", "not run")  # the page's column order
 
@@ -41,6 +47,21 @@ def collect(root: Path) -> tuple[list[dict], list[str]]:
             continue
         records += [r for r in stored if isinstance(r, dict)]
     return records, missing
+
+
+def collect_goals(root: Path) -> list[dict]:
+    """The goal records of every spec with goals: from its ``results.json`` under ``root``,
+    or, for a spec with none yet, each goal as not run."""
+    records = []
+    for name, spec in SPECS.items():
+        if not getattr(spec, "goals", ()):
+            continue
+        try:
+            stored = json.loads((root / name / "results.json").read_text())["goals"]
+        except (OSError, KeyError, TypeError, json.JSONDecodeError):
+            stored = goal_records(spec, {})
+        records += [r for r in stored if isinstance(r, dict)]
+    return records
 
 
 def by_claim(records: list[dict], missing: Sequence[str] = ()) -> list[str]:
@@ -94,6 +115,12 @@ def write_verdicts(root: str | Path, out: str | Path | None = None, command: str
     for learner in ("thesis", "ours"):
         cells = [str(counts[(learner, v)]) for v in VERDICTS]
         lines.append(f"| {learner} | " + " | ".join(cells) + " |")
+    goals = collect_goals(root)
+    if goals:
+        lines += ["", "## Our agents against the thesis's best rows (held out)", "",
+                  "On seeds and evaluation episodes no other table uses (the `headline` specs; "
+                  "what they still need to run: results/README.md). " + GOAL_RULE, "",
+                  *goals_table(goals, labels)]  # fmt: skip
     lines += ["", *by_claim(records, missing)]
     for name in dict.fromkeys(r["table"] for r in records):
         title = SPECS[name].title.split(":")[0]
