@@ -138,6 +138,13 @@ def test_a_phase_row_starts_from_its_plain_twins_training_to_the_same_numbers(tm
     again, _ = run_all([gp], tables.execute, tmp_path / "both", workers=1, progress=False)
     assert again[gp.id]["train"]["trained_by"] == plain.id
     assert again[gp.id]["evaluations"] == trained["evaluations"]
+    # A copy cut short (the mark and logs there, not yet the checkpoint) is made again.
+    (runs / gp.id / "checkpoint.pt").unlink()
+    (runs / gp.id / "result.json").unlink()
+    again, _ = run_all([gp], tables.execute, tmp_path / "both", workers=1, progress=False)
+    assert again[gp.id]["train"]["trained_by"] == plain.id
+    assert again[gp.id]["evaluations"] == trained["evaluations"]
+    assert not list((runs / gp.id).glob("restarted-*"))  # nothing set aside: it did not train
     # No finished twin (or a start of its own): it trains itself.
     assert tables.start_from_twin(gp, tmp_path / "alone" / "runs" / gp.id) is None
 

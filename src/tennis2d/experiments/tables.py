@@ -128,7 +128,11 @@ def start_from_twin(run: Run, run_dir: Path) -> str | None:
     already there, or no finished twin with its checkpoint in the same directory of runs."""
     mark = run_dir / TWIN_MARK
     if mark.exists():
-        return str(json.loads(mark.read_text())["run"])
+        if (run_dir / "checkpoint.pt").exists():
+            return str(json.loads(mark.read_text())["run"])
+        # a copy cut short (the checkpoint comes last): undo it and copy again
+        for name in (*_TWIN_FILES, TWIN_MARK):
+            (run_dir / name).unlink(missing_ok=True)
     if not _has_phase(run) or any(
         (run_dir / name).exists() for name in ("checkpoint.pt", *_TWIN_FILES)
     ):

@@ -23,7 +23,7 @@ from tennis2d.experiments.reports import (
     claims_table,
     goal_records,
     goals_table,
-)  # fmt: skip
+)
 from tennis2d.experiments.specs import SPECS
 from tennis2d.files import write_text_atomic
 
