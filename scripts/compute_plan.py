@@ -25,12 +25,11 @@ import json
 import statistics
 from pathlib import Path
 
-from tennis2d.experiments.calibration import PHASES
 from tennis2d.experiments.reports import run_tags
 from tennis2d.experiments.runner import Run
 from tennis2d.experiments.specs import SPECS
 from tennis2d.experiments.table_spec import RLTable
-from tennis2d.experiments.tables import finished_result, plan_runs, profile_of
+from tennis2d.experiments.tables import finished_result, plan_runs, profile_of, twin_config
 
 TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "table-7.3",
           "headline", "headline-rally")  # fmt: skip
@@ -82,10 +81,8 @@ def kind(config: dict, from_twin: bool = False) -> tuple:
 def from_twin(run: Run, planned: list[Run]) -> bool:
     """Whether ``run`` (a row with a post-training phase) will start from a twin the table
     plans: the same config without the phase (``tables.start_from_twin``)."""
-    if not any(key in run.config for key in PHASES):
-        return False
-    plain = {k: v for k, v in run.config.items() if k not in PHASES}
-    return any(other.config == plain for other in planned)
+    plain = twin_config(run)
+    return plain is not None and any(other.config == plain for other in planned)
 
 
 def recorded_costs(root: Path) -> dict[tuple, list[float]]:

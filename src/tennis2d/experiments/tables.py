@@ -24,7 +24,7 @@ from tennis2d.files import write_json_atomic
 
 __all__ = [
     "execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec",
-    "start_from_twin", "twins_last", "unfinished_state",
+    "start_from_twin", "twin_config", "twins_last", "unfinished_state",
 ]  # fmt: skip
 
 
@@ -113,8 +113,12 @@ TWIN_MARK = "trained-by.json"
 _TWIN_FILES = ("best.pt", "episodes.csv", "evals.csv")
 
 
-def _has_phase(run: Run) -> bool:
-    return any(key in run.config for key in rl.PHASES)
+def twin_config(run: Run) -> dict[str, Any] | None:
+    """The config of ``run``'s plain twin — its own without the post-training phases — or None
+    for a run with no phase (it has no twin to start from)."""
+    if not any(key in run.config for key in rl.PHASES):
+        return None
+    return {k: v for k, v in run.config.items() if k not in rl.PHASES}
 
 
 def start_from_twin(run: Run, run_dir: Path) -> str | None:
@@ -133,11 +137,9 @@ def start_from_twin(run: Run, run_dir: Path) -> str | None:
         # a copy cut short (the checkpoint comes last): undo it and copy again
         for name in (*_TWIN_FILES, TWIN_MARK):
             (run_dir / name).unlink(missing_ok=True)
-    if not _has_phase(run) or any(
-        (run_dir / name).exists() for name in ("checkpoint.pt", *_TWIN_FILES)
-    ):
+    plain = twin_config(run)
+    if plain is None or any((run_dir / name).exists() for name in ("checkpoint.pt", *_TWIN_FILES)):
         return None
-    plain = {k: v for k, v in run.config.items() if k not in rl.PHASES}
     for other in sorted(p for p in run_dir.parent.iterdir() if p.is_dir() and p != run_dir):
         done = load_result(run_dir.parent.parent, Run(other.name, plain))
         if done is None or done.get("config") != plain or not (other / "checkpoint.pt").exists():
@@ -160,7 +162,7 @@ def start_from_twin(run: Run, run_dir: Path) -> str | None:
 def twins_last(runs: list[Run]) -> list[Run]:
     """The runs with a post-training phase after the others, so each finds its twin finished
     (``start_from_twin``); the order among each kind is kept."""
-    return sorted(runs, key=_has_phase)
+    return sorted(runs, key=lambda run: twin_config(run) is not None)
 
 
 def reproduce(
