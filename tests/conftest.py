@@ -6,6 +6,8 @@ import sys
 from pathlib import Path
 from types import ModuleType
 
+import pytest
+
 os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("SDL_AUDIODRIVER", "dummy")
 os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
@@ -33,3 +35,13 @@ def load_script(name: str) -> ModuleType:
     sys.modules[name] = module
     spec.loader.exec_module(module)
     return module
+
+
+@pytest.fixture
+def few_resamples(monkeypatch):
+    """Reports read with 200 bootstrap resamples, not the 2,000 they commit: a test of how a
+    report reads its statistics checks verdicts on rows far apart, which 200 settle, and
+    rliable's probability of improvement costs ~3 ms a resample (SciPy's Mann-Whitney U)."""
+    from tennis2d.experiments import statistics
+
+    monkeypatch.setattr(statistics, "REPS", 200)

@@ -19,6 +19,9 @@ from tennis2d.metrics import (
     target_bands,
 )
 
+# The reports these tests write read their statistics with fewer bootstrap resamples.
+pytestmark = pytest.mark.usefixtures("few_resamples")
+
 
 def test_landing_metrics_count_every_episode_and_quartile_the_landed_ones():
     m = landing_metrics([5.0, 15.0, 30.0, 50.0, 100.0], episodes=10)

@@ -35,7 +35,10 @@ __all__ = [
     "over_seeds", "verdict",
 ]  # fmt: skip
 
-REPS = 2000  # bootstrap resamples: at n ≤ 10 seeds there are few distinct resamples to draw
+# Bootstrap resamples: at n ≤ 10 seeds there are few distinct resamples to draw. Read at each
+# call (a function given no ``reps`` uses the module's value then), so a test of how reports read
+# their statistics may lower it; what the reports commit is computed at this value.
+REPS = 2000
 CONFIDENCE = 0.95
 
 
@@ -133,10 +136,14 @@ def _key(kind: str, *arrays: np.ndarray, reps: int, seed: int) -> str:
 
 
 def over_seeds(
-    values: Sequence[float], reps: int = REPS, seed: int = 0, cache: StatisticsCache | None = None
+    values: Sequence[float],
+    reps: int | None = None,
+    seed: int = 0,
+    cache: StatisticsCache | None = None,
 ) -> SeedStats:
     """Mean, std (ddof 1), IQM and the IQM's 95 % stratified-bootstrap interval of one row
-    (``cache``: see the module docstring)."""
+    (``reps``: :data:`REPS` when not given; ``cache``: see the module docstring)."""
+    reps = REPS if reps is None else reps
     x = _scores(values, "over_seeds")
     key = _key("over_seeds", x, reps=reps, seed=seed)
     return _cached(cache, key, SeedStats, lambda: _over_seeds(x, reps, seed))
@@ -163,11 +170,13 @@ def _over_seeds(x: np.ndarray, reps: int, seed: int) -> SeedStats:
 def improvement(
     x: Sequence[float],
     y: Sequence[float],
-    reps: int = REPS,
+    reps: int | None = None,
     seed: int = 0,
     cache: StatisticsCache | None = None,
 ) -> Improvement:
-    """P(a run of ``x`` scores above a run of ``y``) with its 95 % bootstrap interval."""
+    """P(a run of ``x`` scores above a run of ``y``) with its 95 % bootstrap interval
+    (``reps``: :data:`REPS` when not given)."""
+    reps = REPS if reps is None else reps
     sx, sy = _scores(x, "improvement (x)"), _scores(y, "improvement (y)")
     key = _key("improvement", sx, sy, reps=reps, seed=seed)
     return _cached(cache, key, Improvement, lambda: _improvement(sx, sy, reps, seed))
