@@ -184,3 +184,19 @@ def test_carry_checkpoints_unignores_part_way_runs_only(tmp_path):
     (finished / ".gitignore").write_text("*.csv\n")
     with pytest.raises(RuntimeError, match="not this script's"):
         carry.mark(root)
+
+
+def test_the_readmes_headline_table_is_what_its_files_say(tmp_path, capsys):
+    script = load_script("readme_headline")
+    assert script.main(["--check"]) == 0  # the committed README and results agree
+    readme = tmp_path / "README.md"
+    readme.write_text(f"# x\n\n{script.BEGIN}\n| stale |\n{script.END}\n\nafter\n")
+    assert script.main(["--check", "--readme", str(readme)]) == 1
+    assert "differs from its files" in capsys.readouterr().err
+    assert script.main(["--readme", str(readme)]) == 0
+    text = readme.read_text()
+    assert "| stale |" not in text and text.endswith(f"{script.END}\n\nafter\n")
+    assert "| Serve | SR |" in text and script.main(["--check", "--readme", str(readme)]) == 0
+    readme.write_text("# no markers\n")
+    with pytest.raises(ValueError, match="no '<!-- headline table"):
+        script.main(["--readme", str(readme)])

@@ -6,9 +6,14 @@ from tennis2d.cli import main
 
 
 def test_evaluate_json(capsys):
-    assert main(["evaluate", "counter", "--policy", "random", "--episodes", "5", "--json"]) == 0
+    from tennis2d.experiments.runner import cpu_model
+
+    argv = ["evaluate", "counter", "--policy", "random", "--episodes", "5", "--json"]
+    assert main([*argv, "--dynamics", "extrapolation"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["task"] == "counter" and out["episodes"] == 5 and 0.0 <= out["HR"] <= 100.0
+    # a file to quote: what played, under which dynamics, on which CPU
+    assert out["dynamics"] == "extrapolation" and out["cpu_model"] == cpu_model() != ""
 
 
 def test_evaluate_table(capsys):

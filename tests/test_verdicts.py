@@ -88,3 +88,33 @@ def test_goals_are_read_on_the_shipped_row_by_its_iqm_interval_and_listed_until_
     assert rally.endswith("| – (n = 0) | – | not run |") and "76.30" in rally
     with pytest.raises(ValueError, match="goal 'x' names a group or row it does not have"):
         replace(headline, goals=[Goal("x", "serve", "sac", "SR", "in", 1.0, "-")])
+
+
+def test_the_headline_table_reads_each_figure_from_its_file(tmp_path):
+    from tennis2d.experiments.verdicts import headline_table
+
+    evaluation = tmp_path / "evaluation"
+    evaluation.mkdir()
+    figures = {"serve-heuristic": {"SR": 97.3}, "serve-shipped": {"SR": 98.24},
+               "counter-shipped-extrapolation": {"NPR": 88.06},
+               "rally-shipped": {"average_hits": 78.281},
+               "smash-shipped": {"SR": 48.2}}  # fmt: skip
+    for name, value in figures.items():
+        (evaluation / f"{name}.json").write_text(json.dumps({"episodes": 1000, **value}))
+    (evaluation / "counter-heuristic.json").write_text("{not json")  # unreadable: a dash
+    goal = {"table": "headline", "goal": "Serve", "group": "serve", "row": "sac-ours-gp",
+            "metric": "SR", "evaluation": "in", "threshold": 95.5, "source": "Table 4.1",
+            "n": 5, "iqm": 96.04, "interval": [95.61, 96.5], "short_by": 0.0,
+            "verdict": "met"}  # fmt: skip
+    (tmp_path / "headline").mkdir()
+    (tmp_path / "headline" / "results.json").write_text(json.dumps({"goals": [goal]}))
+    lines = headline_table(tmp_path)
+    assert lines[2] == ("| Serve | SR | 97.3 | 98.2 | 96.0 [95.6, 96.5] (n = 5), met | "
+                        "95.5 (Table 4.1) |")  # fmt: skip
+    assert len(lines) == 4  # the header, Serve, and headline-rally's goal from its spec (not run)
+    assert lines[3].startswith("| Rally, in distribution | Average Hits | – | 78.28 | not run |")
+    # the in-distribution Smash figure is not the out-of-distribution goal's
+    goal2 = {**goal, "goal": "Smash, out", "group": "smash", "evaluation": "out", "iqm": None,
+             "verdict": "not run"}  # fmt: skip
+    (tmp_path / "headline" / "results.json").write_text(json.dumps({"goals": [goal2]}))
+    assert headline_table(tmp_path)[2].startswith("| Smash, out | SR | – | – | not run |")

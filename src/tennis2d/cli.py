@@ -188,9 +188,14 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         factory, args.episodes, seed=args.seed, workers=args.workers,
         progress=not args.json and sys.stderr.isatty(),
     )  # fmt: skip
-    m = {"task": args.task, "policy": args.policy, "seed": args.seed, **m}
+    m = {"task": args.task, "policy": args.policy, "dynamics": args.dynamics, "seed": args.seed,
+         **m}  # fmt: skip
     if not args.json:
         m.pop("hits", None)
+    else:  # a file a reader may quote: a policy plays differently in the last bits on another CPU
+        from tennis2d.experiments.runner import cpu_model
+
+        m["cpu_model"] = cpu_model()
     print(json.dumps(m, indent=2) if args.json else metrics_table([(args.task, args.policy, m)]))
     return 0
 

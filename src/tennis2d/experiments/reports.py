@@ -32,7 +32,8 @@ def _fmt(values: list[float], digits: int = 1) -> str:
     return f"{mean:.{digits}f} ({float(np.std(values, ddof=1)):.{digits}f})"
 
 
-def _digits(metric: str) -> int:
+def metric_digits(metric: str) -> int:
+    """The decimals a report prints ``metric`` with."""
     if metric == "episodes_to_plateau":
         return 0
     if metric in ("position_rmse", "velocity_rmse", "separation"):
@@ -127,10 +128,10 @@ def _cell(metric: str, runs: list[dict], evaluation: str) -> str:
     if metric == "min_hits":
         return str(min(e["min_hits"] for e in evals))
     values = [v for v in (run_metric(metric, r, evaluation) for r in runs) if v is not None]
-    cell = _fmt(values, _digits(metric))
+    cell = _fmt(values, metric_digits(metric))
     interval = evals[0].get(f"{metric}_interval") if len(evals) == len(values) == 1 else None
     if interval is not None:  # one seed: how far its figure could move with other episodes
-        d = _digits(metric)
+        d = metric_digits(metric)
         cell += f" [{interval[0]:.{d}f}, {interval[1]:.{d}f}]"
     return cell
 
@@ -141,7 +142,7 @@ def _thesis_cell(metric: str, value: Any) -> str:
     mean, std = value
     if std is None:
         return f"{mean:g}"
-    d = _digits(metric)
+    d = metric_digits(metric)
     return f"{mean:.{d}f} ({std:.{d}f})"
 
 
@@ -340,7 +341,7 @@ def _per_seed(spec: RLTable, results: dict[str, dict]) -> list[str]:
                 cells = []
                 for m in metrics:
                     v = run_metric(m, r, evaluation)
-                    cells.append("–" if v is None else f"{v:.{_digits(m)}f}")
+                    cells.append("–" if v is None else f"{v:.{metric_digits(m)}f}")
                 name = f"{labels.get(group, group)}, {labels.get(row, row)}, seed {r['seed']}"
                 best = r.get("train", {}).get("best_episode", "–")
                 lines.append(f"| {name} | {best} | " + " | ".join(cells) + " |")
@@ -549,7 +550,7 @@ def _over_seeds(spec: RLTable, results: dict[str, dict], cache: Any) -> list[str
     from tennis2d.experiments.statistics import over_seeds
 
     metric, labels = spec.headline, spec.labels
-    d = _digits(metric)
+    d = metric_digits(metric)
     lines = [
         "", f"## {METRIC_NAMES[metric]} over seeds (rliable)", "",
         "IQM: the interquartile mean over seeds; its 95 % stratified-bootstrap interval in "
@@ -626,7 +627,7 @@ def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list
              "verdict |", "|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in records:
         names = labels.get(r["table"], {})
-        d = _digits(r["metric"])
+        d = metric_digits(r["metric"])
         thesis = " vs ".join("–" if v is None else f"{v:.{d}f}" for v in r["thesis"])
         ours = " vs ".join("–" if m is None else f"{m:.{d}f}" for m in r["ours"])
         ours += f" (n = {r['n'][0]}, {r['n'][1]})"
@@ -694,7 +695,7 @@ def goals_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list[
              "|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in records:
         names = labels.get(r["table"], {})
-        d = _digits(r["metric"])
+        d = metric_digits(r["metric"])
         metric = f"{METRIC_NAMES[r['metric']]} ({EVAL_NAMES.get(r['evaluation'], r['evaluation'])})"
         if r["iqm"] is None:
             ours, short = "– (n = 0)", "–"

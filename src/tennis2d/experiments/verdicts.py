@@ -19,15 +19,17 @@ from pathlib import Path
 
 from tennis2d.experiments.reports import (
     GOAL_RULE,
+    METRIC_NAMES,
     VERDICT_RULE,
     claims_table,
     goal_records,
     goals_table,
+    metric_digits,
 )
 from tennis2d.experiments.specs import SPECS
 from tennis2d.files import write_text_atomic
 
-__all__ = ["VERDICTS", "by_claim", "collect", "collect_goals", "write_verdicts"]
+__all__ = ["VERDICTS", "by_claim", "collect", "collect_goals", "headline_table", "write_verdicts"]
 
 VERDICTS = ("reproduced", "contradicted", "inconclusive", "not run")  # the page's column order
 
@@ -62,6 +64,49 @@ def collect_goals(root: Path) -> list[dict]:
             stored = goal_records(spec, {})
         records += [r for r in stored if isinstance(r, dict)]
     return records
+
+
+def _evaluation_file(root: Path, task: str, policy: str, dynamics: object) -> dict | None:
+    """What `tennis2d evaluate TASK ... --json` wrote for ``policy`` under ``dynamics`` (None:
+    the training dynamics) to ``root/evaluation/<task>-<policy>[-<dynamics>].json``; None when
+    there is no such file, it does not parse, or ``dynamics`` is not a set's name."""
+    if dynamics is not None and not isinstance(dynamics, str):
+        return None
+    suffix = "" if dynamics is None else "-" + dynamics.replace(":", "-")
+    try:
+        figures = json.loads((root / "evaluation" / f"{task}-{policy}{suffix}.json").read_text())
+    except (OSError, json.JSONDecodeError):
+        return None
+    return figures if isinstance(figures, dict) else None
+
+
+def headline_table(root: str | Path) -> list[str]:
+    """The README's headline table: per goal of the held-out specs, the privileged heuristic,
+    the shipped agent's development figure (seed 0 of the learning study's row, on the
+    episodes that study used: ``root/evaluation/<task>-shipped[-extrapolation].json``), the
+    held-out IQM with its interval and verdict (``collect_goals``) and the figure to beat."""
+    root = Path(root)
+    lines = ["| goal | metric | heuristic (privileged oracle) | shipped agent, development "
+             "(n = 1) | held out: IQM [95 % CI] (n), verdict | the thesis's best row |",
+             "|---|---|---|---|---|---|"]  # fmt: skip
+    for g in collect_goals(root):
+        d = metric_digits(g["metric"])
+        # the dynamics the held-out runs are scored under (their spec's), e.g. "extrapolation"
+        dynamics = (SPECS[g["table"]].evaluation_dynamics or {}).get(g["evaluation"])
+        cells = []
+        for policy in ("heuristic", "shipped"):
+            figures = _evaluation_file(root, g["group"], policy, dynamics) or {}
+            value = figures.get(g["metric"])
+            cells.append("–" if value is None else f"{value:.{d}f}")
+        if g["iqm"] is None:
+            held_out = "not run"
+        else:
+            low, high = g["interval"]
+            held_out = (f"{g['iqm']:.{d}f} [{low:.{d}f}, {high:.{d}f}] (n = {g['n']}), "
+                        f"{g['verdict']}")  # fmt: skip
+        lines.append(f"| {g['goal']} | {METRIC_NAMES[g['metric']]} | {cells[0]} | {cells[1]} | "
+                     f"{held_out} | {g['threshold']:.{d}f} ({g['source']}) |")  # fmt: skip
+    return lines
 
 
 def by_claim(records: list[dict], missing: Sequence[str] = ()) -> list[str]:
