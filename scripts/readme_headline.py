@@ -25,7 +25,7 @@ END = "<!-- end of the headline table -->"
 def with_table(readme: str, root: Path) -> str:
     """``readme`` with the text between the two markers replaced by the table of ``root``."""
     head, begin, rest = readme.partition(BEGIN)
-    body, end, tail = rest.partition(END)
+    _, end, tail = rest.partition(END)
     if not begin or not end:
         raise ValueError(f"the README has no {BEGIN!r} ... {END!r} block")
     return head + BEGIN + "\n" + "\n".join(headline_table(root)) + "\n" + END + tail

@@ -41,7 +41,7 @@ def load_script(name: str) -> ModuleType:
 def few_resamples(monkeypatch):
     """Reports read with 200 bootstrap resamples, not the 2,000 they commit: a test of how a
     report reads its statistics checks verdicts on rows far apart, which 200 settle, and
-    rliable's probability of improvement costs ~3 ms a resample (SciPy's Mann-Whitney U)."""
+    rliable's probability of improvement costs a few ms a resample (SciPy's Mann-Whitney U)."""
     from tennis2d.experiments import statistics
 
     monkeypatch.setattr(statistics, "REPS", 200)
