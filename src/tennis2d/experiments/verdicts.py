@@ -92,7 +92,8 @@ def headline_table(root: str | Path) -> list[str]:
     for g in collect_goals(root):
         d = metric_digits(g["metric"])
         # the dynamics the held-out runs are scored under (their spec's), e.g. "extrapolation"
-        dynamics = (SPECS[g["table"]].evaluation_dynamics or {}).get(g["evaluation"])
+        spec = SPECS.get(g.get("table"))
+        dynamics = ((spec.evaluation_dynamics if spec else None) or {}).get(g["evaluation"])
         cells = []
         for policy in ("heuristic", "shipped"):
             figures = _evaluation_file(root, g["group"], policy, dynamics) or {}
