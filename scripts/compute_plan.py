@@ -11,7 +11,9 @@ included). A missing run's cost is the median CPU seconds (``result.json``'s ``c
 finished runs of the same kind (``kind``: task, algorithm, style, self-play, episodes,
 DynARL's predictor, and whether it starts from its twin's training) anywhere under
 ``results/``; where none recorded one, ``FALLBACK_HOURS`` (the figures measured before runs
-recorded their compute).
+recorded their compute). A missing run part-way through, with a checkpoint it will continue
+from, costs the share of its episodes still to play (a linear guess: a rally's episodes grow
+longer as its players learn, so a late share costs more than its count says).
 
     .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3]
 
@@ -25,8 +27,9 @@ import json
 import statistics
 from pathlib import Path
 
+from tennis2d.agents.agent_training import checkpointed_episode
 from tennis2d.experiments.reports import run_tags
-from tennis2d.experiments.runner import Run
+from tennis2d.experiments.runner import Run, run_dir
 from tennis2d.experiments.specs import SPECS
 from tennis2d.experiments.table_spec import RLTable
 from tennis2d.experiments.tables import finished_result, plan_runs, profile_of, twin_config
@@ -122,6 +125,16 @@ def fallback(config: dict, twin: bool = False) -> float:
     return hours * config.get("episodes", 1000) / (2000 if protocol == "rally" else 1000)
 
 
+def share_left(table_dir: Path, run: Run) -> float:
+    """The share of ``run``'s training still to do: 1 unless it has a checkpoint to continue
+    from (then the episodes after it over all its episodes)."""
+    at = checkpointed_episode(run_dir(table_dir, run))
+    episodes = int(run.config.get("episodes") or 0)
+    if at is None or episodes <= 0:
+        return 1.0
+    return max(0.0, 1.0 - at / episodes)
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--root", type=Path, default=Path("results"))
@@ -149,7 +162,8 @@ def main(argv: list[str] | None = None) -> int:
             for r in missing:
                 twin = from_twin(r, runs)
                 recorded = costs.get(kind(r.config, twin))
-                hours += statistics.median(recorded) if recorded else fallback(r.config, twin)
+                whole = statistics.median(recorded) if recorded else fallback(r.config, twin)
+                hours += whole * share_left(args.root / name, r)
             total[learner] += hours
             cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
         spent, recorded = spent_hours(args.root / name)

@@ -150,6 +150,21 @@ def test_compute_plan_sorts_each_row_by_whose_it_is():
     assert not plan.from_twin(runs[0], runs[1:]) and plan.fallback({}, twin=True) < 0.5
 
 
+def test_compute_plan_counts_a_checkpointed_run_by_the_episodes_it_has_left(tmp_path):
+    from tennis2d.experiments.runner import Run, run_dir
+
+    plan = load_script("compute_plan")
+    run = Run("rally-vanilla-seed0", {"task": "rally", "episodes": 2000, "seed": 0})
+    directory = run_dir(tmp_path, run)
+    assert plan.share_left(tmp_path, run) == 1.0  # never started
+    directory.mkdir(parents=True)
+    rows = "".join(f"{i},1.0\n" for i in range(500))
+    (directory / "episodes.csv").write_text("episode,reward\n" + rows)
+    assert plan.share_left(tmp_path, run) == 1.0  # logs without a checkpoint start again
+    (directory / "checkpoint.pt").write_bytes(b"")
+    assert plan.share_left(tmp_path, run) == 0.75
+
+
 def test_carry_checkpoints_unignores_part_way_runs_only(tmp_path):
     import shutil
     import subprocess
