@@ -305,7 +305,7 @@ def test_a_report_gives_each_row_over_seeds_and_reads_each_claim_by_its_improvem
     assert claims["RBF beats linear"].endswith(
         "| 37.0 vs 20.3 | 35.0 vs 14.0 (n = 3, 3) | 1.00 [1.00, 1.00] | reproduced |"
     )
-    assert claims["RBF beats poly"].endswith("| inconclusive |")  # poly has one seed
+    assert claims["RBF beats poly"].endswith("| 0.67 (no interval: n = 1) | inconclusive (n = 1) |")
     assert claims["linear no worse than RBF"].endswith("| contradicted |")
     stored = json.loads((tmp_path / "results.json").read_text())["claims"]
     assert [c["verdict"] for c in stored] == ["reproduced", "inconclusive", "contradicted"]
@@ -401,6 +401,11 @@ def test_table_6_1s_claims_read_the_lower_rmse_as_better():
         "DM, training | thesis | z's separation (held-out k-NN accuracy) | – vs – | 0.457 vs "
         "0.450 (n = 3, 3) |"
     ) in "\n".join(rows)
+    # a row of one seed gives its P but no interval, and says n = 1 beside its verdict
+    one = claim_records({v: rs[:1] if v == "dm" else rs for v, rs in per_variant.items()})
+    lines = "\n".join(claims_table(one, {"table-6.1": {}}))
+    assert "(n = 3, 1) | 1.00 (no interval: n = 1) | inconclusive (n = 1) |" in lines
+    assert not [line for line in lines.splitlines() if "(n = 3, 1) | 1.00 [" in line]
     # runs from before the score count for the RMSE claims and leave this one not run
     for rs in per_variant.values():
         for r in rs:

@@ -631,11 +631,17 @@ def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list
         thesis = " vs ".join("–" if v is None else f"{v:.{d}f}" for v in r["thesis"])
         ours = " vs ".join("–" if m is None else f"{m:.{d}f}" for m in r["ours"])
         ours += f" (n = {r['n'][0]}, {r['n'][1]})"
-        poi = (
-            "–" if r["improvement"] is None else "{:.2f} [{:.2f}, {:.2f}]".format(*r["improvement"])
-        )
+        one_seed = min(r["n"]) == 1  # a bootstrap over one seed is that seed: no interval
+        if r["improvement"] is None:
+            poi = "–"
+        elif one_seed:
+            poi = f"{r['improvement'][0]:.2f} (no interval: n = 1)"
+        else:
+            poi = "{:.2f} [{:.2f}, {:.2f}]".format(*r["improvement"])
         said = r["verdict"]
-        if said == "inconclusive" and r["no_worse"]:
+        if said == "inconclusive" and one_seed:
+            said += " (n = 1)"
+        elif said == "inconclusive" and r["no_worse"]:
             said += " (not contradicted)"
         rows = f"{names.get(r['better'], r['better'])} vs {names.get(r['worse'], r['worse'])}"
         where = names.get(r["group"], r["group"])
