@@ -39,6 +39,21 @@ def test_a_row_limited_to_the_full_profile_is_planned_there_only():
     assert "serve-rbf-sac-relabel-mem-seed0" in full
 
 
+def test_only_selects_the_runs_of_any_of_its_globs_in_plan_order():
+    spec = SPECS["table-7.3"]
+    runs = tables.plan_runs(spec, tables.profile_of(spec, "full"), "full")
+    picked = tables.select_runs(runs, "rally-dynarl-l2cdm-seed?, rally-nonstationary-seed*")
+    # plan order, seed-major: one sweep of two workers runs both rows' seed 0 first
+    assert [r.id for r in picked] == [
+        f"rally-{row}-seed{seed}" for seed in range(5) for row in ("dynarl-l2cdm", "nonstationary")
+    ]
+    assert not any("finetune" in r.id for r in picked)
+    with pytest.raises(ValueError, match=r"'rally-l2cdm-seed0' matches no run of table-7\.3"):
+        tables.select_runs(runs, "rally-dynarl-l2cdm-seed?,rally-l2cdm-seed0", "table-7.3")
+    with pytest.raises(ValueError, match="'' matches no run"):
+        tables.select_runs(runs, "rally-vanilla-seed0,")
+
+
 def test_only_finished_runs_and_no_checkpoints_are_committed():
     """A run directory in git has its result.json in git too (a part-way run's logs mean
     nothing without the checkpoint that stays behind), and no checkpoint (*.pt) under results/

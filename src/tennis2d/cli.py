@@ -668,7 +668,10 @@ def _add_reproduce(sub: Any) -> None:
     rp.add_argument("--workers", type=int, default=2)
     rp.add_argument("--seed", type=int, default=0, help="seed of the datasets")
     rp.add_argument("--report-only", action="store_true", help="report on finished runs; run none")
-    rp.add_argument("--only", help="run only the runs whose id matches this glob (RL tables)")
+    rp.add_argument(
+        "--only",
+        help="run only the runs whose id matches one of these comma-separated globs (RL tables)",
+    )
     rp.add_argument("--backend", choices=["local", "ray"], default="local")
     rp.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     rp.set_defaults(func=cmd_reproduce)

@@ -24,7 +24,7 @@ from tennis2d.files import write_json_atomic
 
 __all__ = [
     "execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec",
-    "start_from_twin", "twin_config", "twins_last", "unfinished_state",
+    "select_runs", "start_from_twin", "twin_config", "twins_last", "unfinished_state",
 ]  # fmt: skip
 
 
@@ -165,6 +165,19 @@ def twins_last(runs: list[Run]) -> list[Run]:
     return sorted(runs, key=lambda run: twin_config(run) is not None)
 
 
+def select_runs(runs: list[Run], only: str, table: str = "the table") -> list[Run]:
+    """The runs whose id matches one of ``only``'s comma-separated globs, in plan order (so
+    one sweep of two workers keeps both busy over several rows). A glob that matches no run is
+    a clear error: a typo would otherwise run nothing, or less than was asked."""
+    globs = [g.strip() for g in only.split(",")]
+    for glob in globs:
+        if not glob or not any(fnmatch.fnmatchcase(r.id, glob) for r in runs):
+            raise ValueError(
+                f"--only {glob!r} matches no run of {table}; ids look like {runs[0].id}"
+            )
+    return [r for r in runs if any(fnmatch.fnmatchcase(r.id, g) for g in globs)]
+
+
 def reproduce(
     name: str,
     out_dir: str | Path,
@@ -179,20 +192,15 @@ def reproduce(
 ) -> Path:
     """Run what is missing of table ``name`` and write its report (``report_only``: run nothing).
 
-    ``only``: a glob over run ids (``counter-dynarl-true-seed*``) to run a part of the table —
-    a shard for one machine, or the runs that matter first; the report covers every finished run.
+    ``only``: globs over run ids, comma-separated (``counter-dynarl-true-seed*``; see
+    :func:`select_runs`) to run a part of the table — a shard for one machine, or the runs that
+    matter first; the report covers every finished run.
     """
     spec = rl_spec(name)
     profile = profile_of(spec, profile_name)
     runs = plan_runs(spec, profile, profile_name)
     out_dir = Path(out_dir)
-    todo = runs
-    if only is not None:
-        todo = [r for r in runs if fnmatch.fnmatchcase(r.id, only)]
-        if not todo:
-            raise ValueError(
-                f"--only {only!r} matches no run of {name}; ids look like {runs[0].id}"
-            )
+    todo = runs if only is None else select_runs(runs, only, name)
     if report_only or only is not None:
         results, failures = {}, {}
         for run in runs:
