@@ -431,3 +431,6 @@ def test_the_compute_line_sums_what_the_runs_recorded_and_counts_the_rest():
         "Intel; 1 older runs did not record it."
     )
     assert compute_line({"c": {}}).startswith("Compute: none")
+    assert compute_line({"a": results["a"]}) == (
+        "Compute: 1.0 CPU-hours (1.5 wall-hours) over the run that recorded it, on AMD."
+    )

@@ -806,8 +806,9 @@ def compute_line(results: dict[str, dict]) -> str:
     cpu = sum(float(c.get("cpu_seconds", 0.0)) for c in records) / 3600
     wall = sum(float(c.get("wall_seconds", 0.0)) for c in records) / 3600
     models = sorted({str(c.get("cpu_model", "unknown")) for c in records})
-    line = (f"Compute: {cpu:.1f} CPU-hours ({wall:.1f} wall-hours) over the {len(records)} "
-            f"runs that recorded it, on {', '.join(models)}")  # fmt: skip
+    over = "the run" if len(records) == 1 else f"the {len(records)} runs"
+    line = (f"Compute: {cpu:.1f} CPU-hours ({wall:.1f} wall-hours) over {over} that recorded "
+            f"it, on {', '.join(models)}")  # fmt: skip
     unrecorded = len(results) - len(records)
     return line + (f"; {unrecorded} older runs did not record it." if unrecorded else ".")
 
@@ -823,9 +824,11 @@ def _ranges(profile: dict[str, Any], held_out: bool = False) -> str:
         why = " (the protocol's evaluation episodes)."
     else:
         why = " (a tuning range of its own: no thesis table reports these episodes)."
+    last = first + profile["seeds"] - 1
+    seeds = f"Training seed {first}" if last == first else f"Training seeds {first}–{last}"
     return (
-        f"Training seeds {first}–{first + profile['seeds'] - 1}; the final evaluation plays the "
-        f"episodes of reset seeds {episode:,}–{episode + n - 1:,}{why}"
+        f"{seeds}; the final evaluation plays the episodes of reset seeds "
+        f"{episode:,}–{episode + n - 1:,}{why}"
     )
 
 
