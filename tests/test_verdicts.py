@@ -118,3 +118,7 @@ def test_the_headline_table_reads_each_figure_from_its_file(tmp_path):
              "verdict": "not run"}  # fmt: skip
     (tmp_path / "headline" / "results.json").write_text(json.dumps({"goals": [goal2]}))
     assert headline_table(tmp_path)[2].startswith("| Smash, out | SR | – | – | not run |")
+    # one seed: its IQM without the bootstrap's degenerate interval, and inconclusive
+    one = {**goal, "n": 1, "iqm": 96.0, "interval": [96.0, 96.0], "verdict": "inconclusive"}
+    (tmp_path / "headline" / "results.json").write_text(json.dumps({"goals": [one]}))
+    assert "| 96.0 (n = 1: no interval), inconclusive |" in headline_table(tmp_path)[2]

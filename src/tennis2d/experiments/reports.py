@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import math
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -695,6 +696,15 @@ def goal_records(spec: RLTable, results: dict[str, dict], cache: Any = None) -> 
     return records
 
 
+def iqm_cell(iqm: float, interval: Sequence[float], n: int, digits: int) -> str:
+    """A row's IQM over its ``n`` seeds with its 95 % interval; one seed has no interval (a
+    bootstrap over one seed is that seed), so it says n = 1 instead."""
+    if n == 1:
+        return f"{iqm:.{digits}f} (n = 1: no interval)"
+    low, high = interval
+    return f"{iqm:.{digits}f} [{low:.{digits}f}, {high:.{digits}f}] (n = {n})"
+
+
 def goals_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list[str]:
     """Markdown rows of goal records (``labels``: per table, its spec's labels)."""
     lines = ["| goal | row | metric | to beat | ours: IQM [95 % CI] (n) | short by | verdict |",
@@ -706,8 +716,7 @@ def goals_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list[
         if r["iqm"] is None:
             ours, short = "– (n = 0)", "–"
         else:
-            low, high = r["interval"]
-            ours = f"{r['iqm']:.{d}f} [{low:.{d}f}, {high:.{d}f}] (n = {r['n']})"
+            ours = iqm_cell(r["iqm"], r["interval"], r["n"], d)
             short = f"{r['short_by']:.{d}f}" if r["short_by"] else "–"
         lines.append(f"| {r['goal']} | {names.get(r['row'], r['row'])} | {metric} | "
                      f"{r['threshold']:.{d}f} ({r['source']}) | {ours} | {short} | "

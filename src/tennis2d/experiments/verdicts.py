@@ -24,6 +24,7 @@ from tennis2d.experiments.reports import (
     claims_table,
     goal_records,
     goals_table,
+    iqm_cell,
     metric_digits,
 )
 from tennis2d.experiments.specs import SPECS
@@ -102,9 +103,7 @@ def headline_table(root: str | Path) -> list[str]:
         if g["iqm"] is None:
             held_out = "not run"
         else:
-            low, high = g["interval"]
-            held_out = (f"{g['iqm']:.{d}f} [{low:.{d}f}, {high:.{d}f}] (n = {g['n']}), "
-                        f"{g['verdict']}")  # fmt: skip
+            held_out = f"{iqm_cell(g['iqm'], g['interval'], g['n'], d)}, {g['verdict']}"
         lines.append(f"| {g['goal']} | {METRIC_NAMES[g['metric']]} | {cells[0]} | {cells[1]} | "
                      f"{held_out} | {g['threshold']:.{d}f} ({g['source']}) |")  # fmt: skip
     return lines
