@@ -349,7 +349,7 @@ def test_a_claim_may_compare_two_tasks_and_a_lower_is_better_metric_reads_lower_
         replace(spec, claims=[Claim("x", "serve", "rbf", "rbf", worse_group="smash")])
 
 
-def test_episodes_to_plateau_times_the_smoothed_curve_to_nine_tenths_of_its_peak():
+def test_episodes_to_plateau_times_the_smoothed_curve_to_nine_tenths_of_its_rise():
     from tennis2d.experiments.reports import PLATEAU_WINDOW, episodes_to_plateau
 
     assert PLATEAU_WINDOW == 5
@@ -362,6 +362,16 @@ def test_episodes_to_plateau_times_the_smoothed_curve_to_nine_tenths_of_its_peak
     rally = {"periodic": [{"episode": 100.0 * i, "average_hits": float(i)} for i in range(3)]}
     assert episodes_to_plateau(rally) == 200.0
     assert episodes_to_plateau({"periodic": []}) is None
+    # the rise from the first evaluation, not the peak: an untrained rally player returning the
+    # ball once is not "90 % of the way" to a learnt 1.08 at episode 0 (1.0 >= 0.9 * 1.08).
+    # Trailing means 1.0, 0.8, 0.87, 0.925, 0.96, 0.98, 1.08: the rise is 0.08, 90 % of it
+    # (1.072) reached at i = 6.
+    dips = [1.0, 0.6, 1.0, 1.1, 1.1, 1.1, 1.1]
+    rally = {"periodic": [{"episode": 100.0 * i, "average_hits": v} for i, v in enumerate(dips)]}
+    assert episodes_to_plateau(rally) == 600.0
+    never = [1.0, 0.5, 0.8, 0.9, 1.0]  # never above its start: nothing to time
+    assert episodes_to_plateau({"periodic": [{"episode": i, "SR": v} for i, v in enumerate(never)]
+                                }) is None  # fmt: skip
 
 
 def test_table_6_1s_claims_read_the_lower_rmse_as_better():

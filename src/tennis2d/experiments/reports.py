@@ -75,16 +75,20 @@ def late_mean(run: dict, key: str, window: int = STABILITY_WINDOW) -> float | No
 
 
 # How fast a run converges (thesis Figs. 7.2-7.4 compare learning curves by eye): the first
-# periodic evaluation at which the curve, smoothed over PLATEAU_WINDOW evaluations, reaches
-# PLATEAU_SHARE of its own peak.
+# periodic evaluation at which the curve, smoothed over PLATEAU_WINDOW evaluations, has made
+# PLATEAU_SHARE of its rise from its first evaluation to its peak. The rise, not the peak:
+# an untrained rally player already returns the ball about once, and a curve that starts
+# within a tenth of its peak would otherwise be timed at episode 0. Where the first
+# evaluation scores 0 (every SR curve of Tables 7.1-7.2) the two are the same.
 PLATEAU_WINDOW = 5
 PLATEAU_SHARE = 0.9
 
 
 def episodes_to_plateau(run: dict) -> float | None:
     """Training episodes until a run's smoothed periodic SR (the rally's: average hits) first
-    reaches ``PLATEAU_SHARE`` of its peak; None without evaluations, or where the curve never
-    rises above 0 (nothing learned: no plateau to time)."""
+    makes ``PLATEAU_SHARE`` of its rise from its first evaluation to its peak; None without
+    evaluations, or where the curve never rises above its first evaluation (nothing learned:
+    no plateau to time)."""
     rows = sorted(run.get("periodic") or [], key=lambda r: r["episode"])
     key = "SR" if any("SR" in r for r in rows) else "average_hits"
     rows = [r for r in rows if key in r]
@@ -94,10 +98,10 @@ def episodes_to_plateau(run: dict) -> float | None:
     # a trailing mean: each evaluation with up to PLATEAU_WINDOW - 1 before it
     smoothed = np.array([values[max(0, i - PLATEAU_WINDOW + 1): i + 1].mean()
                          for i in range(len(values))])  # fmt: skip
-    peak = float(smoothed.max())
-    if peak <= 0:
+    start, peak = float(smoothed[0]), float(smoothed.max())
+    if peak <= start:
         return None
-    first = int(np.argmax(smoothed >= PLATEAU_SHARE * peak))
+    first = int(np.argmax(smoothed >= start + PLATEAU_SHARE * (peak - start)))
     return float(rows[first]["episode"])
 
 
@@ -156,7 +160,7 @@ METRIC_NAMES = {
     "q_overestimate_late": f"Q(s₀) − return, last {STABILITY_WINDOW} ep.",
     "saturated_late": f"saturated actions, last {STABILITY_WINDOW} ep.",
     "preact_abs_late": f"mean pre-tanh, last {STABILITY_WINDOW} ep.",
-    "episodes_to_plateau": f"episodes to {PLATEAU_SHARE * 100:.0f} % of the peak",
+    "episodes_to_plateau": f"episodes to {PLATEAU_SHARE * 100:.0f} % of the rise to the peak",
     "position_rmse": "position RMSE (px)", "velocity_rmse": "velocity RMSE (px/s)",
     "separation": "z's separation (held-out k-NN accuracy)",
 }  # fmt: skip
