@@ -16,7 +16,7 @@ import torch
 
 from tennis2d.cli import main
 from tennis2d.experiments import rl, tables
-from tennis2d.experiments.runner import Run, run_all
+from tennis2d.experiments.runner import Run, run_all, run_dir
 from tennis2d.metrics import evaluate
 from tennis2d.policies import RandomPolicy
 
@@ -108,10 +108,25 @@ def test_a_resumed_run_counts_the_compute_of_the_processes_before_it(tmp_path):
     assert old["cpu_seconds"] == pytest.approx(1800.0 + this["cpu_seconds"], abs=0.11)
 
 
+def test_a_sweep_resumes_its_part_way_runs_first_the_furthest_along_first(tmp_path):
+    runs = [Run(f"serve-plain-seed{i}", _tiny(seed=i)) for i in range(4)]
+    twin = Run("serve-gp-seed0", _tiny(goal_calibration={"episodes": 32, "fit_steps": 30}))
+    for run, episodes in ((runs[1], 40), (runs[3], 900), (twin, 950)):
+        out = run_dir(tmp_path, run)
+        out.mkdir(parents=True)
+        (out / "checkpoint.pt").write_bytes(b"")
+        (out / "episodes.csv").write_text("episode\n" + "".join(f"{e}\n" for e in range(episodes)))
+    # logs without a checkpoint are an earlier start that cannot continue: plan order
+    (run_dir(tmp_path, runs[2]) / "episodes.csv").parent.mkdir(parents=True)
+    (run_dir(tmp_path, runs[2]) / "episodes.csv").write_text("episode\n1\n2\n")
+    order = tables.run_order([twin, *runs], tmp_path)
+    assert [r.id for r in order] == [runs[3].id, runs[1].id, runs[0].id, runs[2].id, twin.id]
+
+
 def test_a_phase_row_starts_from_its_plain_twins_training_to_the_same_numbers(tmp_path):
     plain = Run("serve-plain-seed0", _tiny())
     gp = Run("serve-gp-seed0", _tiny(goal_calibration={"episodes": 32, "fit_steps": 30}))
-    assert tables.twins_last([gp, plain]) == [plain, gp]
+    assert tables.run_order([gp, plain], tmp_path) == [plain, gp]
     alone, failures = run_all([gp], tables.execute, tmp_path / "alone", workers=1,
                               progress=False)  # fmt: skip
     assert not failures

@@ -24,7 +24,7 @@ from tennis2d.files import write_json_atomic
 
 __all__ = [
     "execute", "finished_result", "plan_runs", "reproduce", "reproduce_all", "rl_spec",
-    "select_runs", "start_from_twin", "twin_config", "twins_last", "unfinished_state",
+    "run_order", "select_runs", "start_from_twin", "twin_config", "unfinished_state",
 ]  # fmt: skip
 
 
@@ -159,10 +159,17 @@ def start_from_twin(run: Run, run_dir: Path) -> str | None:
     return None
 
 
-def twins_last(runs: list[Run]) -> list[Run]:
-    """The runs with a post-training phase after the others, so each finds its twin finished
-    (``start_from_twin``); the order among each kind is kept."""
-    return sorted(runs, key=lambda run: twin_config(run) is not None)
+def run_order(runs: list[Run], out_dir: str | Path) -> list[Run]:
+    """The order a sweep starts ``runs`` in: runs with a post-training phase after the others,
+    so each finds its twin finished (``start_from_twin``); within each kind, part-way runs
+    first, the furthest along first — a sweep restarted with more runs than workers finishes
+    what it has invested in before it opens new runs — then plan order."""
+
+    def key(run: Run) -> tuple[bool, int]:
+        episode = checkpointed_episode(run_dir(out_dir, run))
+        return twin_config(run) is not None, -1 if episode is None else -1 - episode
+
+    return sorted(runs, key=key)
 
 
 def select_runs(runs: list[Run], only: str, table: str = "the table") -> list[Run]:
@@ -211,7 +218,7 @@ def reproduce(
                 failures[run.id] = unfinished_state(out_dir, run)
         if not report_only:
             new, failed = run_all(
-                twins_last([r for r in todo if r.id not in results]), execute, out_dir,
+                run_order([r for r in todo if r.id not in results], out_dir), execute, out_dir,
                 workers, progress, backend=backend, address=address,
             )  # fmt: skip
             results |= new
@@ -220,7 +227,7 @@ def reproduce(
             raise ValueError(f"no finished runs of {name} ({profile_name}) in {out_dir}")
     else:
         results, failures = run_all(
-            twins_last(runs), execute, out_dir, workers, progress, backend=backend,
+            run_order(runs, out_dir), execute, out_dir, workers, progress, backend=backend,
             address=address,
         )  # fmt: skip
     path = write_rl_report(spec, out_dir, profile_name, profile, runs, results, failures, command)
