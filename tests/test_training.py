@@ -80,17 +80,17 @@ def test_a_finished_run_records_its_compute_and_cpu_model(tmp_path):
 def test_a_resumed_run_counts_the_compute_of_the_processes_before_it(tmp_path):
     run = Run("r", _tiny(episodes=2, eval_every=0))
     run_all([run], rl.execute, tmp_path, workers=1, progress=False)
-    run_dir = tmp_path / "runs" / "r"
-    first = json.loads((run_dir / "result.json").read_text())
+    out = run_dir(tmp_path, run)
+    first = json.loads((out / "result.json").read_text())
     assert "this_process" not in first["compute"]  # one process did it all
     assert first["train"]["train_cpu_seconds"] > 0 and "earlier_compute" not in first
     # Its earlier processes trained for an hour (wall) and 50 min (CPU) up to the checkpoint;
     # the next process finds the checkpoint at the last episode and only evaluates.
-    state = torch.load(run_dir / "checkpoint.pt", weights_only=True)
-    torch.save(state | {"elapsed": 3600.0, "cpu_elapsed": 3000.0}, run_dir / "checkpoint.pt")
-    (run_dir / "result.json").unlink()
+    state = torch.load(out / "checkpoint.pt", weights_only=True)
+    torch.save(state | {"elapsed": 3600.0, "cpu_elapsed": 3000.0}, out / "checkpoint.pt")
+    (out / "result.json").unlink()
     run_all([run], rl.execute, tmp_path, workers=1, progress=False)
-    again = json.loads((run_dir / "result.json").read_text())
+    again = json.loads((out / "result.json").read_text())
     compute, this = again["compute"], again["compute"]["this_process"]
     assert compute["wall_seconds"] == pytest.approx(3600.0 + this["wall_seconds"], abs=0.11)
     assert compute["cpu_seconds"] == pytest.approx(3000.0 + this["cpu_seconds"], abs=0.11)
@@ -100,10 +100,10 @@ def test_a_resumed_run_counts_the_compute_of_the_processes_before_it(tmp_path):
     assert again["evaluations"] == first["evaluations"]
     # A checkpoint from before CPU seconds were kept: its wall seconds stand in for them.
     state.pop("cpu_elapsed")
-    torch.save(state | {"elapsed": 1800.0}, run_dir / "checkpoint.pt")
-    (run_dir / "result.json").unlink()
+    torch.save(state | {"elapsed": 1800.0}, out / "checkpoint.pt")
+    (out / "result.json").unlink()
     run_all([run], rl.execute, tmp_path, workers=1, progress=False)
-    old = json.loads((run_dir / "result.json").read_text())["compute"]
+    old = json.loads((out / "result.json").read_text())["compute"]
     this = old["this_process"]
     assert old["cpu_seconds"] == pytest.approx(1800.0 + this["cpu_seconds"], abs=0.11)
 
@@ -117,7 +117,7 @@ def test_a_sweep_resumes_its_part_way_runs_first_the_furthest_along_first(tmp_pa
         (out / "checkpoint.pt").write_bytes(b"")
         (out / "episodes.csv").write_text("episode\n" + "".join(f"{e}\n" for e in range(episodes)))
     # logs without a checkpoint are an earlier start that cannot continue: plan order
-    (run_dir(tmp_path, runs[2]) / "episodes.csv").parent.mkdir(parents=True)
+    run_dir(tmp_path, runs[2]).mkdir(parents=True)
     (run_dir(tmp_path, runs[2]) / "episodes.csv").write_text("episode\n1\n2\n")
     order = tables.run_order([twin, *runs], tmp_path)
     assert [r.id for r in order] == [runs[3].id, runs[1].id, runs[0].id, runs[2].id, twin.id]
@@ -207,21 +207,21 @@ def test_a_checkpoint_of_other_settings_is_refused(tmp_path):
 def test_logs_without_a_checkpoint_are_kept_and_the_run_starts_again(tmp_path):
     # A new checkout restores a run's logs but not its git-ignored checkpoint: the restart
     # from episode 0 must not overwrite what the earlier start logged.
-    run_dir = tmp_path / "runs" / "a"
-    first = rl.execute(Run("a", _tiny(episodes=4)), run_dir)
-    logged = (run_dir / "episodes.csv").read_text()
+    out = tmp_path / "runs" / "a"
+    first = rl.execute(Run("a", _tiny(episodes=4)), out)
+    logged = (out / "episodes.csv").read_text()
     assert tables.unfinished_state(tmp_path, Run("a", _tiny(episodes=8))) == (
         "not finished yet (checkpoint at episode 4 of 8)"
     )
-    (run_dir / "checkpoint.pt").unlink()
+    (out / "checkpoint.pt").unlink()
     assert "no checkpoint" in tables.unfinished_state(tmp_path, Run("a", _tiny(episodes=8)))
     with pytest.warns(UserWarning, match=r"no checkpoint.pt but logs .*\(4 episodes"):
-        again = rl.execute(Run("a", _tiny(episodes=4)), run_dir)
-    kept = run_dir / "restarted-1"
+        again = rl.execute(Run("a", _tiny(episodes=4)), out)
+    kept = out / "restarted-1"
     assert (kept / "episodes.csv").read_text() == logged
     assert (kept / "best.pt").exists() and (kept / "evals.csv").exists()
     # It trained again from episode 0, to the same numbers (each episode has its own seed).
-    assert (run_dir / "episodes.csv").read_text() == logged
+    assert (out / "episodes.csv").read_text() == logged
     assert again["evaluations"] == first["evaluations"]
     assert tables.unfinished_state(tmp_path, Run("b", _tiny())) == "not finished yet"
 
