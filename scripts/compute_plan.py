@@ -15,9 +15,11 @@ recorded their compute). A missing run part-way through, with a checkpoint it wi
 from, costs the share of its episodes still to play (a linear guess: a rally's episodes grow
 longer as its players learn, so a late share costs more than its count says).
 
-    .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3]
+    .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3] [--rows]
 
-Prints a Markdown table (results/README.md holds the one of its date).
+Prints a Markdown table (results/README.md holds the one of its date); ``--rows`` adds one
+line per thesis or our-agent row with runs still to do: finished / planned, the part-way runs'
+checkpointed episodes, the CPU-hours left.
 """
 
 from __future__ import annotations
@@ -135,10 +137,63 @@ def share_left(table_dir: Path, run: Run) -> float:
     return max(0.0, 1.0 - at / episodes)
 
 
+def cost_hours(table_dir: Path, run: Run, planned: list[Run], costs: dict) -> float:
+    """The CPU-hours ``run`` still needs: the median of its kind's recorded runs (or the
+    fallback), times the share of its episodes still to play."""
+    twin = from_twin(run, planned)
+    recorded = costs.get(kind(run.config, twin))
+    whole = statistics.median(recorded) if recorded else fallback(run.config, twin)
+    return whole * share_left(table_dir, run)
+
+
+def counted(spec: RLTable, run: Run, learner: str, seeds_ours: int) -> bool:
+    """Whether the plan counts ``run`` for ``learner``: every seed of a thesis or held-out
+    row, the first ``seeds_ours`` seeds of the others."""
+    group, row = run_tags(run.id)
+    return learner_of(spec, group, row) == learner and (
+        learner == "thesis" or spec.held_out or run.config["seed"] < seeds_ours
+    )
+
+
+def row_lines(root: Path, seeds_ours: int, costs: dict) -> list[str]:
+    """One line per thesis or our-agent row with runs still to do: its finished runs, the
+    part-way ones with the episode their checkpoint holds, and the CPU-hours left."""
+    lines = [
+        "| table | row | whose | finished / planned | part-way: checkpointed episode | "
+        "CPU-h left |",
+        "|---|---|---|---|---|---|",
+    ]
+    for name in TABLES:
+        spec = SPECS[name]
+        runs = plan_runs(spec, profile_of(spec, "full"), "full")
+        rows: dict[tuple[str, str], list[Run]] = {}
+        for run in runs:
+            for learner in ("thesis", "ours"):
+                if counted(spec, run, learner, seeds_ours):
+                    rows.setdefault((learner, "-".join(run_tags(run.id))), []).append(run)
+        for (learner, row), mine in rows.items():
+            missing = [r for r in mine if finished_result(root / name, r) is None]
+            if not missing:
+                continue
+            part_way = []
+            for r in missing:
+                at = checkpointed_episode(run_dir(root / name, r))
+                if at is not None:
+                    part_way.append(f"seed {r.config['seed']}: {at:,} of {r.config['episodes']:,}")
+            hours = sum(cost_hours(root / name, r, runs, costs) for r in missing)
+            lines.append(
+                f"| {name} | {row} | {learner} | {len(mine) - len(missing)} / {len(mine)} | "
+                f"{'; '.join(part_way) or '–'} | {hours:.1f} |"
+            )
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     p.add_argument("--root", type=Path, default=Path("results"))
     p.add_argument("--seeds-ours", type=int, default=3, help="seeds our rows need (default 3)")
+    p.add_argument("--rows", action="store_true",
+                   help="also list each thesis or our-agent row with runs still to do")  # fmt: skip
     args = p.parse_args(argv)
     costs = recorded_costs(args.root)
     print(
@@ -153,17 +208,9 @@ def main(argv: list[str] | None = None) -> int:
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
         cells = []
         for learner in LEARNERS:
-            mine = [run for run in runs
-                    if learner_of(spec, *run_tags(run.id)) == learner
-                    and (learner == "thesis" or spec.held_out
-                         or run.config["seed"] < args.seeds_ours)]  # fmt: skip
+            mine = [run for run in runs if counted(spec, run, learner, args.seeds_ours)]
             missing = [r for r in mine if finished_result(args.root / name, r) is None]
-            hours = 0.0
-            for r in missing:
-                twin = from_twin(r, runs)
-                recorded = costs.get(kind(r.config, twin))
-                whole = statistics.median(recorded) if recorded else fallback(r.config, twin)
-                hours += whole * share_left(args.root / name, r)
+            hours = sum(cost_hours(args.root / name, r, runs, costs) for r in missing)
             total[learner] += hours
             cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
         spent, recorded = spent_hours(args.root / name)
@@ -173,6 +220,9 @@ def main(argv: list[str] | None = None) -> int:
         f"| **total** | | **{total['thesis']:.1f}** | | **{total['ours']:.1f}** | | "
         f"**{total['other']:.1f}** | **{total['spent']:.1f}** |"
     )
+    if args.rows:
+        print()
+        print("\n".join(row_lines(args.root, args.seeds_ours, costs)))
     return 0
 
 

@@ -165,6 +165,28 @@ def test_compute_plan_counts_a_checkpointed_run_by_the_episodes_it_has_left(tmp_
     assert plan.share_left(tmp_path, run) == 0.75
 
 
+def test_compute_plan_lists_each_unfinished_row_with_its_checkpointed_progress(tmp_path):
+    from tennis2d.experiments.runner import run_dir
+    from tennis2d.experiments.specs import SPECS
+    from tennis2d.experiments.tables import plan_runs, profile_of
+
+    plan = load_script("compute_plan")
+    t73 = SPECS["table-7.3"]
+    run = next(r for r in plan_runs(t73, profile_of(t73, "full"), "full")
+               if r.id == "rally-nonstationary-seed1")  # fmt: skip
+    directory = run_dir(tmp_path / "table-7.3", run)
+    directory.mkdir(parents=True)
+    (directory / "episodes.csv").write_text("episode\n" + "".join(f"{i}\n" for i in range(500)))
+    (directory / "checkpoint.pt").write_bytes(b"")
+    costs = {plan.kind(run.config): [2.0]}  # a recorded DDPG rally of 2 CPU-h
+    lines = plan.row_lines(tmp_path, 3, costs)
+    rows = {line.split(" | ")[1]: line for line in lines[2:]}
+    # five seeds to run, one of them a quarter done: 4.75 runs' worth of 2 CPU-h
+    assert rows["rally-nonstationary"].endswith("| thesis | 0 / 5 | seed 1: 500 of 2,000 | 9.5 |")
+    assert "| rally-sac |" not in "".join(lines)  # a row beyond the thesis: not listed
+    assert rows["rally-swing-self-play-sac"].split(" | ")[2:4] == ["ours", "0 / 3"]
+
+
 def test_carry_checkpoints_unignores_part_way_runs_only(tmp_path):
     import shutil
     import subprocess
