@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import signal
@@ -27,6 +28,11 @@ def _tiny(**kw):
     cfg = {"task": "serve", "episodes": 8, "eval_every": 4, "eval_episodes": 3,
            "final_eval_episodes": 5, "checkpoint_every": 2, "agent": TINY_AGENT}  # fmt: skip
     return {**cfg, **kw}
+
+
+# Not pytest.importorskip: importing ray here, before start_local_ray sets its switch, would bind
+# the test's Ray instance to the network interface (and warn).
+needs_ray = pytest.mark.skipif(importlib.util.find_spec("ray") is None, reason="needs ray")
 
 
 def _same_weights(a: Path, b: Path) -> bool:
@@ -288,8 +294,8 @@ def test_cli_train_evaluate_record_with_checkpoint(tmp_path, capsys):
     assert gif.stat().st_size > 1000
 
 
+@needs_ray
 def test_ray_backend_runs_and_skips_finished_runs(tmp_path):
-    pytest.importorskip("ray")
     runs = [Run(f"serve-rbf-seed{s}", _tiny(episodes=2, seed=s)) for s in range(2)]
     results, failures = run_all(
         runs, tables.execute, tmp_path, workers=2, progress=False, backend="ray"
@@ -302,21 +308,24 @@ def test_ray_backend_runs_and_skips_finished_runs(tmp_path):
     assert local == results  # nothing re-ran: the finished files were read back
 
 
-def test_a_local_ray_instance_listens_on_the_loopback_address_only():
-    pytest.importorskip("ray")
+@needs_ray
+def test_a_local_ray_instance_listens_on_the_loopback_address_only_and_is_not_niced():
     # A fresh interpreter: the switch Ray reads at import must not be pre-empted by this one.
+    # Ray's default would run the workers at niceness +15, starved by any busy process.
     probe = (
+        "import os\n"
         "from tennis2d.experiments.runner import start_local_ray\n"
         "start_local_ray(1)\n"
         "import ray\n"
         "print(ray.util.get_node_ip_address())\n"
         "print(ray.nodes()[0]['NodeManagerAddress'])\n"
+        "print(ray.get(ray.remote(lambda: os.nice(0)).remote()) - os.nice(0))\n"
         "ray.shutdown()\n"
     )
     out = subprocess.run(
         [sys.executable, "-c", probe], capture_output=True, text=True, timeout=240, check=True
     ).stdout.split()
-    assert out[-2:] == ["127.0.0.1", "127.0.0.1"]
+    assert out[-3:] == ["127.0.0.1", "127.0.0.1", "0"]
 
 
 @pytest.mark.slow

@@ -151,12 +151,18 @@ def load_result(out_dir: str | Path, run: Run) -> dict | None:
 # (macOS, Windows); this switch, Ray's own, asks for that here too. It is read when ray is
 # first imported.
 RAY_LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+# Ray starts its workers at niceness 15, so on a busy machine a run gets a sliver of a core: a
+# 2-CPU-second run took 51 s of wall time beside two busy processes. The local backend's runs
+# are not niced, and the Ray backend's run at the same priority. Read when a raylet starts.
+RAY_NICENESS_ENV = "RAY_worker_niceness"
 
 
 def start_local_ray(workers: int) -> None:
     """Start a Ray instance for this machine alone: its servers listen on 127.0.0.1, not on the
-    machine's network interface. (Once this process has imported Ray without the switch, Ray
-    keeps its own choice, and a warning says so.)"""
+    machine's network interface, and its workers run at the caller's priority, as the local
+    backend's do. (Once this process has imported Ray without the switch, Ray keeps its own
+    choice, and a warning says so.)"""
+    os.environ.setdefault(RAY_NICENESS_ENV, "0")
     if "ray" not in sys.modules:
         os.environ.setdefault(RAY_LOOPBACK_ENV, "0")
     elif os.environ.get(RAY_LOOPBACK_ENV) != "0":
