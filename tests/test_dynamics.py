@@ -244,3 +244,22 @@ def test_runner_will_not_run_a_run_another_process_holds(tmp_path):
     assert results == {} and "being run by another process" in failures["a"]
     results, failures = run_all([Run("a", {"x": 1})], _flaky, tmp_path, workers=1, progress=False)
     assert results["a"]["value"] == 2 and not failures
+
+
+def test_a_run_another_runner_finished_after_this_one_planned_it_is_not_trained_again(tmp_path):
+    # Two sweeps on one output: while this one trains "a", another finishes "b", which this one
+    # planned as still to do. Reaching "b", it reads the other's result back.
+    trained = []
+
+    def execute(run, run_dir):
+        trained.append(run.id)
+        if run.id == "a":
+            other, _ = run_all([Run("b", {"x": 2})], _flaky, tmp_path, workers=1, progress=False)
+            assert other["b"]["value"] == 4
+        return _flaky(run, run_dir)
+
+    results, failures = run_all(
+        [Run("a", {"x": 1}), Run("b", {"x": 2})], execute, tmp_path, workers=1, progress=False
+    )
+    assert not failures and trained == ["a"]  # "b" trained once, by the other sweep
+    assert results["b"]["value"] == 4 and results["a"]["value"] == 2

@@ -5,7 +5,8 @@ Each finished run leaves ``run_dir/result.json`` (written atomically), so a runn
 — after a crash, a kill or on another day — skips what is done. A failed run is retried once,
 then reported in the returned failures. Workers are separate processes (one torch thread each)
 that die with the runner, and a run holds a lock on its directory while it runs, so two runners
-started on the same output never train the same run twice at once.
+started on the same output never train the same run twice: one finds the run held (a failure,
+not retried) or finished since it planned (its result read back).
 
 ``backend="ray"`` sends each run to a Ray cluster as a one-CPU task (``address`` of the cluster;
 ``None`` starts a local Ray instance). The driver writes each ``result.json`` it gets back, so
@@ -28,7 +29,7 @@ import time
 import traceback
 import warnings
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -71,15 +72,27 @@ def _worker_init() -> None:
     _one_thread()
 
 
-def _do(execute: Callable[[Run, Path], dict], run: Run, out_dir: Path) -> dict:
+class RunHeldError(RuntimeError):
+    """Another runner holds this run's lock: it is training it now (not retried)."""
+
+
+def _do(
+    execute: Callable[[Run, Path], dict], run: Run, out_dir: Path, replace: bool = False
+) -> dict:
+    """Run ``run`` under its directory's lock. ``replace``: its finished result was rejected
+    when the sweep was planned; otherwise a result that has appeared since (another runner on
+    the same output finished the run first) is read back, not trained a second time."""
     directory = run_dir(out_dir, run)
     directory.mkdir(parents=True, exist_ok=True)
     with open(directory / ".lock", "w") as lock:
         try:
             fcntl.flock(lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            raise RuntimeError(f"run {run.id} is being run by another process") from None
+            raise RunHeldError(f"run {run.id} is being run by another process") from None
         _set_aside_if_stale(directory, run)
+        done = None if replace else load_result(out_dir, run)
+        if done is not None and done.get("config") == run.config:
+            return done
         wall, cpu = time.perf_counter(), time.process_time()
         result = execute(run, directory)
         earlier = result.pop("earlier_compute", None)
@@ -176,13 +189,14 @@ def start_local_ray(workers: int) -> None:
     ray.init(num_cpus=workers, include_dashboard=False, log_to_driver=False)
 
 
-def _ray_do(execute: Callable[[Run, Path], dict], run: Run, out_dir: str) -> dict:
+def _ray_do(execute: Callable[[Run, Path], dict], run: Run, out_dir: str, replace: bool) -> dict:
     _worker_init()
-    return _do(execute, run, Path(out_dir))
+    return _do(execute, run, Path(out_dir), replace)
 
 
 def _run_ray(
     todo: list[Run],
+    replacing: set[str],
     execute: Callable[[Run, Path], dict],
     out_dir: Path,
     workers: int,
@@ -210,7 +224,8 @@ def _run_ray(
         # max_retries covers a worker that died (killed, lost node); retry_exceptions a run
         # that raised. Either way a run is tried 1 + retries times.
         remote = ray.remote(num_cpus=1, max_retries=retries, retry_exceptions=True)(_ray_do)
-        refs = {remote.remote(execute, run, str(out_dir.resolve())): run for run in todo}
+        out = str(out_dir.resolve())
+        refs = {remote.remote(execute, run, out, run.id in replacing): run for run in todo}
         while refs:
             ready, _ = ray.wait(list(refs), num_returns=1)
             run = refs.pop(ready[0])
@@ -226,26 +241,33 @@ def _run_ray(
             ray.shutdown()
 
 
-def _run_serial(todo: list[Run], execute: Callable, out_dir: Path, retries: int,
-                results: dict[str, dict], failures: dict[str, str], bar: Any) -> None:  # fmt: skip
+def _run_serial(todo: list[Run], replacing: set[str], execute: Callable, out_dir: Path,
+                retries: int, results: dict[str, dict], failures: dict[str, str],
+                bar: Any) -> None:  # fmt: skip
     _one_thread()  # as in a worker: a second BLAS thread only fights other runs for cores
     for run in todo:
         for attempt in range(1 + retries):
             try:
-                results[run.id] = _do(execute, run, out_dir)
+                results[run.id] = _do(execute, run, out_dir, run.id in replacing)
                 break
-            except Exception:
-                if attempt == retries:
+            except Exception as e:
+                if attempt == retries or isinstance(e, RunHeldError):
                     failures[run.id] = traceback.format_exc()
+                    break
         bar.update()
 
 
-def _run_pool(todo: list[Run], execute: Callable, out_dir: Path, workers: int, retries: int,
-              results: dict[str, dict], failures: dict[str, str], bar: Any) -> None:  # fmt: skip
+def _run_pool(todo: list[Run], replacing: set[str], execute: Callable, out_dir: Path,
+              workers: int, retries: int, results: dict[str, dict], failures: dict[str, str],
+              bar: Any) -> None:  # fmt: skip
     attempts = dict.fromkeys((r.id for r in todo), 0)
     context = get_context("spawn")
     with ProcessPoolExecutor(workers, mp_context=context, initializer=_worker_init) as pool:
-        pending = {pool.submit(_do, execute, run, out_dir): run for run in todo}
+
+        def submit(run: Run) -> Future:
+            return pool.submit(_do, execute, run, out_dir, run.id in replacing)
+
+        pending = {submit(run): run for run in todo}
         while pending:
             finished, _ = wait(pending, return_when=FIRST_COMPLETED)
             for fut in finished:
@@ -255,11 +277,11 @@ def _run_pool(todo: list[Run], execute: Callable, out_dir: Path, workers: int, r
                     bar.update()
                 except Exception as e:
                     attempts[run.id] += 1
-                    if attempts[run.id] > retries:
+                    if attempts[run.id] > retries or isinstance(e, RunHeldError):
                         failures[run.id] = "".join(traceback.format_exception(e))
                         bar.update()
                     else:
-                        pending[pool.submit(_do, execute, run, out_dir)] = run
+                        pending[submit(run)] = run
 
 
 def run_all(
@@ -289,17 +311,15 @@ def run_all(
     if len(set(ids)) != len(ids):
         raise ValueError("run ids must be unique")
     results: dict[str, dict] = {}
-    todo = []
+    todo, replacing = [], set()
     for run in runs:
         done = load_result(out_dir, run)
-        if (
-            done is not None
-            and done.get("config") == run.config
-            and (current is None or current(done))
-        ):
-            results[run.id] = done
-        else:
-            todo.append(run)
+        if done is not None and done.get("config") == run.config:
+            if current is None or current(done):
+                results[run.id] = done
+                continue
+            replacing.add(run.id)
+        todo.append(run)
     failures: dict[str, str] = {}
     if progress:  # what a resumed sweep skips and what it still trains, before the bar
         print(
@@ -310,10 +330,11 @@ def run_all(
     bar = tqdm(total=len(runs), initial=len(results), desc="runs", unit="run", disable=not progress)
     if backend == "ray":
         if todo:
-            _run_ray(todo, execute, out_dir, workers, address, retries, results, failures, bar)
+            _run_ray(todo, replacing, execute, out_dir, workers, address, retries, results,
+                     failures, bar)  # fmt: skip
     elif workers <= 1:
-        _run_serial(todo, execute, out_dir, retries, results, failures, bar)
+        _run_serial(todo, replacing, execute, out_dir, retries, results, failures, bar)
     else:
-        _run_pool(todo, execute, out_dir, workers, retries, results, failures, bar)
+        _run_pool(todo, replacing, execute, out_dir, workers, retries, results, failures, bar)
     bar.close()
     return results, failures
