@@ -6,7 +6,7 @@ Each finished run leaves ``run_dir/result.json`` (written atomically), so a runn
 then reported in the returned failures. Workers are separate processes (one torch thread each)
 that die with the runner, and a run holds a lock on its directory while it runs, so two runners
 started on the same output never train the same run twice: one finds the run held (a failure,
-not retried) or finished since it planned (its result read back).
+which the local backend does not retry) or finished since it planned (its result read back).
 
 ``backend="ray"`` sends each run to a Ray cluster as a one-CPU task (``address`` of the cluster;
 ``None`` starts a local Ray instance). The driver writes each ``result.json`` it gets back, so
@@ -73,7 +73,8 @@ def _worker_init() -> None:
 
 
 class RunHeldError(RuntimeError):
-    """Another runner holds this run's lock: it is training it now (not retried)."""
+    """Another runner holds this run's lock: it is training it now (the local backend does not
+    retry; Ray retries any exception)."""
 
 
 def _do(
