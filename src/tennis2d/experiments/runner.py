@@ -166,8 +166,9 @@ def load_result(out_dir: str | Path, run: Run) -> dict | None:
 # first imported.
 RAY_LOOPBACK_ENV = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
 # Ray starts its workers at niceness 15, so on a busy machine a run gets a sliver of a core: a
-# 2-CPU-second run took 51 s of wall time beside two busy processes. The local backend's runs
-# are not niced, and the Ray backend's run at the same priority. Read when a raylet starts.
+# 2-CPU-second run took 51 s of wall time beside two busy processes. The local backend's workers
+# are not niced; a local Ray instance's now run at the caller's priority too. Read when a raylet
+# starts.
 RAY_NICENESS_ENV = "RAY_worker_niceness"
 
 
