@@ -91,8 +91,8 @@ def _do(
         except BlockingIOError:
             raise RunHeldError(f"run {run.id} is being run by another process") from None
         _set_aside_if_stale(directory, run)
-        done = None if replace else load_result(out_dir, run)
-        if done is not None and done.get("config") == run.config:
+        done = None if replace else _finished_result(out_dir, run)
+        if done is not None:
             return done
         wall, cpu = time.perf_counter(), time.process_time()
         result = execute(run, directory)
@@ -159,6 +159,12 @@ def load_result(out_dir: str | Path, run: Run) -> dict | None:
         return json.loads(path.read_text())
     except json.JSONDecodeError:
         return None  # a torn file from an old crash: run it again
+
+
+def _finished_result(out_dir: Path, run: Run) -> dict | None:
+    """``run``'s result, if it finished with this config (another config's result is stale)."""
+    done = load_result(out_dir, run)
+    return done if done is not None and done.get("config") == run.config else None
 
 
 # Ray binds a local instance to the loopback address only where it does not support clusters
@@ -315,8 +321,8 @@ def run_all(
     results: dict[str, dict] = {}
     todo, replacing = [], set()
     for run in runs:
-        done = load_result(out_dir, run)
-        if done is not None and done.get("config") == run.config:
+        done = _finished_result(out_dir, run)
+        if done is not None:
             if current is None or current(done):
                 results[run.id] = done
                 continue
