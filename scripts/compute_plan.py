@@ -50,12 +50,10 @@ FALLBACK_HOURS = {("single", "ddpg"): 0.2, ("single", "td3"): 0.3, ("single", "s
 FALLBACK_FROM_TWIN_HOURS = 0.15
 
 
-# Our agent's rows that no claim compares but the plan (issue 34) asks for: RBF SAC on every
-# task of Table 4.1 (only Serve's is claimed), and nonstationary SAC beside the thesis's
-# nonstationary row, the bound DynARL is read against.
-OURS_ALSO = {"table-4.1": {("counter", "rbf-sac"), ("smash", "rbf-sac")},
-             "table-7.1": {("counter", "nonstationary-sac")},
-             "table-7.2": {("smash", "nonstationary-sac")}}  # fmt: skip
+# Our agent's rows that no claim compares but the plan (issue 34) asks for: trained
+# nonstationary beside the thesis's nonstationary row, the bound DynARL is read against.
+OURS_ALSO = {"table-7.1": {("counter", "nonstationary-sac-ours")},
+             "table-7.2": {("smash", "nonstationary-sac-ours")}}  # fmt: skip
 LEARNERS = ("thesis", "ours", "other")
 
 

@@ -129,11 +129,11 @@ def test_compute_plan_sorts_each_row_by_whose_it_is():
     plan = load_script("compute_plan")
     t71, t41 = SPECS["table-7.1"], SPECS["table-4.1"]
     assert plan.learner_of(t71, "counter", "vanilla") == "thesis"  # a row the thesis gives
-    assert plan.learner_of(t71, "counter", "dynarl-dm-sac") == "ours"  # our claims compare it
-    assert plan.learner_of(t71, "counter", "nonstationary-sac") == "ours"  # OURS_ALSO
+    assert plan.learner_of(t71, "counter", "dynarl-dm-sac-ours") == "ours"  # claims compare it
+    assert plan.learner_of(t71, "counter", "nonstationary-sac-ours") == "ours"  # OURS_ALSO
     assert plan.learner_of(t71, "counter", "dynarl-true-relabel") == "other"
-    assert plan.learner_of(t41, "smash", "rbf-sac") == "ours"
-    assert plan.learner_of(t41, "smash", "rbf-sac-relabel") == "other"
+    assert plan.learner_of(t41, "smash", "linear-sac-ours") == "ours"
+    assert plan.learner_of(t41, "smash", "rbf-sac") == "other"  # SAC at the thesis's settings
     # OURS_ALSO names only rows the tables have
     for table, rows in plan.OURS_ALSO.items():
         assert all(row in SPECS[table].rows and g in SPECS[table].groups for g, row in rows)

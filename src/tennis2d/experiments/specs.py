@@ -18,6 +18,7 @@ __all__ = [
     "OURS",
     "OURS_RELABEL",
     "RL_PROFILES",
+    "SAC_OURS",
     "SPECS",
     "TABLE_4_1",
     "TABLE_4_2",
@@ -127,6 +128,29 @@ RL_PROFILES: dict[str, dict[str, dict[str, Any]]] = {
     },
 }  # fmt: skip
 
+# The learning study (beyond the thesis; its table, CALIBRATION, is below): what makes our
+# agents land on the target and stay there. The thesis's DDPG settings are the baseline row;
+# each other DDPG row changes one factor; the last three rows combine the changes, for DDPG,
+# TD3 and SAC. The combination was fixed before the one-factor rows had finished (each
+# factor's expected direction); the report says whether each factor helped on its own. Its
+# defaults become our own agents' ("ours").
+OURS: dict[str, Any] = {
+    "distance_scale": 100.0,
+    "select_by": "SR",
+    "eval_episodes": 100,
+    "agent": {"buffer_size": 100_000, "critic_lr": 1e-3, "tau": 0.005},
+}
+
+# Our agents: the combination plus target relabeling (what each lever measured:
+# docs/learning-study.md).
+OURS_RELABEL: dict[str, Any] = {**OURS, "relabel": "future:4"}
+
+# Our agent beside the thesis's learner in its tables (issue 34: SAC at our settings, the
+# learner the shipped Serve, Counter and Smash agents are before their goal calibration; the
+# agents and headline tables' `sac-ours` row): each thesis question about a method asked of
+# a learner that plays.
+SAC_OURS: dict[str, Any] = {**OURS_RELABEL, "algo": "sac"}
+
 TABLE_4_1 = RLTable(**{
     "name": "table-4.1",
     "title": "Table 4.1: DDPG trained with different reward functions (HR / NPR / SR, %)",
@@ -152,7 +176,10 @@ TABLE_4_1 = RLTable(**{
              # [0, 1]: the diagnosis's stability fix (results/thesis-ddpg), not a thesis
              # setting.
              "rbf-bounded": {"reward": "rbf", "agent": {"value_bounds": [0.0, 1.0]},
-                             "profiles": ["full"]}},
+                             "profiles": ["full"]},
+             # Our agent with each reward shape (its RBF row is the agents table's sac-ours).
+             **{f"{shape}-sac-ours": {**SAC_OURS, "reward": shape, "profiles": ["full"]}
+                for shape in ("linear", "polynomial", "rbf")}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
                "rbf-relabel": "RBF + target relabeling (beyond the thesis)",
                "rbf-sac": "RBF, SAC (beyond the thesis)",
@@ -160,6 +187,9 @@ TABLE_4_1 = RLTable(**{
                "rbf-sac-relabel-mem": "RBF, SAC + target relabeling, buffer 60,000 (the plain "
                                       "row's memory in episodes; beyond the thesis)",
                "rbf-bounded": "RBF, critic targets clipped to [0, 1] (beyond the thesis)",
+               "linear-sac-ours": "Linear, our agent (SAC, our settings + relabeling)",
+               "polynomial-sac-ours": "Polynomial, our agent (SAC, our settings + relabeling)",
+               "rbf-sac-ours": "RBF, our agent (SAC, our settings + relabeling)",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR"],
@@ -181,13 +211,12 @@ TABLE_4_1 = RLTable(**{
     # Thesis §4.3: the RBF reward beats the linear and the polynomial one (on every task), and
     # Serve is the easy task (SR 95.5 % against 37.0 and 44.6 %).
     "claims": [
-        Claim("RBF beats linear", g, "rbf", "linear") for g in ("serve", "counter", "smash")
-    ] + [
-        Claim("RBF beats polynomial", g, "rbf", "polynomial")
-        for g in ("serve", "counter", "smash")
+        Claim(f"RBF beats {shape}", g, f"rbf{sfx}", f"{shape}{sfx}", learner=learner)
+        for sfx, learner in (("", "thesis"), ("-sac-ours", "ours"))
+        for shape in ("linear", "polynomial") for g in ("serve", "counter", "smash")
     ] + [
         Claim("Serve is easy", "serve", row, row, worse_group=g, learner=learner)
-        for row, learner in (("rbf", "thesis"), ("rbf-sac", "ours"))
+        for row, learner in (("rbf", "thesis"), ("rbf-sac-ours", "ours"))
         for g in ("counter", "smash")
     ],
 })  # fmt: skip
@@ -259,23 +288,25 @@ TABLE_5_1 = RLTable(**{
     "groups": {"counter": {"task": "counter"}, "smash": {"task": "smash"}},
     # A single-step episode is one agent step: 40 random warm-up steps are the same 40
     # episodes that 1,000 steps are in full-episode play.
-    # Beyond the thesis, at the full profile: the same four styles with SAC (the thesis's other
-    # settings), so the planning question is answered by a learner that plays too.
+    # Beyond the thesis, at the full profile: the same four styles for our agent, so the
+    # planning question is answered by a learner that plays too (its full-episode row is the
+    # agents table's sac-ours).
     "rows": {"fe": {"style": "fe"}, "he": {"style": "he"},
              "sfe": {"style": "sfe", "agent": {"random_steps": 40}},
              "she": {"style": "she", "agent": {"random_steps": 40}},
-             "fe-sac": {"style": "fe", "algo": "sac", "profiles": ["full"]},
-             "he-sac": {"style": "he", "algo": "sac", "profiles": ["full"]},
-             "sfe-sac": {"style": "sfe", "algo": "sac", "agent": {"random_steps": 40},
-                         "profiles": ["full"]},
-             "she-sac": {"style": "she", "algo": "sac", "agent": {"random_steps": 40},
-                         "profiles": ["full"]}},
+             "fe-sac-ours": {**SAC_OURS, "style": "fe", "profiles": ["full"]},
+             "he-sac-ours": {**SAC_OURS, "style": "he", "profiles": ["full"]},
+             **{f"{style}-sac-ours": {**SAC_OURS, "style": style, "profiles": ["full"],
+                                      "agent": {**SAC_OURS["agent"], "random_steps": 40}}
+                for style in ("sfe", "she")}},
     "labels": {"fe": "Full-Episode", "he": "Half-Episode", "sfe": "Single-Step Full-Episode",
                "she": "Single-Step Half-Episode", "counter": "Counter", "smash": "Smash",
-               "fe-sac": "Full-Episode, SAC (beyond the thesis)",
-               "he-sac": "Half-Episode, SAC (beyond the thesis)",
-               "sfe-sac": "Single-Step Full-Episode, SAC (beyond the thesis)",
-               "she-sac": "Single-Step Half-Episode, SAC (beyond the thesis)"},
+               "fe-sac-ours": "Full-Episode, our agent (SAC, our settings + relabeling)",
+               "he-sac-ours": "Half-Episode, our agent (SAC, our settings + relabeling)",
+               "sfe-sac-ours": "Single-Step Full-Episode, our agent (SAC, our settings + "
+                               "relabeling)",
+               "she-sac-ours": "Single-Step Half-Episode, our agent (SAC, our settings + "
+                               "relabeling)"},
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR"],
     # Figs. 5.1-5.2 (learning curves of the four styles), 5.3-5.4 (hit speed / angle against
@@ -291,7 +322,7 @@ TABLE_5_1 = RLTable(**{
     # Thesis §5.3: full-episode planning is at least as good as half-episode, and both beat
     # the single-step styles.
     "claims": [
-        c for g in ("counter", "smash") for sfx, learner in (("", "thesis"), ("-sac", "ours"))
+        c for g in ("counter", "smash") for sfx, learner in (("", "thesis"), ("-sac-ours", "ours"))
         for c in (
             Claim("full-episode no worse than half-episode", g, f"fe{sfx}", f"he{sfx}",
                   no_worse=True, learner=learner),
@@ -326,14 +357,14 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
          "dynarl-l2cdm-swing-self-play-sac": {**SWING_SAC, "augment": {"predictor": "l2cdm"}}}
         if rally
         else {"dynarl-true-relabel": {"augment": {"predictor": "true"}, "relabel": "future:4"},
-              # The thesis's other rows with SAC too (full profile only), so each question of
+              # The thesis's rows for our agent too (full profile only), so each question of
               # the chapter has an answer from a learner that plays.
-              "dynarl-dm-sac": {"algo": "sac", "augment": {"predictor": "dm"},
-                                "profiles": ["full"]},
-              "dynarl-l2cdm-sac": {"algo": "sac", "augment": {"predictor": "l2cdm"},
-                                   "profiles": ["full"]},
-              "nonstationary-sac": {"algo": "sac", "dynamics": out_of_distribution,
-                                    "profiles": ["full"]}}
+              "sac-ours": {**SAC_OURS, "profiles": ["full"]},
+              **{f"dynarl-{model}-sac-ours": {**SAC_OURS, "augment": {"predictor": model},
+                                              "profiles": ["full"]}
+                 for model in ("dm", "l2cdm", "true")},
+              "nonstationary-sac-ours": {**SAC_OURS, "dynamics": out_of_distribution,
+                                         "profiles": ["full"]}}
     )  # fmt: skip
     if rally:  # the swing learner without DynARL, and trained nonstationary
         nonstationary = {**SWING_SAC, "profiles": ["full"], "dynamics": out_of_distribution}
@@ -346,8 +377,6 @@ def _dynarl_rows(out_of_distribution: str, rally: bool = False) -> dict[str, dic
         "dynarl-true": {"augment": {"predictor": "true"}},
         "nonstationary": {"dynamics": out_of_distribution},
         "dynarl-l2cdm-finetune": {"augment": {"predictor": "l2cdm", "finetune": True}},
-        "sac": {"algo": "sac"},
-        "dynarl-true-sac": {"algo": "sac", "augment": {"predictor": "true"}},
         **ours,
     }
 
@@ -359,8 +388,7 @@ DYNARL_LABELS = {
     "dynarl-true": "DynARL + True Dynamics",
     "nonstationary": "Nonstationary RL",
     "dynarl-l2cdm-finetune": "DynARL + L2CDM fine-tuned online (beyond the thesis)",
-    "sac": "Vanilla SAC (beyond the thesis)",
-    "dynarl-true-sac": "DynARL + True Dynamics, SAC (beyond the thesis)",
+    "sac-ours": "Vanilla, our agent (SAC, our settings + relabeling)",
     "dynarl-true-relabel": "DynARL + True Dynamics + target relabeling (beyond the thesis)",
     "dynarl-true-self-play-sac": "DynARL + True Dynamics, one SAC in self-play (beyond the thesis)",
     "dynarl-true-swing-self-play-sac": "DynARL + True Dynamics, one swing per return, SAC "
@@ -371,9 +399,10 @@ DYNARL_LABELS = {
     "(beyond the thesis)",
     "dynarl-l2cdm-swing-self-play-sac": "DynARL + L2CDM, one swing per return, SAC self-play "
     "(beyond the thesis)",
-    "dynarl-dm-sac": "DynARL + DM, SAC (beyond the thesis)",
-    "dynarl-l2cdm-sac": "DynARL + L2CDM, SAC (beyond the thesis)",
-    "nonstationary-sac": "Nonstationary SAC (beyond the thesis)",
+    "dynarl-dm-sac-ours": "DynARL + DM, our agent (SAC, our settings + relabeling)",
+    "dynarl-l2cdm-sac-ours": "DynARL + L2CDM, our agent (SAC, our settings + relabeling)",
+    "dynarl-true-sac-ours": "DynARL + True Dynamics, our agent (SAC, our settings + relabeling)",
+    "nonstationary-sac-ours": "Nonstationary, our agent (SAC, our settings + relabeling)",
     "swing-self-play-sac": "Vanilla, one swing per return, SAC self-play (beyond the thesis)",
     "nonstationary-swing-self-play-sac": "Nonstationary, one swing per return, SAC self-play "
     "(beyond the thesis)",
@@ -433,12 +462,13 @@ TABLE_7_1 = RLTable(**{
           for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
         *(Claim("DynARL beats vanilla", "counter", row, "vanilla", evaluation="out")
           for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
-        *(Claim("DynARL no worse than vanilla", "counter", f"{row}-sac", "sac",
+        *(Claim("DynARL no worse than vanilla", "counter", f"{row}-sac-ours", "sac-ours",
                 no_worse=True, learner="ours") for row in ("dynarl-dm", "dynarl-l2cdm",
                                                            "dynarl-true")),
-        *(Claim("DynARL beats vanilla", "counter", f"{row}-sac", "sac", evaluation="out",
-                learner="ours") for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
-        *_converges("counter", ("vanilla", "sac")),
+        *(Claim("DynARL beats vanilla", "counter", f"{row}-sac-ours", "sac-ours",
+                evaluation="out", learner="ours")
+          for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
+        *_converges("counter", ("vanilla", "sac-ours")),
     ],
 })  # fmt: skip
 
@@ -467,12 +497,12 @@ TABLE_7_2 = replace(TABLE_7_1, **{
               evaluation="out"),
         *(Claim("a learned model does not help", "smash", "vanilla", row, evaluation="out",
                 no_worse=True) for row in ("dynarl-dm", "dynarl-l2cdm")),
-        Claim("DynARL (true dynamics) beats vanilla", "smash", "dynarl-true-sac", "sac",
-              evaluation="out", learner="ours"),
-        *(Claim("a learned model does not help", "smash", "sac", f"{row}-sac",
+        Claim("DynARL (true dynamics) beats vanilla", "smash", "dynarl-true-sac-ours",
+              "sac-ours", evaluation="out", learner="ours"),
+        *(Claim("a learned model does not help", "smash", "sac-ours", f"{row}-sac-ours",
                 evaluation="out", no_worse=True, learner="ours")
           for row in ("dynarl-dm", "dynarl-l2cdm")),
-        *_converges("smash", ("vanilla", "sac")),
+        *_converges("smash", ("vanilla", "sac-ours")),
     ],
 })  # fmt: skip
 
@@ -523,21 +553,7 @@ TABLE_7_3 = RLTable(**{
     ],
 })  # fmt: skip
 
-# The learning study (beyond the thesis): what makes our agents land on the target and stay
-# there. The thesis's DDPG settings are the baseline row; each other DDPG row changes one factor;
-# the last three rows combine the changes, for DDPG, TD3 and SAC. The combination was fixed
-# before the one-factor rows had finished (each factor's expected direction); the report says
-# whether each factor helped on its own. Its defaults become our own agents' ("ours").
-OURS: dict[str, Any] = {
-    "distance_scale": 100.0,
-    "select_by": "SR",
-    "eval_episodes": 100,
-    "agent": {"buffer_size": 100_000, "critic_lr": 1e-3, "tau": 0.005},
-}
-
-# Our agents: the combination plus target relabeling (what each lever measured:
-# docs/learning-study.md).
-OURS_RELABEL: dict[str, Any] = {**OURS, "relabel": "future:4"}
+# The learning study's table (its OURS settings are defined above the thesis's tables).
 
 CALIBRATION = RLTable(**{
     "name": "calibration",
