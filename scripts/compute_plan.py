@@ -25,6 +25,7 @@ checkpointed episodes, the CPU-hours left.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import statistics
 from pathlib import Path
@@ -125,23 +126,52 @@ def fallback(config: dict, twin: bool = False) -> float:
     return hours * config.get("episodes", 1000) / (2000 if protocol == "rally" else 1000)
 
 
-def share_left(table_dir: Path, run: Run) -> float:
+def work_profiles(root: Path) -> dict[tuple, list[float]]:
+    """Per kind of run, the episode lengths (agent steps) of one finished run of that kind, in
+    order: how a run's work spreads over its episodes. A rally learner's late episodes are its
+    long ones (the 40,000-rally swing run of Table 7.3, seed 0, played 79 % of its swings after
+    rally 20,750), so its episodes left are not its share of the work left."""
+    profiles: dict[tuple, list[float]] = {}
+    for path in sorted(root.glob("*/runs/*/result.json")):
+        try:
+            result = json.loads(path.read_text())
+            twin = "trained_by" in (result.get("train") or {})
+            key = kind(result.get("config", {}), twin)
+            if key in profiles:
+                continue
+            with (path.parent / "episodes.csv").open(newline="") as f:
+                lengths = [float(row["length"]) for row in csv.DictReader(f)]
+        except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError):
+            continue
+        if lengths and sum(lengths) > 0:
+            profiles[key] = lengths
+    return profiles
+
+
+def share_left(table_dir: Path, run: Run, profile: list[float] | None = None) -> float:
     """The share of ``run``'s training still to do: 1 unless it has a checkpoint to continue
-    from (then the episodes after it over all its episodes)."""
+    from; then the work after it, by ``profile`` (its kind's episode lengths, scaled to its
+    episodes) where there is one, else its episodes left over all its episodes."""
     at = checkpointed_episode(run_dir(table_dir, run))
     episodes = int(run.config.get("episodes") or 0)
     if at is None or episodes <= 0:
         return 1.0
+    if profile:
+        start = min(len(profile), round(at / episodes * len(profile)))
+        return sum(profile[start:]) / sum(profile)
     return max(0.0, 1.0 - at / episodes)
 
 
-def cost_hours(table_dir: Path, run: Run, planned: list[Run], costs: dict) -> float:
+def cost_hours(
+    table_dir: Path, run: Run, planned: list[Run], costs: dict, profiles: dict | None = None
+) -> float:
     """The CPU-hours ``run`` still needs: the median of its kind's recorded runs (or the
-    fallback), times the share of its episodes still to play."""
+    fallback), times the share of its work still to do (``work_profiles``)."""
     twin = from_twin(run, planned)
-    recorded = costs.get(kind(run.config, twin))
+    key = kind(run.config, twin)
+    recorded = costs.get(key)
     whole = statistics.median(recorded) if recorded else fallback(run.config, twin)
-    return whole * share_left(table_dir, run)
+    return whole * share_left(table_dir, run, (profiles or {}).get(key))
 
 
 def counted(spec: RLTable, run: Run, learner: str, seeds_ours: int) -> bool:
@@ -153,7 +183,7 @@ def counted(spec: RLTable, run: Run, learner: str, seeds_ours: int) -> bool:
     )
 
 
-def row_lines(root: Path, seeds_ours: int, costs: dict) -> list[str]:
+def row_lines(root: Path, seeds_ours: int, costs: dict, profiles: dict | None = None) -> list[str]:
     """One line per thesis or our-agent row with runs still to do: its finished runs, the
     part-way ones with the episode their checkpoint holds, and the CPU-hours left."""
     lines = [
@@ -178,7 +208,7 @@ def row_lines(root: Path, seeds_ours: int, costs: dict) -> list[str]:
                 at = checkpointed_episode(run_dir(root / name, r))
                 if at is not None:
                     part_way.append(f"seed {r.config['seed']}: {at:,} of {r.config['episodes']:,}")
-            hours = sum(cost_hours(root / name, r, runs, costs) for r in missing)
+            hours = sum(cost_hours(root / name, r, runs, costs, profiles) for r in missing)
             lines.append(
                 f"| {name} | {row} | {learner} | {len(mine) - len(missing)} / {len(mine)} | "
                 f"{'; '.join(part_way) or '–'} | {hours:.1f} |"
@@ -193,7 +223,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rows", action="store_true",
                    help="also list each thesis or our-agent row with runs still to do")  # fmt: skip
     args = p.parse_args(argv)
-    costs = recorded_costs(args.root)
+    costs, profiles = recorded_costs(args.root), work_profiles(args.root)
     print(
         "| table | thesis rows: finished / 5 seeds | missing CPU-h | our rows: finished / "
         f"{args.seeds_ours} seeds | missing CPU-h | other rows beyond the thesis: finished / "
@@ -208,7 +238,7 @@ def main(argv: list[str] | None = None) -> int:
         for learner in LEARNERS:
             mine = [run for run in runs if counted(spec, run, learner, args.seeds_ours)]
             missing = [r for r in mine if finished_result(args.root / name, r) is None]
-            hours = sum(cost_hours(args.root / name, r, runs, costs) for r in missing)
+            hours = sum(cost_hours(args.root / name, r, runs, costs, profiles) for r in missing)
             total[learner] += hours
             cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
         spent, recorded = spent_hours(args.root / name)
@@ -220,7 +250,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     if args.rows:
         print()
-        print("\n".join(row_lines(args.root, args.seeds_ours, costs)))
+        print("\n".join(row_lines(args.root, args.seeds_ours, costs, profiles)))
     return 0
 
 

@@ -163,6 +163,32 @@ def test_compute_plan_counts_a_checkpointed_run_by_the_episodes_it_has_left(tmp_
     assert plan.share_left(tmp_path, run) == 1.0  # logs without a checkpoint start again
     (directory / "checkpoint.pt").write_bytes(b"")
     assert plan.share_left(tmp_path, run) == 0.75
+    # with its kind's work profile: episodes 0-999 one step each, 1000-1999 three each, so
+    # the three quarters of the episodes left hold (500 + 3000) of the 4000 steps
+    profile = [1.0] * 1000 + [3.0] * 1000
+    assert plan.share_left(tmp_path, run, profile) == 3500 / 4000
+    assert plan.share_left(tmp_path, run, profile[::2]) == 3500 / 4000  # scaled to its episodes
+
+
+def test_compute_plan_reads_each_kinds_work_profile_from_a_finished_run(tmp_path):
+    from tennis2d.experiments.runner import Run, run_dir
+
+    plan = load_script("compute_plan")
+    config = {"task": "rally", "algo": "sac", "style": "swing", "episodes": 4}
+    directory = run_dir(tmp_path / "table-x", Run("rally-swing-seed0", config))
+    directory.mkdir(parents=True)
+    (directory / "result.json").write_text(json.dumps({"config": config}))
+    (directory / "episodes.csv").write_text("episode,length\n1,1\n2,1\n3,2\n4,4\n")
+    profiles = plan.work_profiles(tmp_path)
+    assert profiles == {plan.kind(config): [1.0, 1.0, 2.0, 4.0]}
+    run = Run("rally-swing-seed1", {**config, "seed": 1})
+    other = run_dir(tmp_path / "table-x", run)
+    other.mkdir()
+    (other / "checkpoint.pt").write_bytes(b"")
+    (other / "episodes.csv").write_text("episode,length\n1,1\n2,1\n")  # checkpoint at 2
+    costs = {plan.kind(config): [8.0]}
+    assert plan.cost_hours(tmp_path / "table-x", run, [run], costs) == 4.0  # by episodes
+    assert plan.cost_hours(tmp_path / "table-x", run, [run], costs, profiles) == 6.0  # by work
 
 
 def test_compute_plan_lists_each_unfinished_row_with_its_checkpointed_progress(tmp_path):
