@@ -89,28 +89,41 @@ def from_twin(run: Run, planned: list[Run]) -> bool:
     return plain is not None and any(other.config == plain for other in planned)
 
 
-def recorded_costs(root: Path) -> dict[tuple, list[float]]:
-    costs: dict[tuple, list[float]] = {}
-    for path in root.glob("*/runs/*/result.json"):
+def finished_results(root: Path) -> dict[Path, dict]:
+    """Every finished run's ``result.json`` under ``root`` (each table's, planned or set aside),
+    by its run directory, read once for the plan's figures."""
+    results = {}
+    for path in sorted(root.glob("*/runs/*/result.json")):
         try:
-            result = json.loads(path.read_text())
+            results[path.parent] = json.loads(path.read_text())
+        except (OSError, ValueError):  # a torn or unreadable file: not finished
+            continue
+    return results
+
+
+def recorded_costs(results: dict[Path, dict]) -> dict[tuple, list[float]]:
+    costs: dict[tuple, list[float]] = {}
+    for result in results.values():
+        try:
             seconds = float(result["compute"]["cpu_seconds"])
-        except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError):
+        except (KeyError, TypeError, ValueError):
             continue
         twin = "trained_by" in (result.get("train") or {})
         costs.setdefault(kind(result.get("config", {}), twin), []).append(seconds / 3600)
     return costs
 
 
-def spent_hours(table_dir: Path) -> tuple[float, int]:
+def spent_hours(results: dict[Path, dict], table_dir: Path) -> tuple[float, int]:
     """The CPU-hours the table's finished runs (every planned or set-aside run with a
     ``result.json``) recorded, and how many recorded it (runs from before the record did not)."""
     hours, recorded = 0.0, 0
-    for path in table_dir.glob("runs/*/result.json"):
+    for directory, result in results.items():
+        if directory.parent != table_dir / "runs":
+            continue
         try:
-            hours += float(json.loads(path.read_text())["compute"]["cpu_seconds"]) / 3600
+            hours += float(result["compute"]["cpu_seconds"]) / 3600
             recorded += 1
-        except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError):
+        except (KeyError, TypeError, ValueError):
             continue
     return hours, recorded
 
@@ -126,22 +139,21 @@ def fallback(config: dict, twin: bool = False) -> float:
     return hours * config.get("episodes", 1000) / (2000 if protocol == "rally" else 1000)
 
 
-def work_profiles(root: Path) -> dict[tuple, list[float]]:
+def work_profiles(results: dict[Path, dict]) -> dict[tuple, list[float]]:
     """Per kind of run, the episode lengths (agent steps) of one finished run of that kind, in
     order: how a run's work spreads over its episodes. A rally learner's late episodes are its
     long ones (the 40,000-rally swing run of Table 7.3, seed 0, played 79 % of its swings after
     rally 20,750), so its episodes left are not its share of the work left."""
     profiles: dict[tuple, list[float]] = {}
-    for path in sorted(root.glob("*/runs/*/result.json")):
+    for directory, result in results.items():
         try:
-            result = json.loads(path.read_text())
             twin = "trained_by" in (result.get("train") or {})
             key = kind(result.get("config", {}), twin)
             if key in profiles:
                 continue
-            with (path.parent / "episodes.csv").open(newline="") as f:
+            with (directory / "episodes.csv").open(newline="") as f:
                 lengths = [float(row["length"]) for row in csv.DictReader(f)]
-        except (OSError, KeyError, TypeError, ValueError, json.JSONDecodeError):
+        except (OSError, KeyError, TypeError, ValueError, AttributeError):
             continue
         if lengths and sum(lengths) > 0:
             profiles[key] = lengths
@@ -223,7 +235,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rows", action="store_true",
                    help="also list each thesis or our-agent row with runs still to do")  # fmt: skip
     args = p.parse_args(argv)
-    costs, profiles = recorded_costs(args.root), work_profiles(args.root)
+    results = finished_results(args.root)
+    costs, profiles = recorded_costs(results), work_profiles(results)
     print(
         "| table | thesis rows: finished / 5 seeds | missing CPU-h | our rows: finished / "
         f"{args.seeds_ours} seeds | missing CPU-h | other rows beyond the thesis: finished / "
@@ -241,7 +254,7 @@ def main(argv: list[str] | None = None) -> int:
             hours = sum(cost_hours(args.root / name, r, runs, costs, profiles) for r in missing)
             total[learner] += hours
             cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
-        spent, recorded = spent_hours(args.root / name)
+        spent, recorded = spent_hours(results, args.root / name)
         total["spent"] += spent
         print(f"| {name} | {' | '.join(cells)} | {spent:.1f} ({recorded}) |")
     print(

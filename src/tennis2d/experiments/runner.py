@@ -37,7 +37,7 @@ from typing import Any
 
 from tennis2d.files import write_json_atomic
 
-__all__ = ["Run", "cpu_model", "run_all", "run_dir", "start_local_ray"]
+__all__ = ["Run", "cpu_model", "finished_result", "run_all", "run_dir", "start_local_ray"]
 
 
 @dataclass(frozen=True)
@@ -91,7 +91,7 @@ def _do(
         except BlockingIOError:
             raise RunHeldError(f"run {run.id} is being run by another process") from None
         _set_aside_if_stale(directory, run)
-        done = None if replace else _finished_result(out_dir, run)
+        done = None if replace else finished_result(out_dir, run)
         if done is not None:
             return done
         wall, cpu = time.perf_counter(), time.process_time()
@@ -161,7 +161,7 @@ def load_result(out_dir: str | Path, run: Run) -> dict | None:
         return None  # a torn file from an old crash: run it again
 
 
-def _finished_result(out_dir: Path, run: Run) -> dict | None:
+def finished_result(out_dir: str | Path, run: Run) -> dict | None:
     """``run``'s result, if it finished with this config (another config's result is stale)."""
     done = load_result(out_dir, run)
     return done if done is not None and done.get("config") == run.config else None
@@ -321,7 +321,7 @@ def run_all(
     results: dict[str, dict] = {}
     todo, replacing = [], set()
     for run in runs:
-        done = _finished_result(out_dir, run)
+        done = finished_result(out_dir, run)
         if done is not None:
             if current is None or current(done):
                 results[run.id] = done

@@ -17,7 +17,7 @@ from typing import Any
 from tennis2d.agents.agent_training import checkpointed_episode
 from tennis2d.experiments import rl
 from tennis2d.experiments.reports import run_tags, write_rl_report
-from tennis2d.experiments.runner import Run, load_result, run_all, run_dir
+from tennis2d.experiments.runner import Run, finished_result, load_result, run_all, run_dir
 from tennis2d.experiments.specs import RL_PROFILES, SPECS
 from tennis2d.experiments.table_spec import RLTable
 from tennis2d.files import write_json_atomic
@@ -42,12 +42,6 @@ def rl_spec(name: str) -> RLTable:
         rl_tables = sorted(k for k, s in SPECS.items() if s.kind == "rl")
         raise ValueError(f"unknown RL table {name!r}; known: {rl_tables}")
     return SPECS[name]
-
-
-def finished_result(out_dir: str | Path, run: Run) -> dict | None:
-    """``run``'s result in ``out_dir`` if it finished with ``run``'s config, else None."""
-    done = load_result(out_dir, run)
-    return done if done is not None and done.get("config") == run.config else None
 
 
 def unfinished_state(out_dir: str | Path, run: Run) -> str:
