@@ -56,9 +56,14 @@ def test_probability_of_improvement_and_the_verdicts():
     assert mixed.low <= mixed.probability <= mixed.high
 
 
-def test_no_verdict_on_one_seed():
+def test_no_verdict_below_three_seeds_a_row():
     assert verdict(Improvement(1.0, 1.0, 1.0, 1, 5)) == "inconclusive"
     assert verdict(improvement([90.0], [10.0, 12.0], reps=REPS)) == "inconclusive"
+    # Two runs a row, fully apart: the interval is [1, 1], yet chance alone orders 4 runs
+    # so 1 time in 6; a third seed each (1 in 20) gives the verdict.
+    two = improvement([90.0, 91.0], [10.0, 12.0], reps=REPS)
+    assert (two.low, two.high) == (1.0, 1.0) and verdict(two) == "inconclusive"
+    assert verdict(improvement([90.0, 91.0, 92.0], [10.0, 12.0, 11.0], reps=REPS)) == "reproduced"
 
 
 def test_the_cache_gives_back_what_was_computed_and_keeps_only_what_a_report_used(

@@ -55,6 +55,7 @@ def test_goals_are_read_on_the_shipped_row_by_its_iqm_interval_and_listed_until_
     assert goal_verdict(SeedStats(5, 90.0, 1.0, 90.0, 89.0, 91.0), 95.5) == "short"
     assert goal_verdict(SeedStats(5, 95.0, 2.0, 95.0, 93.0, 97.0), 95.5) == "inconclusive"
     assert goal_verdict(SeedStats(1, 99.0, None, 99.0, 99.0, 99.0), 95.5) == "inconclusive"
+    assert goal_verdict(SeedStats(2, 97.0, 1.0, 97.0, 96.0, 98.0), 95.5) == "inconclusive"
     # Serve's goal reads the calibrated row, not the plain one (which scores higher here)
     headline = SPECS["headline"]
     results = {}

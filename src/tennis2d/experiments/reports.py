@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from tennis2d.experiments.statistics import StatisticsCache
+from tennis2d.experiments.statistics import MIN_SEEDS, StatisticsCache
 from tennis2d.experiments.table_spec import LOWER_IS_BETTER, Claim, RLTable
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
 
@@ -621,7 +621,7 @@ VERDICT_RULE = (
     "P(X > Y): the probability that a run of the first row scores above a run of the second "
     "(rliable's probability of improvement), with its 95 % bootstrap interval over seeds. "
     "Verdict: *reproduced* when the interval lies above 1/2, *contradicted* when it lies "
-    "below, *inconclusive* otherwise or with n < 2 (a claim of *no worse* that is "
+    f"below, *inconclusive* otherwise or with n < {MIN_SEEDS} (a claim of *no worse* that is "
     "inconclusive is at least not contradicted)."
 )
 
@@ -644,8 +644,8 @@ def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list
         else:
             poi = "{:.2f} [{:.2f}, {:.2f}]".format(*r["improvement"])
         said = r["verdict"]
-        if said == "inconclusive" and one_seed:
-            said += " (n = 1)"
+        if said == "inconclusive" and min(r["n"]) < MIN_SEEDS:
+            said += f" (n = {min(r['n'])})"
         elif said == "inconclusive" and r["no_worse"]:
             said += " (not contradicted)"
         rows = f"{names.get(r['better'], r['better'])} vs {names.get(r['worse'], r['worse'])}"
@@ -672,7 +672,7 @@ GOAL_RULE = (
     "Each goal names the row we ship for that task, fixed before its runs: its IQM over "
     "seeds with the 95 % stratified-bootstrap interval (rliable). Verdict: *met* when the "
     "interval lies above the figure to beat, *short* when it lies below (by the figure less the "
-    "IQM), *inconclusive* otherwise or with n < 2."
+    f"IQM), *inconclusive* otherwise or with n < {MIN_SEEDS}."
 )
 
 

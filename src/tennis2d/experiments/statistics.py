@@ -194,18 +194,25 @@ def _improvement(sx: np.ndarray, sy: np.ndarray, reps: int, seed: int) -> Improv
     return Improvement(float(points["x,y"]), low, high, len(sx), len(sy))
 
 
+# The fewest seeds per row a verdict is read on. Two would do for an interval, not for a verdict:
+# with 2 runs a row, every run of one row scoring above every run of the other (the bootstrap
+# interval is then [1, 1]) happens by chance 1 time in 6 (2! 2! / 4!); with 3, 1 in 20.
+MIN_SEEDS = 3
+
+
 def verdict(p: Improvement) -> str:
     """The verdicts' rule for a thesis claim "X beats (or is no worse than) Y", from
     P(X > Y) and its 95 % interval:
 
     * ``reproduced``: the interval lies above 1/2 (X's runs score higher);
     * ``contradicted``: the interval lies below 1/2 (Y's runs score higher);
-    * ``inconclusive``: the interval holds 1/2 — and always when a row has fewer than 2 seeds.
+    * ``inconclusive``: the interval holds 1/2 — and always when a row has fewer than
+      :data:`MIN_SEEDS` seeds.
 
     A claim of "no worse" that is inconclusive is at least not contradicted; the verdicts page
     says so beside it rather than softening the rule.
     """
-    if min(p.n_x, p.n_y) < 2 or any(math.isnan(v) for v in (p.low, p.high)):
+    if min(p.n_x, p.n_y) < MIN_SEEDS or any(math.isnan(v) for v in (p.low, p.high)):
         return "inconclusive"
     if p.low > 0.5:
         return "reproduced"
@@ -219,9 +226,10 @@ def goal_verdict(stats: SeedStats, threshold: float) -> str:
 
     * ``met``: the interval lies above ``threshold``;
     * ``short``: it lies below (the row falls short by ``threshold`` less its IQM);
-    * ``inconclusive``: it holds ``threshold`` — and always with fewer than 2 seeds.
+    * ``inconclusive``: it holds ``threshold`` — and always with fewer than :data:`MIN_SEEDS`
+      seeds.
     """
-    if stats.n < 2 or any(math.isnan(v) for v in (stats.low, stats.high)):
+    if stats.n < MIN_SEEDS or any(math.isnan(v) for v in (stats.low, stats.high)):
         return "inconclusive"
     if stats.low > threshold:
         return "met"
