@@ -78,6 +78,19 @@ def _table(**parts) -> RLTable:
     return RLTable(name="t", title="t", fixed={}, **parts)
 
 
+def test_rows_that_pick_their_best_model_by_different_rules_cannot_share_a_score_axis():
+    parts = {"protocol": "single", "groups": {"serve": {"task": "serve"}},
+             "rows": {"thesis": {}, "ours": {"select_by": "SR"}},
+             "labels": {"thesis": "AR-picked", "ours": "SR-picked"},
+             "evaluations": ["in"], "metrics": ["SR"]}  # fmt: skip
+    with pytest.raises(ValueError, match="curve 'score' would draw different metrics"):
+        _table(**parts)
+    assert _table(**parts, curve="SR").curve == "SR"  # SR is on every single-task curve
+    same = {**parts, "rows": {"a": {"select_by": "SR"}, "b": {"select_by": "SR"}},
+            "labels": {"a": "A", "b": "B"}}  # fmt: skip
+    assert _table(**same).curve == "score"
+
+
 def test_a_rally_summary_and_a_one_seed_report_row_carry_the_interval(tmp_path):
     records = [{"hits": h, "returns": {"agent": float(h)}, "length": h, "outcome": "out"}
                for h in (1, 5, 2, 30, 8, 3)]  # fmt: skip

@@ -156,6 +156,7 @@ TABLE_4_1 = RLTable(**{
     "title": "Table 4.1: DDPG trained with different reward functions (HR / NPR / SR, %)",
     "protocol": "single",
     "fixed": {"algo": "ddpg", "style": "fe"},
+    "curve": "SR",  # one axis for both learners (the thesis picks by AR, ours by SR)
     "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
                "smash": {"task": "smash"}},
     # Beyond the thesis: target relabeling (hindsight, issue 10) beside the plain learner, for
@@ -285,6 +286,7 @@ TABLE_5_1 = RLTable(**{
     "title": "Table 5.1: planning styles (HR / NPR / SR in %, AR with the RBF reward)",
     "protocol": "single",
     "fixed": {"algo": "ddpg", "reward": "rbf"},
+    "curve": "SR",  # one axis for both learners (the thesis picks by AR, ours by SR)
     "groups": {"counter": {"task": "counter"}, "smash": {"task": "smash"}},
     # A single-step episode is one agent step: 40 random warm-up steps are the same 40
     # episodes that 1,000 steps are in full-episode play.
@@ -436,6 +438,7 @@ TABLE_7_1 = RLTable(**{
     "title": "Table 7.1: DynARL on Counter, in- and out-of-distribution dynamics",
     "protocol": "single",
     "fixed": {"algo": "ddpg", "task": "counter", "reward": "rbf"},
+    "curve": "SR",  # one axis for both learners (the thesis picks by AR, ours by SR)
     "groups": {"counter": {}},
     "rows": _dynarl_rows("extrapolation"),
     # Out of distribution: new parameters from the extrapolation set every episode (§7.2.1).
@@ -476,6 +479,7 @@ TABLE_7_2 = replace(TABLE_7_1, **{
     "name": "table-7.2",
     "title": "Table 7.2: DynARL on Smash, in- and out-of-distribution dynamics",
     "fixed": {"algo": "ddpg", "task": "smash", "reward": "rbf"},
+    "curve": "SR",  # one axis for both learners (the thesis picks by AR, ours by SR)
     "groups": {"smash": {}},
     "labels": {**DYNARL_LABELS, "smash": "Smash"},
     "figures": {"learning_curves": True, "flights": ["smash"]},
