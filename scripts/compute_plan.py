@@ -89,7 +89,7 @@ def from_twin(run: Run, planned: list[Run]) -> bool:
     return plain is not None and any(other.config == plain for other in planned)
 
 
-def finished_results(root: Path) -> dict[Path, dict]:
+def recorded_results(root: Path) -> dict[Path, dict]:
     """Every finished run's ``result.json`` under ``root`` (each table's, planned or set aside),
     by its run directory, read once for the plan's figures."""
     results = {}
@@ -235,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--rows", action="store_true",
                    help="also list each thesis or our-agent row with runs still to do")  # fmt: skip
     args = p.parse_args(argv)
-    results = finished_results(args.root)
+    results = recorded_results(args.root)
     costs, profiles = recorded_costs(results), work_profiles(results)
     print(
         "| table | thesis rows: finished / 5 seeds | missing CPU-h | our rows: finished / "

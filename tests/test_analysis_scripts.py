@@ -179,7 +179,7 @@ def test_compute_plan_reads_each_kinds_work_profile_from_a_finished_run(tmp_path
     directory.mkdir(parents=True)
     (directory / "result.json").write_text(json.dumps({"config": config}))
     (directory / "episodes.csv").write_text("episode,length\n1,1\n2,1\n3,2\n4,4\n")
-    profiles = plan.work_profiles(plan.finished_results(tmp_path))
+    profiles = plan.work_profiles(plan.recorded_results(tmp_path))
     assert profiles == {plan.kind(config): [1.0, 1.0, 2.0, 4.0]}
     run = Run("rally-swing-seed1", {**config, "seed": 1})
     other = run_dir(tmp_path / "table-x", run)

@@ -479,7 +479,6 @@ TABLE_7_2 = replace(TABLE_7_1, **{
     "name": "table-7.2",
     "title": "Table 7.2: DynARL on Smash, in- and out-of-distribution dynamics",
     "fixed": {"algo": "ddpg", "task": "smash", "reward": "rbf"},
-    "curve": "SR",  # one axis for both learners (the thesis picks by AR, ours by SR)
     "groups": {"smash": {}},
     "labels": {**DYNARL_LABELS, "smash": "Smash"},
     "figures": {"learning_curves": True, "flights": ["smash"]},

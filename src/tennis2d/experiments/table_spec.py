@@ -145,16 +145,17 @@ class RLTable:
         # The score is each run's best-model rule's (AR is in [0, 1], SR in %): single-task rows
         # that pick by different rules cannot share one axis. (Unset is the task's default,
         # AR; a rally's rule is always its average hits.)
-        rules = {
-            {**self.fixed, **group, **row}.get("select_by")
-            for group in self.groups.values()
-            for row in self.rows.values()
-        }
-        if self.protocol == "single" and self.curve == "score" and len(rules) > 1:
-            raise bad(
-                f"its rows pick their best model by {sorted(map(str, rules))}: curve 'score' "
-                "would draw different metrics on one axis; use curve 'SR'"
-            )
+        if self.protocol == "single" and self.curve == "score":
+            rules = {
+                {**self.fixed, **group, **row}.get("select_by")
+                for group in self.groups.values()
+                for row in self.rows.values()
+            }
+            if len(rules) > 1:
+                raise bad(
+                    f"its rows pick their best model by {sorted(map(str, rules))}: curve "
+                    "'score' would draw different metrics on one axis; use curve 'SR'"
+                )
         for row, base in self.sample_efficiency.items():
             if row not in self.rows or base not in self.rows:
                 raise bad(f"sample_efficiency {row!r} -> {base!r} names a row it does not have")
