@@ -457,3 +457,32 @@ def test_the_compute_line_sums_what_the_runs_recorded_and_counts_the_rest():
     assert compute_line({"a": results["a"]}) == (
         "Compute: 1.0 CPU-hours (1.5 wall-hours) over the run that recorded it, on AMD."
     )
+
+
+def test_report_header_names_the_budget_its_runs_train(tmp_path):
+    """A table whose every row trains its own budget (the held-out rally: 20 × the profile's)
+    says so in its header; a table that mixes budgets names the rows that differ."""
+    from types import SimpleNamespace
+
+    spec = _table(**{"protocol": "rally", "groups": {"rally": {}},
+                     "rows": {"long": {}, "short": {}},
+                     "labels": {"long": "long", "short": "short"},
+                     "evaluations": ["in"], "metrics": ["average_hits"]})  # fmt: skip
+    profile = {"seeds": 3, "episodes": 2000, "eval_every": 100, "eval_episodes": 20,
+               "final_eval_episodes": 100}  # fmt: skip
+
+    def header(budgets: dict[str, int]) -> str:
+        runs = [SimpleNamespace(id=f"rally-{row}-seed{s}", config={"episodes": n})
+                for row, n in budgets.items() for s in range(3)]  # fmt: skip
+        text = write_rl_report(spec, tmp_path, "full", profile, runs, {}, {}, "cmd").read_text()
+        return text.split("Compute:")[0]
+
+    own = header({"long": 40000})
+    assert "3 seeds × 40,000 (the spec's `episodes_factor` × the profile's 2000) training" in own
+    assert "× 2000 training" not in own and "Rows with their own" not in own
+    mixed = header({"long": 40000, "short": 2000})
+    assert "3 seeds × 2000 training" in mixed
+    assert "their own training budget (the spec's `episodes_factor`): `long` 40,000." in mixed
+    assert "`short`" not in mixed
+    plain = header({"short": 2000})
+    assert "3 seeds × 2000 training" in plain and "Rows with their own" not in plain

@@ -792,15 +792,21 @@ def failures_section(failures: dict[str, str]) -> list[str]:
     ]
 
 
-def _own_budgets(runs: list[Any], episodes: int) -> list[str]:
-    """A line naming the rows that train another number of episodes than the profile's (a
-    spec row's ``episodes_factor``), if any."""
+def _budget(runs: list[Any], episodes: int) -> tuple[str, list[str]]:
+    """The header's training budget and a line naming the rows that train another number of
+    episodes than the profile's (a spec row's ``episodes_factor``), if any. Where every run
+    has the same own budget (the held-out rally), the header names that budget itself."""
     own = sorted({(run_tags(r.id)[1], r.config["episodes"]) for r in runs
                   if r.config.get("episodes", episodes) != episodes})  # fmt: skip
     if not own:
-        return []
+        return str(episodes), []
+    budgets = {r.config.get("episodes", episodes) for r in runs}
+    if len(budgets) == 1:
+        (n,) = budgets
+        return f"{n:,} (the spec's `episodes_factor` × the profile's {episodes})", []
     rows = ", ".join(f"`{row}` {n:,}" for row, n in own)
-    return ["", f"Rows with their own training budget (the spec's `episodes_factor`): {rows}."]
+    line = f"Rows with their own training budget (the spec's `episodes_factor`): {rows}."
+    return str(episodes), ["", line]
 
 
 def run_tags(run_id: str) -> tuple[str, str]:
@@ -858,16 +864,17 @@ def write_rl_report(
     """Write ``report.md`` and ``results.json`` of an RL table into ``out_dir``."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
+    budget, own_budgets = _budget(runs, profile["episodes"])
     lines = [
         f"# {spec.title}",
         "",
-        f"Profile `{profile_name}`: {profile['seeds']} seeds × {profile['episodes']} training "
+        f"Profile `{profile_name}`: {profile['seeds']} seeds × {budget} training "
         f"episodes, best model (by {profile['eval_episodes']}-episode evaluations every "
         f"{profile['eval_every']} episodes) evaluated on {profile['final_eval_episodes']} "
         f"episodes. {len(results)} of {len(runs)} runs finished. Command: `{command}`.",
         "",
         _ranges(profile, spec.held_out),
-        *_own_budgets(runs, profile["episodes"]),
+        *own_budgets,
         "",
         compute_line(results),
         "",
