@@ -1,6 +1,7 @@
 """Dynamics datasets, losses, models, predictors, training with resume, and the runner."""
 
 import math
+import time
 
 import numpy as np
 import pytest
@@ -263,3 +264,56 @@ def test_a_run_another_runner_finished_after_this_one_planned_it_is_not_trained_
     )
     assert not failures and trained == ["a"]  # "b" trained once, by the other sweep
     assert results["b"]["value"] == 4 and results["a"]["value"] == 2
+
+
+def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_eta(tmp_path):
+    """A run of hours moves the bar of runs only when it ends: the bar's postfix counts the
+    runs' own progress (``work``), finished runs at their total, and the rate since it began."""
+    from tennis2d.experiments.runner import _WorkWatch
+
+    class Bar:
+        def __init__(self):
+            self.postfixes = []
+
+        def set_postfix_str(self, text):
+            self.postfixes.append(text)
+
+    done_by_run = {"a": 1000, "b": 400, "c": 0}  # a is finished; b part-way; c not started
+    runs = [Run(name, {}) for name in done_by_run]
+    results = {"a": {}}
+    bar = Bar()
+    watch = _WorkWatch(runs, tmp_path, lambda run, d: (done_by_run[run.id], 1000), results,
+                       bar, "ep", every=0.02)  # fmt: skip
+    assert watch.count() == (1400, 3000)
+    done_by_run["a"] = 0  # a finished run counts its total, whatever its progress says
+    results["b"] = {}  # b finishes
+    done_by_run["c"] = 400
+    watch.start_time -= 120  # two minutes since the sweep began: 1000 episodes, 500 a minute
+    assert watch.count() == (2400, 3000)
+    assert watch.text() == "2,400/3,000 ep, 500.0 ep/min, ETA 0h01m"
+    with watch:
+        time.sleep(0.2)
+    assert len(bar.postfixes) >= 3 and bar.postfixes[-1].startswith("2,400/3,000 ep")
+    assert not watch._thread.is_alive()  # stopped with the sweep
+    idle = _WorkWatch(runs[2:], tmp_path, lambda run, d: (0, 1000), {}, Bar(), "ep")
+    assert idle.text() == "0/1,000 ep"  # no rate yet: no ETA
+
+
+def test_a_sweep_with_progress_shows_its_runs_checkpointed_episodes(tmp_path, capsys):
+    from tennis2d.experiments.tables import training_progress
+
+    part_way = Run("serve-sac-seed0", {"episodes": 40})
+    directory = tmp_path / "runs" / part_way.id
+    assert training_progress(part_way, directory) == (0, 40)  # not started
+    directory.mkdir(parents=True)
+    (directory / "episodes.csv").write_text("episode,length\n1,5\n2,5\n3,5\n")
+    assert training_progress(part_way, directory) == (0, 40)  # logs without a checkpoint: from 0
+    (directory / "checkpoint.pt").write_bytes(b"")
+    assert training_progress(part_way, directory) == (3, 40)
+    phase = Run("serve-gp-seed0", {"episodes": 40, "goal_calibration": {"episodes": 8}})
+    assert training_progress(phase, tmp_path / "runs" / phase.id) == (0, 0)
+    runs = [Run("a", {"x": 1}), Run("b", {"x": 2})]
+    results, failures = run_all(runs, _flaky, tmp_path, workers=1, work=lambda run, d: (0, 7),
+                                work_unit="swing")  # fmt: skip
+    assert not failures and len(results) == 2
+    assert "0/14 swing" in capsys.readouterr().err

@@ -7,6 +7,9 @@ then reported in the returned failures. Workers are separate processes (one torc
 that die with the runner, and a run holds a lock on its directory while it runs, so two runners
 started on the same output never train the same run twice: one finds the run held (a failure,
 which the local backend does not retry) or finished since it planned (its result read back).
+Given ``work``, the bar of runs also counts the work done inside them (for an RL table, each
+run's checkpointed training episodes) with the sweep's rate and an ETA, so an hours-long run
+shows it is moving.
 
 ``backend="ray"`` sends each run to a Ray cluster as a one-CPU task (``address`` of the cluster;
 ``None`` starts a local Ray instance). The driver writes each ``result.json`` it gets back, so
@@ -25,6 +28,7 @@ import os
 import platform
 import signal
 import sys
+import threading
 import time
 import traceback
 import warnings
@@ -292,6 +296,59 @@ def _run_pool(todo: list[Run], replacing: set[str], execute: Callable, out_dir: 
                         pending[submit(run)] = run
 
 
+class _WorkWatch:
+    """The work done over a sweep's runs (e.g. training episodes), in its bar's postfix with
+    this sweep's rate and an ETA at that rate: the bar of runs moves only when a run ends, and a
+    rally run takes hours. ``work(run, directory) -> (done, total)`` is read for each unfinished
+    run every ``every`` seconds, in a thread; a finished run counts its total."""
+
+    def __init__(self, runs: Sequence[Run], out_dir: Path, work: Callable[[Run, Path], tuple],
+                 results: dict[str, dict], bar: Any, unit: str,
+                 every: float = 30.0) -> None:  # fmt: skip
+        self.runs, self.out_dir, self.work, self.results = runs, out_dir, work, results
+        self.bar, self.unit, self.every = bar, unit, every
+        self.totals: dict[str, int] = {}
+        self.start_done, self.start_time = self.count()[0], time.monotonic()
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._poll, name="work-watch", daemon=True)
+
+    def count(self) -> tuple[int, int]:
+        """``(done, total)`` over the runs, now."""
+        done = total = 0
+        for run in self.runs:
+            if run.id in self.results and run.id in self.totals:
+                done, total = done + self.totals[run.id], total + self.totals[run.id]
+                continue
+            d, t = self.work(run, run_dir(self.out_dir, run))
+            self.totals[run.id] = t = max(0, int(t))
+            done += t if run.id in self.results else min(max(0, int(d)), t)
+            total += t
+        return done, total
+
+    def text(self) -> str:
+        done, total = self.count()
+        minutes = (time.monotonic() - self.start_time) / 60
+        rate = (done - self.start_done) / minutes if minutes > 0 else 0.0
+        line = f"{done:,}/{total:,} {self.unit}"
+        if rate > 0:
+            eta = (total - done) / rate
+            line += f", {rate:,.1f} {self.unit}/min, ETA {int(eta // 60)}h{int(eta % 60):02d}m"
+        return line
+
+    def _poll(self) -> None:
+        while not self._stop.wait(self.every):
+            self.bar.set_postfix_str(self.text())
+
+    def __enter__(self) -> _WorkWatch:
+        self.bar.set_postfix_str(self.text())
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._stop.set()
+        self._thread.join()
+
+
 def run_all(
     runs: Sequence[Run],
     execute: Callable[[Run, Path], dict],
@@ -302,13 +359,17 @@ def run_all(
     backend: str = "local",
     address: str | None = None,
     current: Callable[[dict], bool] | None = None,
+    work: Callable[[Run, Path], tuple[int, int]] | None = None,
+    work_unit: str = "ep",
 ) -> tuple[dict[str, dict], dict[str, str]]:
     """Run what is not finished yet; return ``(results by id, failures by id)``.
 
     ``backend``: ``local`` (``workers`` processes on this machine) or ``ray`` (see the module
     docstring; ``workers`` is the CPU count of a local Ray instance). ``current``: a finished
     run whose result it rejects (measured before the result had what the caller reads) is
-    run again, its result replaced.
+    run again, its result replaced. ``work(run, directory) -> (done, total)``: how far a run
+    is, in ``work_unit`` (e.g. its checkpointed training episodes); with ``progress``, the bar
+    shows it over all runs, with a rate and an ETA.
     """
     from tqdm.auto import tqdm
 
@@ -336,13 +397,17 @@ def run_all(
             flush=True,
         )
     bar = tqdm(total=len(runs), initial=len(results), desc="runs", unit="run", disable=not progress)
-    if backend == "ray":
-        if todo:
-            _run_ray(todo, replacing, execute, out_dir, workers, address, retries, results,
-                     failures, bar)  # fmt: skip
-    elif workers <= 1:
-        _run_serial(todo, replacing, execute, out_dir, retries, results, failures, bar)
-    else:
-        _run_pool(todo, replacing, execute, out_dir, workers, retries, results, failures, bar)
+    watch = (_WorkWatch(runs, out_dir, work, results, bar, work_unit)
+             if progress and work is not None and todo else contextlib.nullcontext())  # fmt: skip
+    with watch:
+        if backend == "ray":
+            if todo:
+                _run_ray(todo, replacing, execute, out_dir, workers, address, retries, results,
+                         failures, bar)  # fmt: skip
+        elif workers <= 1:
+            _run_serial(todo, replacing, execute, out_dir, retries, results, failures, bar)
+        else:
+            _run_pool(todo, replacing, execute, out_dir, workers, retries, results, failures,
+                      bar)  # fmt: skip
     bar.close()
     return results, failures

@@ -55,6 +55,15 @@ def unfinished_state(out_dir: str | Path, run: Run) -> str:
     return "not finished yet"
 
 
+def training_progress(run: Run, directory: Path) -> tuple[int, int]:
+    """``(episodes checkpointed, episodes planned)`` of an RL run, for the sweep's bar. A run
+    with a post-training phase counts none: it mostly starts from its twin's finished training
+    (``start_from_twin``), and a copied checkpoint is not work this sweep's rate should count."""
+    if twin_config(run) is not None:
+        return 0, 0
+    return checkpointed_episode(directory) or 0, int(run.config["episodes"])
+
+
 def plan_runs(spec: RLTable, profile: dict[str, Any], profile_name: str | None = None) -> list[Run]:
     """Seed-major, so a sweep stopped part-way has every cell at the same seeds. A row with
     ``profiles`` (a list of profile names) is planned under those profiles only (a row that
@@ -213,7 +222,7 @@ def reproduce(
         if not report_only:
             new, failed = run_all(
                 run_order([r for r in todo if r.id not in results], out_dir), execute, out_dir,
-                workers, progress, backend=backend, address=address,
+                workers, progress, backend=backend, address=address, work=training_progress,
             )  # fmt: skip
             results |= new
             failures |= failed
@@ -222,7 +231,7 @@ def reproduce(
     else:
         results, failures = run_all(
             run_order(runs, out_dir), execute, out_dir, workers, progress, backend=backend,
-            address=address,
+            address=address, work=training_progress,
         )  # fmt: skip
     path = write_rl_report(spec, out_dir, profile_name, profile, runs, results, failures, command)
     if progress:
