@@ -290,7 +290,7 @@ def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_et
     done_by_run["c"] = 400
     watch.start_time -= 120  # two minutes since the sweep began: 1000 episodes, 500 a minute
     assert watch.count() == (2400, 3000)
-    assert watch.text() == "2,400/3,000 ep, 500.0 ep/min, ETA 0h01m"
+    assert watch.text() == "2,400/3,000 ep, 500.0 ep/min, ETA 0h01m at this rate"
     with watch:
         time.sleep(0.2)
     assert len(bar.postfixes) >= 3 and bar.postfixes[-1].startswith("2,400/3,000 ep")

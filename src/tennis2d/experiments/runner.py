@@ -333,6 +333,7 @@ class _WorkWatch:
         if rate > 0:
             eta = (total - done) / rate
             line += f", {rate:,.1f} {self.unit}/min, ETA {int(eta // 60)}h{int(eta % 60):02d}m"
+            line += " at this rate"  # a rally's late episodes are longer: a lower bound there
         return line
 
     def _poll(self) -> None:
