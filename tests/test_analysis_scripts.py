@@ -263,3 +263,42 @@ def test_the_readmes_headline_table_is_what_its_files_say(tmp_path, capsys):
     readme.write_text("# no markers\n")
     with pytest.raises(ValueError, match="no '<!-- headline table"):
         script.main(["--readme", str(readme)])
+
+
+def test_the_sweep_script_runs_exactly_our_rows_the_plan_still_counts():
+    """``scripts/sweep_ours.sh`` is the plan's remainder as commands: its globs select every
+    run the compute plan counts as our agent's in each table it sweeps, and nothing else, and a
+    table it leaves out has all of those runs finished."""
+    import shlex
+    from pathlib import Path
+
+    from tennis2d.experiments.specs import SPECS
+    from tennis2d.experiments.tables import finished_result, plan_runs, profile_of, select_runs
+
+    plan = load_script("compute_plan")
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "scripts" / "sweep_ours.sh").read_text().replace("\\\n", " ")
+    swept = {}
+    for line in text.splitlines():
+        words = shlex.split(line, comments=True)
+        if words[1:2] == ["reproduce"]:
+            table = words[2]
+            only = words[words.index("--only") + 1] if "--only" in words else None
+            assert words[words.index("--out") + 1] == f"results/{table}"
+            swept[table] = only
+    assert next(iter(swept)) == "headline-rally"  # the held-out figure first
+    for table in plan.TABLES:
+        spec = SPECS[table]
+        runs = plan_runs(spec, profile_of(spec, "full"), "full")
+        ours = {r.id for r in runs if plan.counted(spec, r, "ours", 3)}
+        if table in swept:
+            chosen = runs if swept[table] is None else select_runs(runs, swept[table], table)
+            assert {r.id for r in chosen} == ours, table
+        else:
+            left = [
+                i
+                for i in ours
+                if finished_result(root / "results" / table, next(r for r in runs if r.id == i))
+                is None
+            ]
+            assert not left, f"{table}: our rows not finished and not swept: {left}"

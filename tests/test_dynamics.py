@@ -243,6 +243,18 @@ def test_runner_will_not_run_a_run_another_process_holds(tmp_path):
             [Run("a", {"x": 1})], _flaky, tmp_path, workers=2, progress=False
         )
     assert results == {} and "being run by another process" in failures["a"]
+    with open(run_dir / ".lock", "w") as held:  # held when reached, finished before the end
+        fcntl.flock(held, fcntl.LOCK_EX | fcntl.LOCK_NB)
+
+        def other_finishes_a(run, directory):
+            if run.id == "b":
+                (run_dir / "result.json").write_text('{"id": "a", "config": {"x": 1}, "value": 7}')
+            return _flaky(run, directory)
+
+        runs = [Run("a", {"x": 1}), Run("b", {"x": 2})]
+        results, failures = run_all(runs, other_finishes_a, tmp_path, workers=1, progress=False)
+    assert not failures and results["a"]["value"] == 7 and results["b"]["value"] == 4
+    (run_dir / "result.json").unlink()
     results, failures = run_all([Run("a", {"x": 1})], _flaky, tmp_path, workers=1, progress=False)
     assert results["a"]["value"] == 2 and not failures
 

@@ -6,7 +6,8 @@ Each finished run leaves ``run_dir/result.json`` (written atomically), so a runn
 then reported in the returned failures. Workers are separate processes (one torch thread each)
 that die with the runner, and a run holds a lock on its directory while it runs, so two runners
 started on the same output never train the same run twice: one finds the run held (a failure,
-which the local backend does not retry) or finished since it planned (its result read back).
+which the local backend does not retry; if the other runner has finished it by the end of the
+sweep, its result is read back) or finished since it planned (its result read back).
 Given ``work``, the bar of runs also counts the work done inside them (for an RL table, each
 run's checkpointed training episodes) with the sweep's rate and an ETA, so an hours-long run
 shows it is moving.
@@ -410,5 +411,9 @@ def run_all(
         else:
             _run_pool(todo, replacing, execute, out_dir, workers, retries, results, failures,
                       bar)  # fmt: skip
+    for run in todo:  # held by another runner when reached, and finished by it since
+        if run.id in failures and (done := finished_result(out_dir, run)) is not None:
+            results[run.id] = done
+            del failures[run.id]
     bar.close()
     return results, failures

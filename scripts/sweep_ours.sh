@@ -1,0 +1,25 @@
+#!/bin/sh
+# The rest of issue 34's full protocol, in priority order: the held-out rally's seeds, then our
+# agent's rows of Tables 7.2, 5.1, 4.2 and 7.3 (results/README.md has the plan and why this
+# order). Start it twice, one core each, with the checkpoint carrier beside them:
+#
+#   nohup scripts/sweep_ours.sh > sweep-a.log 2>&1 &
+#   sleep 5; nohup scripts/sweep_ours.sh > sweep-b.log 2>&1 &
+#   nohup .venv/bin/python scripts/carry_checkpoints.py --every 120 > carry.log 2>&1 &
+#
+# Both walk the same list: a run holds a lock while it trains, so the second process skips a
+# run the first is training and takes the next (a report written while the other still trains
+# lists that run as held; one written after it finished has it); finished runs are skipped,
+# part-way runs continue from their checkpoints. Rewrite a table's report from every finished
+# run with `tennis2d reproduce TABLE --profile full --out results/TABLE --report-only`.
+cd "$(dirname "$0")/.." || exit 1
+T=.venv/bin/tennis2d
+$T reproduce headline-rally --profile full --out results/headline-rally --workers 1
+$T reproduce table-7.2 --profile full --out results/table-7.2 --workers 1 \
+  --only 'smash-*sac-ours-seed[012]'
+$T reproduce table-5.1 --profile full --out results/table-5.1 --workers 1 \
+  --only '*-sac-ours-seed[012]'
+$T reproduce table-4.2 --profile full --out results/table-4.2 --workers 1 \
+  --only 'rally-counter_hit-self-play-sac-seed[012],rally-drop-self-play-sac-seed[012]'
+$T reproduce table-7.3 --profile full --out results/table-7.3 --workers 1 \
+  --only 'rally-swing-self-play-sac-seed[012],rally-dynarl-*-swing-self-play-sac-seed[012]'
