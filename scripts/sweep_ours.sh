@@ -1,7 +1,8 @@
 #!/bin/sh
-# The rest of issue 34's full protocol, in priority order: the held-out rally's seeds, then our
-# agent's rows of Tables 7.2, 5.1, 4.2 and 7.3 (results/README.md has the plan and why this
-# order). Start it twice, one core each, with the checkpoint carrier beside them:
+# The rest of issue 34's full protocol, in priority order: the held-out rally's seeds; our
+# agent's rows the issue names (Tables 7.2 and 5.1, Table 7.3's vanilla and true dynamics);
+# then those our claims also compare (Table 4.2's two rewards, Table 7.3's learned models).
+# results/README.md has the plan and its costs. Start it twice, one core each, with the checkpoint carrier beside them:
 #
 #   nohup scripts/sweep_ours.sh > sweep-a.log 2>&1 &
 #   sleep 5; nohup scripts/sweep_ours.sh > sweep-b.log 2>&1 &
@@ -19,7 +20,9 @@ $T reproduce table-7.2 --profile full --out results/table-7.2 --workers 1 \
   --only 'smash-*sac-ours-seed[012]'
 $T reproduce table-5.1 --profile full --out results/table-5.1 --workers 1 \
   --only '*-sac-ours-seed[012]'
+$T reproduce table-7.3 --profile full --out results/table-7.3 --workers 1 \
+  --only 'rally-swing-self-play-sac-seed[012],rally-dynarl-true-swing-self-play-sac-seed[012]'
 $T reproduce table-4.2 --profile full --out results/table-4.2 --workers 1 \
   --only 'rally-counter_hit-self-play-sac-seed[012],rally-drop-self-play-sac-seed[012]'
 $T reproduce table-7.3 --profile full --out results/table-7.3 --workers 1 \
-  --only 'rally-swing-self-play-sac-seed[012],rally-dynarl-*-swing-self-play-sac-seed[012]'
+  --only 'rally-dynarl-dm-swing-self-play-sac-seed[012],rally-dynarl-l2cdm-swing-self-play-sac-seed[012]'

@@ -283,16 +283,16 @@ def test_the_sweep_script_runs_exactly_our_rows_the_plan_still_counts():
         words = shlex.split(line, comments=True)
         if words[1:2] == ["reproduce"]:
             table = words[2]
-            only = words[words.index("--only") + 1] if "--only" in words else None
+            only = words[words.index("--only") + 1] if "--only" in words else "*"
             assert words[words.index("--out") + 1] == f"results/{table}"
-            swept[table] = only
+            swept.setdefault(table, []).append(only)  # a table may come back, its other rows
     assert next(iter(swept)) == "headline-rally"  # the held-out figure first
     for table in plan.TABLES:
         spec = SPECS[table]
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
         ours = {r.id for r in runs if plan.counted(spec, r, "ours", 3)}
         if table in swept:
-            chosen = runs if swept[table] is None else select_runs(runs, swept[table], table)
+            chosen = select_runs(runs, ",".join(swept[table]), table)
             assert {r.id for r in chosen} == ours, table
         else:
             left = [
