@@ -1,6 +1,7 @@
 """Dynamics datasets, losses, models, predictors, training with resume, and the runner."""
 
 import math
+import re
 import time
 
 import numpy as np
@@ -305,7 +306,7 @@ def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_et
     assert watch.text() == "2,400/3,000 ep, 500.0 ep/min, ETA 0h01m at this rate"
     with watch:
         time.sleep(0.2)
-    assert len(bar.postfixes) >= 3 and bar.postfixes[-1].startswith("2,400/3,000 ep")
+    assert len(bar.postfixes) >= 4 and bar.postfixes[-1].startswith("2,400/3,000 ep")
     assert not watch._thread.is_alive()  # stopped with the sweep
     idle = _WorkWatch(runs[2:], tmp_path, lambda run, d: (0, 1000), {}, Bar(), "ep")
     assert idle.text() == "0/1,000 ep"  # no rate yet: no ETA
@@ -328,4 +329,6 @@ def test_a_sweep_with_progress_shows_its_runs_checkpointed_episodes(tmp_path, ca
     results, failures = run_all(runs, _flaky, tmp_path, workers=1, work=lambda run, d: (0, 7),
                                 work_unit="swing")  # fmt: skip
     assert not failures and len(results) == 2
-    assert "0/14 swing" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert re.search(r"2/2 \[\d\d:\d\d, 14/14 swing[],]", err)  # the final count, last
+    assert "run/s" not in err  # no per-run rate or ETA beside the work's

@@ -349,6 +349,7 @@ class _WorkWatch:
     def __exit__(self, *exc: object) -> None:
         self._stop.set()
         self._thread.join()
+        self.bar.set_postfix_str(self.text())  # the bar's last line: the sweep's final count
 
 
 def run_all(
@@ -398,9 +399,14 @@ def run_all(
             f"{len(todo)} to run",
             flush=True,
         )
-    bar = tqdm(total=len(runs), initial=len(results), desc="runs", unit="run", disable=not progress)
-    watch = (_WorkWatch(runs, out_dir, work, results, bar, work_unit)
-             if progress and work is not None and todo else contextlib.nullcontext())  # fmt: skip
+    watched = progress and work is not None and bool(todo)
+    # Watched, the work's own rate and ETA stand in for tqdm's per run: a run of hours, or a
+    # run another runner holds (counted at once), would make those mean nothing.
+    layout = "{l_bar}{bar}| {n_fmt}/{total_fmt} [{elapsed}{postfix}]" if watched else None
+    bar = tqdm(total=len(runs), initial=len(results), desc="runs", unit="run", disable=not progress,
+               bar_format=layout)  # fmt: skip
+    watch = (_WorkWatch(runs, out_dir, work, results, bar, work_unit) if watched
+             else contextlib.nullcontext())  # fmt: skip
     with watch:
         if backend == "ray":
             if todo:
