@@ -2,7 +2,8 @@
 # The rest of issue 34's full protocol, in priority order: the held-out rally's seeds; our
 # agent's rows the issue names (Tables 7.2 and 5.1, Table 7.3's vanilla and true dynamics);
 # then those our claims also compare (Table 4.2's two rewards, Table 7.3's learned models).
-# results/README.md has the plan and its costs. Start it twice, one core each, with the checkpoint carrier beside them:
+# results/README.md has the plan and its costs. Start it twice, one core each, with the
+# checkpoint carrier beside them:
 #
 #   nohup scripts/sweep_ours.sh > sweep-a.log 2>&1 &
 #   sleep 5; nohup scripts/sweep_ours.sh > sweep-b.log 2>&1 &

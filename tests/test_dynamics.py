@@ -311,6 +311,11 @@ def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_et
     idle = _WorkWatch(runs[2:], tmp_path, lambda run, d: (0, 1000), {}, Bar(), "ep")
     assert idle.text() == "0/1,000 ep"  # no rate yet: no ETA
 
+    def unreadable(run, directory):
+        raise UnicodeDecodeError("utf-8", b"\xff", 0, 1, "a log half rewritten")
+
+    assert _WorkWatch(runs, tmp_path, unreadable, {}, Bar(), "ep").text() == "0/0 ep"
+
 
 def test_a_sweep_with_progress_shows_its_runs_checkpointed_episodes(tmp_path, capsys):
     from tennis2d.experiments.tables import training_progress

@@ -320,8 +320,12 @@ class _WorkWatch:
             if run.id in self.results and run.id in self.totals:
                 done, total = done + self.totals[run.id], total + self.totals[run.id]
                 continue
-            d, t = self.work(run, run_dir(self.out_dir, run))
-            self.totals[run.id] = t = max(0, int(t))
+            try:
+                d, t = self.work(run, run_dir(self.out_dir, run))
+                t = max(0, int(t))
+            except Exception:  # a log being rewritten, an odd config: the bar never stops a sweep
+                d, t = 0, self.totals.get(run.id, 0)
+            self.totals[run.id] = t
             done += t if run.id in self.results else min(max(0, int(d)), t)
             total += t
         return done, total
