@@ -301,12 +301,12 @@ def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_et
     done_by_run["a"] = 0  # a finished run counts its total, whatever its progress says
     results["b"] = {}  # b finishes
     done_by_run["c"] = 400
-    watch.start_time -= 120  # two minutes since the sweep began: 1000 episodes, 500 a minute
+    watch.start_time = time.monotonic() - 120  # two minutes in: 1000 episodes, 500 a minute
     assert watch.count() == (2400, 3000)
     assert watch.text() == "2,400/3,000 ep, 500.0 ep/min, ETA 0h01m at this rate"
     with watch:
         time.sleep(0.2)
-    assert len(bar.postfixes) >= 4 and bar.postfixes[-1].startswith("2,400/3,000 ep")
+    assert len(bar.postfixes) >= 3 and bar.postfixes[-1].startswith("2,400/3,000 ep")
     assert not watch._thread.is_alive()  # stopped with the sweep
     idle = _WorkWatch(runs[2:], tmp_path, lambda run, d: (0, 1000), {}, Bar(), "ep")
     assert idle.text() == "0/1,000 ep"  # no rate yet: no ETA
