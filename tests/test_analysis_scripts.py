@@ -295,10 +295,6 @@ def test_the_sweep_script_runs_exactly_our_rows_the_plan_still_counts():
             chosen = select_runs(runs, ",".join(swept[table]), table)
             assert {r.id for r in chosen} == ours, table
         else:
-            left = [
-                i
-                for i in ours
-                if finished_result(root / "results" / table, next(r for r in runs if r.id == i))
-                is None
-            ]
+            out = root / "results" / table
+            left = [r.id for r in runs if r.id in ours and finished_result(out, r) is None]
             assert not left, f"{table}: our rows not finished and not swept: {left}"
