@@ -23,14 +23,48 @@ def write_video(frames: list[np.ndarray], path: str | Path, fps: int = 15) -> Pa
         raise ValueError(f"video path must end in .gif or .mp4, got {str(path)!r}")
     if not frames:
         raise ValueError("no frames to write")
+    shapes = {(np.shape(f), np.asarray(f).dtype) for f in frames}
+    if len(shapes) != 1 or any(len(s) != 3 or s[2] != 3 or d != np.uint8 for s, d in shapes):
+        raise ValueError(
+            f"frames must share one (H, W, 3) uint8 shape, got {sorted(map(str, shapes))}"
+        )
     with atomic_path(path) as tmp:
         if suffix == ".gif":
-            imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
+            indexed = _shared_palette(frames)
+            if indexed is None:  # photographic frames: each gets its own quantised palette
+                imageio.mimsave(tmp, frames, duration=1000.0 / fps, loop=0)
+            else:
+                first, *rest = indexed
+                first.save(tmp, format="GIF", save_all=True, append_images=rest,
+                           duration=1000.0 / fps, loop=0)  # fmt: skip
         else:
             with imageio.get_writer(tmp, fps=fps, codec="libx264", macro_block_size=1) as writer:
                 for frame in frames:
                     writer.append_data(frame)
     return path
+
+
+def _shared_palette(frames: list[np.ndarray]) -> list[Any] | None:
+    """The frames as palette images sharing one palette of every colour they use, or None if
+    they use more than a GIF's 256.
+
+    Our renderer draws a handful of flat colours (a rally's 700 frames use 10), so this is
+    lossless, and about six times faster than quantising each frame on its own (median cut
+    per frame took 44 of a rally GIF's 52 s)."""
+    from PIL import Image
+
+    images = [Image.fromarray(np.ascontiguousarray(f)) for f in frames]
+    colours: set[tuple[int, int, int]] = set()
+    for image in images:
+        counts = image.getcolors(256)  # None past 256 distinct colours
+        if counts is None:
+            return None
+        colours.update(rgb for _, rgb in counts)
+        if len(colours) > 256:
+            return None
+    palette = Image.new("P", (1, 1))
+    palette.putpalette([v for rgb in sorted(colours) for v in rgb])  # no padding: fewer bits
+    return [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
 
 
 def _swing_layer(env: Any) -> Any:
