@@ -7,6 +7,7 @@ hyperparameters (gamma 0.98, learning rate 1e-3, 10,000 warm-up steps, one updat
 for the same 20,000 steps and evaluate 50 episodes.
 
     .venv/bin/python benchmarks/published_returns.py [--algos ddpg td3 sac] [--steps 20000]
+        [--warmup N]  # warm-up steps (random actions, no update) instead of the zoo's
 """
 
 from __future__ import annotations
@@ -47,9 +48,11 @@ class RescaledPendulum(gym.ActionWrapper):
         return 2.0 * np.asarray(action, dtype=np.float32)
 
 
-def run(algo: str, steps: int, seed: int, eval_episodes: int) -> dict:
+def run(algo: str, steps: int, seed: int, eval_episodes: int, warmup: int | None = None) -> dict:
     env = RescaledPendulum(gym.make("Pendulum-v1"))
-    agent = make_agent(algo, 3, 1, ZOO[algo], seed=seed, device="cpu")
+    config = ZOO[algo] if warmup is None else {**ZOO[algo], "learning_starts": warmup,
+                                                "random_steps": warmup}  # fmt: skip
+    agent = make_agent(algo, 3, 1, config, seed=seed, device="cpu")
     obs, _ = env.reset(seed=seed)
     t0 = time.perf_counter()
     for _ in range(steps):
@@ -73,6 +76,7 @@ def run(algo: str, steps: int, seed: int, eval_episodes: int) -> dict:
     return {
         "algo": algo,
         "steps": steps,
+        "warmup": config["learning_starts"],
         "seed": seed,
         "mean_return": float(np.mean(returns)),
         "std_return": float(np.std(returns)),
@@ -87,12 +91,13 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=20_000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--eval-episodes", type=int, default=50)
+    ap.add_argument("--warmup", type=int, help="warm-up steps (default: the zoo's)")
     ap.add_argument("--out", default="results/benchmarks/published_returns.json")
     args = ap.parse_args()
     torch.set_num_threads(1)
     rows = []
     for algo in args.algos:
-        r = run(algo, args.steps, args.seed, args.eval_episodes)
+        r = run(algo, args.steps, args.seed, args.eval_episodes, args.warmup)
         rows.append(r)
         pub = r["published"]
         print(

@@ -179,8 +179,11 @@ def test_sb3_td3_trains_on_counter_unchanged():
 @pytest.mark.slow
 def test_ddpg_learns_pendulum_on_a_reduced_budget():
     # The full check against the published returns (20,000 steps per algorithm) is
-    # benchmarks/published_returns.py; this is its reduced form: 12,000 steps, and the return
-    # must beat a random policy's (about -1,200) by a wide margin.
+    # benchmarks/published_returns.py; this is its reduced form: 1,000 warm-up steps, 5,000 in
+    # all, and the return must beat a random policy's (about -1,200) by a wide margin. After
+    # 4,000 steps so, seeds 0-4 returned -141, -134, -149, -134, -151 (10 episodes each, 2-core
+    # AMD EPYC; `published_returns.py --algos ddpg --steps 4000 --warmup 1000 --eval-episodes 10
+    # --seed S`; docs/design.md, "Tests that train"): the bar leaves 240 to spare.
     import importlib.util
     from pathlib import Path
 
@@ -188,8 +191,7 @@ def test_ddpg_learns_pendulum_on_a_reduced_budget():
     spec = importlib.util.spec_from_file_location("published_returns", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    mod.ZOO["ddpg"] = {**mod.ZOO["ddpg"], "learning_starts": 2000, "random_steps": 2000}
-    r = mod.run("ddpg", 12_000, seed=0, eval_episodes=10)
+    r = mod.run("ddpg", 5_000, seed=0, eval_episodes=10, warmup=1000)
     assert r["mean_return"] > -400, r
 
 
