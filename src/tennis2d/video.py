@@ -53,10 +53,12 @@ def _shared_palette(frames: list[np.ndarray]) -> list[Any] | None:
     per frame took 44 of a rally GIF's 52 s)."""
     from PIL import Image
 
-    images = [Image.fromarray(np.ascontiguousarray(f)) for f in frames]
+    def image(frame: np.ndarray) -> Any:  # made twice rather than kept: frames are 1.4 MB each
+        return Image.fromarray(np.ascontiguousarray(frame))
+
     colours: set[tuple[int, int, int]] = set()
-    for image in images:
-        counts = image.getcolors(256)  # None past 256 distinct colours
+    for frame in frames:
+        counts = image(frame).getcolors(256)  # None past 256 distinct colours
         if counts is None:
             return None
         colours.update(rgb for _, rgb in counts)
@@ -64,7 +66,7 @@ def _shared_palette(frames: list[np.ndarray]) -> list[Any] | None:
             return None
     palette = Image.new("P", (1, 1))
     palette.putpalette([v for rgb in sorted(colours) for v in rgb])  # no padding: fewer bits
-    return [im.quantize(palette=palette, dither=Image.Dither.NONE) for im in images]
+    return [image(f).quantize(palette=palette, dither=Image.Dither.NONE) for f in frames]
 
 
 def _swing_layer(env: Any) -> Any:
