@@ -16,17 +16,21 @@ from, costs the share of its episodes still to play (a linear guess: a rally's e
 longer as its players learn, so a late share costs more than its count says).
 
     .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3] [--rows]
+        [--update results/README.md]
 
-Prints a Markdown table (results/README.md holds the one of its date); ``--rows`` adds one
-line per thesis or our-agent row with runs still to do: finished / planned, the part-way runs'
-checkpointed episodes, the CPU-hours left.
+Prints a Markdown table; ``--rows`` adds one line per thesis or our-agent row with runs still
+to do: finished / planned, the part-way runs' checkpointed episodes, the CPU-hours left.
+``--update FILE`` writes both tables and the time they were counted into FILE, in place of
+the ones there (results/README.md holds the plan of its date).
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import datetime
 import json
+import re
 import statistics
 from pathlib import Path
 
@@ -36,6 +40,7 @@ from tennis2d.experiments.runner import Run, run_dir
 from tennis2d.experiments.specs import SPECS
 from tennis2d.experiments.table_spec import RLTable
 from tennis2d.experiments.tables import finished_result, plan_runs, profile_of, twin_config
+from tennis2d.files import write_text_atomic
 
 TABLES = ("table-4.1", "table-4.2", "table-5.1", "table-7.1", "table-7.2", "table-7.3",
           "headline", "headline-rally")  # fmt: skip
@@ -228,42 +233,82 @@ def row_lines(root: Path, seeds_ours: int, costs: dict, profiles: dict | None = 
     return lines
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    p.add_argument("--root", type=Path, default=Path("results"))
-    p.add_argument("--seeds-ours", type=int, default=3, help="seeds our rows need (default 3)")
-    p.add_argument("--rows", action="store_true",
-                   help="also list each thesis or our-agent row with runs still to do")  # fmt: skip
-    args = p.parse_args(argv)
-    results = recorded_results(args.root)
-    costs, profiles = recorded_costs(results), work_profiles(results)
-    print(
+def totals_lines(
+    root: Path, seeds_ours: int, results: dict, costs: dict, profiles: dict
+) -> list[str]:
+    """The plan's table: per table, each learner's finished / planned runs and missing
+    CPU-hours, and the CPU-hours spent; then the totals."""
+    lines = [
         "| table | thesis rows: finished / 5 seeds | missing CPU-h | our rows: finished / "
-        f"{args.seeds_ours} seeds | missing CPU-h | other rows beyond the thesis: finished / "
-        f"{args.seeds_ours} seeds | missing CPU-h | spent CPU-h (runs that recorded it) |"
-    )
-    print("|---|---|---|---|---|---|---|---|")
+        f"{seeds_ours} seeds | missing CPU-h | other rows beyond the thesis: finished / "
+        f"{seeds_ours} seeds | missing CPU-h | spent CPU-h (runs that recorded it) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     total = dict.fromkeys((*LEARNERS, "spent"), 0.0)
     for name in TABLES:
         spec = SPECS[name]
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
         cells = []
         for learner in LEARNERS:
-            mine = [run for run in runs if counted(spec, run, learner, args.seeds_ours)]
-            missing = [r for r in mine if finished_result(args.root / name, r) is None]
-            hours = sum(cost_hours(args.root / name, r, runs, costs, profiles) for r in missing)
+            mine = [run for run in runs if counted(spec, run, learner, seeds_ours)]
+            missing = [r for r in mine if finished_result(root / name, r) is None]
+            hours = sum(cost_hours(root / name, r, runs, costs, profiles) for r in missing)
             total[learner] += hours
             cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
-        spent, recorded = spent_hours(results, args.root / name)
+        spent, recorded = spent_hours(results, root / name)
         total["spent"] += spent
-        print(f"| {name} | {' | '.join(cells)} | {spent:.1f} ({recorded}) |")
-    print(
+        lines.append(f"| {name} | {' | '.join(cells)} | {spent:.1f} ({recorded}) |")
+    lines.append(
         f"| **total** | | **{total['thesis']:.1f}** | | **{total['ours']:.1f}** | | "
         f"**{total['other']:.1f}** | **{total['spent']:.1f}** |"
     )
-    if args.rows:
-        print()
-        print("\n".join(row_lines(args.root, args.seeds_ours, costs, profiles)))
+    return lines
+
+
+COUNTED_ON = re.compile(r"counted on \d{4}-\d\d-\d\d at \d\d:\d\d UTC")
+
+
+def updated(text: str, tables: list[list[str]], now: datetime.datetime) -> str:
+    """``text`` (results/README.md) with each of ``tables`` put in place of the Markdown table
+    that starts with the same header line, and its one "counted on DATE at TIME UTC" set to
+    ``now``; ``ValueError`` if a table or that phrase is not there exactly once."""
+    lines = text.split("\n")
+    for table in tables:
+        starts = [k for k, line in enumerate(lines) if line == table[0]]
+        if len(starts) != 1:
+            raise ValueError(f"{len(starts)} tables start with {table[0][:40]!r}..., need 1")
+        end = starts[0]
+        while end < len(lines) and lines[end].startswith("|"):
+            end += 1
+        lines[starts[0] : end] = table
+    text, n = COUNTED_ON.subn(f"counted on {now:%Y-%m-%d at %H:%M} UTC", "\n".join(lines))
+    if n != 1:
+        raise ValueError(f"'counted on DATE at TIME UTC' occurs {n} times, need 1")
+    return text
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p.add_argument("--root", type=Path, default=Path("results"))
+    p.add_argument("--seeds-ours", type=int, default=3, help="seeds our rows need (default 3)")
+    p.add_argument("--rows", action="store_true",
+                   help="also list each thesis or our-agent row with runs still to do")  # fmt: skip
+    p.add_argument("--update", type=Path, metavar="FILE",
+                   help="rewrite both tables and their date in FILE")  # fmt: skip
+    args = p.parse_args(argv)
+    results = recorded_results(args.root)
+    costs, profiles = recorded_costs(results), work_profiles(results)
+    totals = totals_lines(args.root, args.seeds_ours, results, costs, profiles)
+    rows = (
+        row_lines(args.root, args.seeds_ours, costs, profiles) if args.rows or args.update else []
+    )
+    print("\n".join(totals))
+    if rows:
+        print("\n" + "\n".join(rows))
+    if args.update:
+        now = datetime.datetime.now(datetime.UTC)
+        write_text_atomic(args.update, updated(args.update.read_text(), [totals, rows], now))
+        print(f"\n{args.update}: both tables and their date rewritten")
     return 0
 
 

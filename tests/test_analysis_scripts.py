@@ -150,6 +150,29 @@ def test_compute_plan_sorts_each_row_by_whose_it_is():
     assert not plan.from_twin(runs[0], runs[1:]) and plan.fallback({}, twin=True) < 0.5
 
 
+def test_compute_plan_puts_its_tables_and_their_time_in_place_of_the_old_ones():
+    import datetime
+
+    plan = load_script("compute_plan")
+    text = ("intro, counted on 2026-01-02 at 03:04 UTC by the script\n\n"
+            "| table | total |\n|---|---|\n| a | 1 |\n\nbetween\n\n"
+            "| table | row |\n|---|---|\n| a | x |\n| b | y |\nend")  # fmt: skip
+    now = datetime.datetime(2026, 12, 24, 7, 5, tzinfo=datetime.UTC)
+    totals = ["| table | total |", "|---|---|", "| a | 2 |", "| b | 3 |"]
+    rows = ["| table | row |", "|---|---|", "| c | z |"]
+    assert plan.updated(text, [totals, rows], now) == (
+        "intro, counted on 2026-12-24 at 07:05 UTC by the script\n\n"
+        "| table | total |\n|---|---|\n| a | 2 |\n| b | 3 |\n\nbetween\n\n"
+        "| table | row |\n|---|---|\n| c | z |\nend"
+    )  # the prose around the tables is kept; each table is replaced whole, longer or shorter
+    with pytest.raises(ValueError, match="0 tables start with"):
+        plan.updated(text, [["| table | other |", "|---|"]], now)
+    with pytest.raises(ValueError, match="2 tables start with"):
+        plan.updated(text + "\n" + "\n".join(totals), [totals], now)
+    with pytest.raises(ValueError, match="occurs 0 times"):
+        plan.updated(text.replace("counted on", "as of"), [totals], now)
+
+
 def test_compute_plan_counts_a_checkpointed_run_by_the_episodes_it_has_left(tmp_path):
     from tennis2d.experiments.runner import Run, run_dir
 
