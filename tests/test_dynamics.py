@@ -281,7 +281,7 @@ def test_a_run_another_runner_finished_after_this_one_planned_it_is_not_trained_
 
 def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_eta(tmp_path):
     """A run of hours moves the bar of runs only when it ends: the bar's postfix counts the
-    runs' own progress (``work``), finished runs at their total, and the rate since it began."""
+    runs' own progress (``work``), finished runs at their total, and the last half hour's rate."""
     from tennis2d.experiments.runner import _WorkWatch
 
     class Bar:
@@ -301,9 +301,20 @@ def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_et
     done_by_run["a"] = 0  # a finished run counts its total, whatever its progress says
     results["b"] = {}  # b finishes
     done_by_run["c"] = 400
-    watch.start_time = time.monotonic() - 120  # two minutes in: 1000 episodes, 500 a minute
+    watch.samples[0] = (time.monotonic() - 120, 1400)  # 2 minutes in: 1000 episodes, 500 a minute
     assert watch.count() == (2400, 3000)
-    assert watch.text() == "2,400/3,000 ep, 500.0 ep/min, ETA 0h01m at this rate"
+    assert watch.text() == "2,400/3,000 ep, 500.0 ep/min over 2 min, ETA 0h01m at this rate"
+    # The rate is the last half hour's: an hour of 100 a minute, then half an hour of 10 a minute
+    # (a rally's long late episodes, or a pause), reads 10 a minute, not the average's 70.
+    recent = _WorkWatch(runs[2:], tmp_path, lambda run, d: (6300, 6905), {}, Bar(), "ep")
+    now = time.monotonic()
+    recent.samples.clear()
+    recent.samples.extend([(now - 5400, 0), (now - 3600, 3000), (now - 1800, 6000)])
+    assert recent.text() == "6,300/6,905 ep, 10.0 ep/min over 30 min, ETA 1h00m at this rate"
+    assert [d for _, d in recent.samples] == [6000, 6300]  # the older readings dropped
+    recent.samples.clear()
+    recent.samples.append((time.monotonic() - 30, 6200))  # the first poll: seconds, not "0 min"
+    assert re.match(r"6,300/6,905 ep, (200|19\d)\.\d ep/min over 3\d s, ETA 0h0\dm", recent.text())
     with watch:
         time.sleep(0.2)
     assert len(bar.postfixes) >= 3 and bar.postfixes[-1].startswith("2,400/3,000 ep")

@@ -33,6 +33,7 @@ import threading
 import time
 import traceback
 import warnings
+from collections import deque
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
@@ -299,17 +300,23 @@ def _run_pool(todo: list[Run], replacing: set[str], execute: Callable, out_dir: 
 
 class _WorkWatch:
     """The work done over a sweep's runs (e.g. training episodes), in its bar's postfix with
-    this sweep's rate and an ETA at that rate: the bar of runs moves only when a run ends, and a
+    the recent rate and an ETA at that rate: the bar of runs moves only when a run ends, and a
     rally run takes hours. ``work(run, directory) -> (done, total)`` is read for each unfinished
-    run every ``every`` seconds, in a thread; a finished run counts its total."""
+    run every ``every`` seconds, in a thread; a finished run counts its total.
+
+    The rate is the work of the last ``window`` seconds (since the start before then): a
+    rally's late episodes are its long ones, and a sweep paused for a benchmark would otherwise
+    read slow for the rest of its hours."""
 
     def __init__(self, runs: Sequence[Run], out_dir: Path, work: Callable[[Run, Path], tuple],
-                 results: dict[str, dict], bar: Any, unit: str,
-                 every: float = 30.0) -> None:  # fmt: skip
+                 results: dict[str, dict], bar: Any, unit: str, every: float = 30.0,
+                 window: float = 1800.0) -> None:  # fmt: skip
         self.runs, self.out_dir, self.work, self.results = runs, out_dir, work, results
-        self.bar, self.unit, self.every = bar, unit, every
+        self.bar, self.unit, self.every, self.window = bar, unit, every, window
         self.totals: dict[str, int] = {}
-        self.start_done, self.start_time = self.count()[0], time.monotonic()
+        # (time, done) readings, oldest first; the rate's base is the last one from at least
+        # ``window`` ago (the first reading while the sweep is younger)
+        self.samples: deque[tuple[float, int]] = deque([(time.monotonic(), self.count()[0])])
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._poll, name="work-watch", daemon=True)
 
@@ -332,13 +339,19 @@ class _WorkWatch:
 
     def text(self) -> str:
         done, total = self.count()
-        minutes = (time.monotonic() - self.start_time) / 60
-        rate = (done - self.start_done) / minutes if minutes > 0 else 0.0
+        now = time.monotonic()
+        while len(self.samples) > 1 and self.samples[1][0] <= now - self.window:
+            self.samples.popleft()
+        since, base = self.samples[0]
+        self.samples.append((now, done))
+        minutes = (now - since) / 60
+        rate = (done - base) / minutes if minutes > 0 else 0.0
         line = f"{done:,}/{total:,} {self.unit}"
         if rate > 0:
             eta = (total - done) / rate
-            line += f", {rate:,.1f} {self.unit}/min, ETA {int(eta // 60)}h{int(eta % 60):02d}m"
-            line += " at this rate"  # a rally's late episodes are longer: a lower bound there
+            span = f"{minutes * 60:.0f} s" if minutes < 2 else f"{minutes:.0f} min"
+            line += (f", {rate:,.1f} {self.unit}/min over {span}, "
+                     f"ETA {int(eta // 60)}h{int(eta % 60):02d}m at this rate")  # fmt: skip
         return line
 
     def _poll(self) -> None:
