@@ -32,6 +32,7 @@ import datetime
 import json
 import re
 import statistics
+import sys
 from pathlib import Path
 
 from tennis2d.agents.agent_training import checkpointed_episode
@@ -307,7 +308,12 @@ def main(argv: list[str] | None = None) -> int:
         print("\n" + "\n".join(rows))
     if args.update:
         now = datetime.datetime.now(datetime.UTC)
-        write_text_atomic(args.update, updated(args.update.read_text(), [totals, rows], now))
+        try:
+            text = updated(args.update.read_text(), [totals, rows], now)
+        except (OSError, ValueError) as e:  # FILE left as it was
+            print(f"error: cannot update {args.update}: {e}", file=sys.stderr)
+            return 2
+        write_text_atomic(args.update, text)
         print(f"\n{args.update}: both tables and their date rewritten")
     return 0
 

@@ -150,7 +150,7 @@ def test_compute_plan_sorts_each_row_by_whose_it_is():
     assert not plan.from_twin(runs[0], runs[1:]) and plan.fallback({}, twin=True) < 0.5
 
 
-def test_compute_plan_puts_its_tables_and_their_time_in_place_of_the_old_ones():
+def test_compute_plan_puts_its_tables_and_their_time_in_place_of_the_old_ones(tmp_path, capsys):
     import datetime
 
     plan = load_script("compute_plan")
@@ -171,6 +171,12 @@ def test_compute_plan_puts_its_tables_and_their_time_in_place_of_the_old_ones():
         plan.updated(text + "\n" + "\n".join(totals), [totals], now)
     with pytest.raises(ValueError, match="occurs 0 times"):
         plan.updated(text.replace("counted on", "as of"), [totals], now)
+    # The command refuses a file without the plan's tables and leaves it as it was.
+    notes = tmp_path / "notes.md"
+    notes.write_text(text)
+    assert plan.main(["--root", str(tmp_path), "--update", str(notes)]) == 2
+    assert notes.read_text() == text
+    assert "error: cannot update" in capsys.readouterr().err
 
 
 def test_compute_plan_counts_a_checkpointed_run_by_the_episodes_it_has_left(tmp_path):
