@@ -17,6 +17,7 @@ cd "$(dirname "$0")/.."
 table=$1
 [ -d "results/$table/runs" ] || { echo "no results/$table/runs" >&2; exit 2; }
 bin=.venv/bin
+"$bin/python" scripts/carry_checkpoints.py >/dev/null  # finished runs' checkpoints ignored again
 added=0
 for dir in "results/$table"/runs/*/; do
     dir=${dir%/}
