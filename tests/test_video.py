@@ -39,6 +39,17 @@ def test_a_gif_of_more_than_256_colours_is_quantised_frame_by_frame(tmp_path):
     assert np.abs(back[0].astype(int) - frames[0]).mean() < 40
 
 
+def test_frames_of_few_colours_each_but_more_than_256_in_all_are_quantised_too(tmp_path):
+    # 200 colours in each frame, none shared: each fits a palette, the pair does not.
+    codes = np.arange(400).reshape(2, 10, 20)
+    frames = [
+        np.stack([c % 256, c // 256 * 100, c % 7 * 30], axis=-1).astype(np.uint8) for c in codes
+    ]
+    assert all(len(np.unique(f.reshape(-1, 3), axis=0)) == 200 for f in frames)
+    back, _ = _read_gif(write_video(frames, tmp_path / "two.gif"))
+    assert len(back) == 2 and np.abs(back[1].astype(int) - frames[1]).mean() < 40
+
+
 def test_bad_frames_get_a_clear_error_and_write_nothing(tmp_path):
     good = np.zeros((4, 4, 3), np.uint8)
     for frames in ([], [good, np.zeros((4, 5, 3), np.uint8)], [good.astype(np.float32)],
