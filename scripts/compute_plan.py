@@ -10,13 +10,18 @@ the missing ones need and the CPU-hours the finished ones recorded (spent, set-a
 included). A missing run's cost is the median CPU seconds (``result.json``'s ``compute``) of
 finished runs of the same kind (``kind``: task, algorithm, style, self-play, episodes,
 DynARL's predictor, and whether it starts from its twin's training) anywhere under
-``results/``; where none recorded one, ``FALLBACK_HOURS`` (the figures measured before runs
-recorded their compute). A missing run part-way through, with a checkpoint it will continue
-from, costs the share of its episodes still to play (a linear guess: a rally's episodes grow
-longer as its players learn, so a late share costs more than its count says).
+``results/``. Where no run of the kind recorded one (``estimate``): its learner's plain run
+of the task (full-episode, no predictor) times the factor the style or predictor costs
+another learner on the task; else the agent steps a finished run of the kind played (runs
+from before the record have their ``episodes.csv``) times the CPU seconds per agent step
+that recorded runs of its task, learner, style, self-play (and predictor, where one did)
+took; else ``FALLBACK_HOURS``. ``--validate`` scores both estimates on the kinds that did
+record, each estimated as if it had not. A missing run part-way through, with a checkpoint it will
+continue from, costs the share of its work still to do (its kind's episode lengths where a
+finished run has them: a rally's episodes grow longer as its players learn).
 
     .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3] [--rows]
-        [--update results/README.md]
+        [--update results/README.md] [--validate]
 
 Prints a Markdown table; ``--rows`` adds one line per thesis or our-agent row with runs still
 to do: finished / planned, the part-way runs' checkpointed episodes, the CPU-hours left.
@@ -83,9 +88,24 @@ def kind(config: dict, from_twin: bool = False) -> tuple:
     predictor (a learned model costs a forward pass per imagined transition), and whether it
     trains at all or starts from its twin's training."""
     augment = config.get("augment") or {}
-    return (config.get("task"), config.get("algo"), config.get("style"),
+    # A config that leaves the style out plays the default, full-episode (RunConfig.style).
+    return (config.get("task"), config.get("algo"), config.get("style") or "fe",
             bool(config.get("self_play")), config.get("episodes"),
             augment.get("predictor"), bool(augment.get("finetune")), from_twin)  # fmt: skip
+
+
+def rate_class(key: tuple) -> tuple:
+    """What sets a kind's CPU seconds per agent step: its task, learner, style, self-play and
+    DynARL's predictor (on Smash a learnt model more than doubled DDPG's cost a step: 29.0
+    against 11.5 ms, medians), not its budget."""
+    return (*key[:4], key[5])
+
+
+def plain_kind(key: tuple) -> tuple:
+    """The kind's learner trained plainly on its task at its budget: full-episode, no
+    predictor, no fine-tuning, trained itself."""
+    task, algo, _style, self_play, episodes, *_ = key
+    return (task, algo, "fe", self_play, episodes, None, False, False)
 
 
 def from_twin(run: Run, planned: list[Run]) -> bool:
@@ -108,6 +128,7 @@ def recorded_results(root: Path) -> dict[Path, dict]:
 
 
 def recorded_costs(results: dict[Path, dict]) -> dict[tuple, list[float]]:
+    """Per kind, the CPU-hours its finished runs recorded."""
     costs: dict[tuple, list[float]] = {}
     for result in results.values():
         try:
@@ -132,6 +153,116 @@ def spent_hours(results: dict[Path, dict], table_dir: Path) -> tuple[float, int]
         except (KeyError, TypeError, ValueError):
             continue
     return hours, recorded
+
+
+def _steps(directory: Path) -> float:
+    """The agent steps a run played in training (``episodes.csv``'s lengths; 0 if none)."""
+    try:
+        with (directory / "episodes.csv").open(newline="") as f:
+            return sum(float(row["length"]) for row in csv.DictReader(f))
+    except (OSError, KeyError, TypeError, ValueError):
+        return 0.0
+
+
+def recorded_rates(results: dict[Path, dict]) -> dict[tuple, list[float]]:
+    """Per kind, the CPU-hours per agent step of each finished run that trained (not started
+    from a twin) and recorded its compute; ``whole_hours`` pools them by ``rate_class``."""
+    rates: dict[tuple, list[float]] = {}
+    for directory, result in results.items():
+        try:
+            seconds = float(result["compute"]["cpu_seconds"])
+        except (KeyError, TypeError, ValueError):
+            continue
+        if "trained_by" in (result.get("train") or {}):
+            continue
+        steps = _steps(directory)
+        if steps > 0:
+            rates.setdefault(kind(result.get("config", {})), []).append(seconds / 3600 / steps)
+    return rates
+
+
+WAYS = ("recorded", "factor", "per step")
+
+
+def estimate(
+    key: tuple,
+    costs: dict,
+    rates: dict | None = None,
+    profiles: dict | None = None,
+    ways: tuple[str, ...] = WAYS,
+) -> tuple[float | None, str]:
+    """The CPU-hours one run of kind ``key`` takes from start to end, and how it was found,
+    the first of ``ways`` that can: ``recorded``, the median its kind recorded; ``factor``,
+    its plain kind's median times the factor the kind costs another learner over that
+    learner's plain kind (the median over the learners that have both); ``per step``, a
+    finished run's agent steps (its work profile) times the median CPU per step of the
+    recorded runs of its rate class, or where that has none of the class without the
+    predictor (in the DDPG rally, 28-34 ms a step with each predictor or none: medians);
+    else (None, ``fallback``)."""
+    if "recorded" in ways and costs.get(key):
+        return statistics.median(costs[key]), "recorded"
+    plain = plain_kind(key)
+    if "factor" in ways and plain != key and costs.get(plain):
+        factors = []
+        for other in sorted({k[1] for k in costs if k[1]} - {key[1]}):
+            mine, base = (*key[:1], other, *key[2:]), (*plain[:1], other, *plain[2:])
+            if costs.get(mine) and costs.get(base):
+                factors.append(statistics.median(costs[mine]) / statistics.median(costs[base]))
+        if factors:
+            return statistics.median(costs[plain]) * statistics.median(factors), "factor"
+    profile = (profiles or {}).get(key)
+    if "per step" in ways and profile and not key[7]:
+        for same in (rate_class, lambda k: rate_class(k)[:4]):
+            per_step = [r for k, v in (rates or {}).items() if same(k) == same(key) for r in v]
+            if per_step:
+                return sum(profile) * statistics.median(per_step), "per step"
+    return None, "fallback"
+
+
+def whole_hours(
+    config: dict,
+    twin: bool,
+    costs: dict,
+    rates: dict | None = None,
+    profiles: dict | None = None,
+) -> float:
+    """The CPU-hours one run of ``config`` takes from start to end (``estimate``, else the
+    fallback)."""
+    hours, _how = estimate(kind(config, twin), costs, rates, profiles)
+    return fallback(config, twin) if hours is None else hours
+
+
+def validation_lines(costs: dict, rates: dict, profiles: dict) -> list[str]:
+    """Each kind that recorded its compute, estimated both ways as if it had not (its own
+    runs' costs and rates left out): by its agent steps (its finished runs' work profile) and
+    by the factor, against the median it recorded."""
+    lines = ["| kind: task, learner, style, self-play, episodes, predictor, fine-tuned, from "
+             "twin | runs | recorded CPU-h | per step: estimated (× recorded) | factor: "
+             "estimated (× recorded) |", "|---|---|---|---|---|"]  # fmt: skip
+    ratios: dict[str, list[float]] = {"per step": [], "factor": []}
+    for key in sorted(costs, key=str):
+        others = {k: v for k, v in costs.items() if k != key}
+        left = {k: v for k, v in rates.items() if k != key}
+        recorded = statistics.median(costs[key])
+        cells = []
+        for how in ("per step", "factor"):
+            hours, _found = estimate(key, others, left, profiles, ways=(how,))
+            if hours is None:
+                cells.append("–")
+                continue
+            ratios[how].append(hours / recorded)
+            cells.append(f"{hours:.3f} ({hours / recorded:.2f})")
+        lines.append(
+            f"| {', '.join(map(str, key))} | {len(costs[key])} | {recorded:.3f} | "
+            f"{' | '.join(cells)} |"
+        )
+    for how, got in ratios.items():
+        if got:
+            lines.append(
+                f"\n{how}: {len(got)} kinds, estimated / recorded median "
+                f"{statistics.median(got):.2f}, from {min(got):.2f} to {max(got):.2f}"
+            )
+    return lines
 
 
 def fallback(config: dict, twin: bool = False) -> float:
@@ -181,15 +312,18 @@ def share_left(table_dir: Path, run: Run, profile: list[float] | None = None) ->
 
 
 def cost_hours(
-    table_dir: Path, run: Run, planned: list[Run], costs: dict, profiles: dict | None = None
+    table_dir: Path,
+    run: Run,
+    planned: list[Run],
+    costs: dict,
+    profiles: dict | None = None,
+    rates: dict | None = None,
 ) -> float:
-    """The CPU-hours ``run`` still needs: the median of its kind's recorded runs (or the
-    fallback), times the share of its work still to do (``work_profiles``)."""
+    """The CPU-hours ``run`` still needs: a whole run of its kind (``whole_hours``) times the
+    share of its work still to do (``work_profiles``)."""
     twin = from_twin(run, planned)
-    key = kind(run.config, twin)
-    recorded = costs.get(key)
-    whole = statistics.median(recorded) if recorded else fallback(run.config, twin)
-    return whole * share_left(table_dir, run, (profiles or {}).get(key))
+    whole = whole_hours(run.config, twin, costs, rates, profiles)
+    return whole * share_left(table_dir, run, (profiles or {}).get(kind(run.config, twin)))
 
 
 def counted(spec: RLTable, run: Run, learner: str, seeds_ours: int) -> bool:
@@ -201,7 +335,13 @@ def counted(spec: RLTable, run: Run, learner: str, seeds_ours: int) -> bool:
     )
 
 
-def row_lines(root: Path, seeds_ours: int, costs: dict, profiles: dict | None = None) -> list[str]:
+def row_lines(
+    root: Path,
+    seeds_ours: int,
+    costs: dict,
+    profiles: dict | None = None,
+    rates: dict | None = None,
+) -> list[str]:
     """One line per thesis or our-agent row with runs still to do: its finished runs, the
     part-way ones with the episode their checkpoint holds, and the CPU-hours left."""
     lines = [
@@ -226,7 +366,7 @@ def row_lines(root: Path, seeds_ours: int, costs: dict, profiles: dict | None = 
                 at = checkpointed_episode(run_dir(root / name, r))
                 if at is not None:
                     part_way.append(f"seed {r.config['seed']}: {at:,} of {r.config['episodes']:,}")
-            hours = sum(cost_hours(root / name, r, runs, costs, profiles) for r in missing)
+            hours = sum(cost_hours(root / name, r, runs, costs, profiles, rates) for r in missing)
             lines.append(
                 f"| {name} | {row} | {learner} | {len(mine) - len(missing)} / {len(mine)} | "
                 f"{'; '.join(part_way) or '–'} | {hours:.1f} |"
@@ -235,7 +375,12 @@ def row_lines(root: Path, seeds_ours: int, costs: dict, profiles: dict | None = 
 
 
 def totals_lines(
-    root: Path, seeds_ours: int, results: dict, costs: dict, profiles: dict
+    root: Path,
+    seeds_ours: int,
+    results: dict,
+    costs: dict,
+    profiles: dict,
+    rates: dict | None = None,
 ) -> list[str]:
     """The plan's table: per table, each learner's finished / planned runs and missing
     CPU-hours, and the CPU-hours spent; then the totals."""
@@ -253,7 +398,7 @@ def totals_lines(
         for learner in LEARNERS:
             mine = [run for run in runs if counted(spec, run, learner, seeds_ours)]
             missing = [r for r in mine if finished_result(root / name, r) is None]
-            hours = sum(cost_hours(root / name, r, runs, costs, profiles) for r in missing)
+            hours = sum(cost_hours(root / name, r, runs, costs, profiles, rates) for r in missing)
             total[learner] += hours
             cells += [f"{len(mine) - len(missing)} / {len(mine)}", f"{hours:.1f}"]
         spent, recorded = spent_hours(results, root / name)
@@ -296,16 +441,26 @@ def main(argv: list[str] | None = None) -> int:
                    help="also list each thesis or our-agent row with runs still to do")  # fmt: skip
     p.add_argument("--update", type=Path, metavar="FILE",
                    help="rewrite both tables and their date in FILE")  # fmt: skip
+    p.add_argument(
+        "--validate",
+        action="store_true",
+        help="also score the estimates on the kinds that recorded their compute",
+    )
     args = p.parse_args(argv)
     results = recorded_results(args.root)
     costs, profiles = recorded_costs(results), work_profiles(results)
-    totals = totals_lines(args.root, args.seeds_ours, results, costs, profiles)
+    rates = recorded_rates(results)
+    totals = totals_lines(args.root, args.seeds_ours, results, costs, profiles, rates)
     rows = (
-        row_lines(args.root, args.seeds_ours, costs, profiles) if args.rows or args.update else []
+        row_lines(args.root, args.seeds_ours, costs, profiles, rates)
+        if args.rows or args.update
+        else []
     )
     print("\n".join(totals))
     if rows:
         print("\n" + "\n".join(rows))
+    if args.validate:
+        print("\n" + "\n".join(validation_lines(costs, rates, profiles)))
     if args.update:
         now = datetime.datetime.now(datetime.UTC)
         try:

@@ -1,7 +1,9 @@
 #!/bin/sh
-# The rest of issue 34's full protocol, in priority order: the held-out rally's seeds; our
-# agent's rows the issue names (Tables 7.2 and 5.1, Table 7.3's vanilla and true dynamics);
-# then those our claims also compare (Table 4.2's two rewards, Table 7.3's learned models).
+# The rest of issue 34's full protocol, in priority order: Table 5.1's rows for our agent
+# (18 runs, ~1.3 CPU-hours: its single-step styles are one decision an episode); the held-out
+# rally's seeds; our agent's other rows the issue names (Table 7.2, Table 7.3's vanilla and
+# true dynamics); then those our claims also compare (Table 4.2's two rewards, Table 7.3's
+# learned models).
 # results/README.md has the plan and its costs. Start it twice, one core each, with the
 # checkpoint carrier beside them:
 #
@@ -16,11 +18,11 @@
 # run with `tennis2d reproduce TABLE --profile full --out results/TABLE --report-only`.
 cd "$(dirname "$0")/.." || exit 1
 T=.venv/bin/tennis2d
+$T reproduce table-5.1 --profile full --out results/table-5.1 --workers 1 \
+  --only '*-sac-ours-seed[012]'
 $T reproduce headline-rally --profile full --out results/headline-rally --workers 1
 $T reproduce table-7.2 --profile full --out results/table-7.2 --workers 1 \
   --only 'smash-*sac-ours-seed[012]'
-$T reproduce table-5.1 --profile full --out results/table-5.1 --workers 1 \
-  --only '*-sac-ours-seed[012]'
 $T reproduce table-7.3 --profile full --out results/table-7.3 --workers 1 \
   --only 'rally-swing-self-play-sac-seed[012],rally-dynarl-true-swing-self-play-sac-seed[012]'
 $T reproduce table-4.2 --profile full --out results/table-4.2 --workers 1 \

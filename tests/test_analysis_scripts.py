@@ -220,6 +220,48 @@ def test_compute_plan_reads_each_kinds_work_profile_from_a_finished_run(tmp_path
     assert plan.cost_hours(tmp_path / "table-x", run, [run], costs, profiles) == 6.0  # by work
 
 
+def test_compute_plan_estimates_a_kind_nobody_recorded_from_the_kinds_that_did(tmp_path):
+    plan = load_script("compute_plan")
+
+    def key(algo, style="fe", predictor=None, task="smash", episodes=1000, self_play=False):
+        return plan.kind({"task": task, "algo": algo, "style": style, "episodes": episodes,
+                          "self_play": self_play, "augment": {"predictor": predictor}})  # fmt: skip
+
+    assert plan.kind({"task": "smash", "algo": "sac", "episodes": 1000}) == key("sac")  # "fe"
+    # DDPG pays 2.5x for a learnt model on Smash; TD3 3x: SAC's plain 0.3 h, times 2.75
+    costs = {key("ddpg"): [0.1, 0.14, 0.2], key("ddpg", predictor="dm"): [0.35],
+             key("td3"): [0.2], key("td3", predictor="dm"): [0.6],
+             key("sac"): [0.3, 0.3]}  # fmt: skip
+    assert plan.estimate(key("sac"), costs) == (0.3, "recorded")
+    hours, how = plan.estimate(key("sac", predictor="dm"), costs)
+    assert how == "factor" and hours == pytest.approx(0.3 * 2.75)
+    # no other learner has the style: nothing to take a factor from
+    assert plan.estimate(key("sac", style="sfe"), costs) == (None, "fallback")
+    # a kind that finished without recording its compute: its steps at its class's rate,
+    # the class with the predictor first, else without it
+    swing = key("sac", "swing", "true", task="rally", episodes=20_000, self_play=True)
+    vanilla = key("sac", "swing", None, task="rally", episodes=20_000, self_play=True)
+    long = key("sac", "swing", "true", task="rally", episodes=40_000, self_play=True)
+    rates = {long: [0.5 / 10_000]}  # 0.5 CPU-h per 10,000 swings, whatever the budget
+    profiles = {swing: [2.0] * 10_000, vanilla: [1.0] * 10_000}
+    assert plan.estimate(swing, costs, rates, profiles) == (1.0, "per step")
+    assert plan.estimate(vanilla, costs, rates, profiles) == (0.5, "per step")
+    assert plan.estimate(vanilla, costs, {key("sac"): [1.0]}, profiles) == (None, "fallback")
+    config = {"task": "rally", "algo": "sac", "style": "swing", "episodes": 20_000}
+    assert plan.whole_hours(config, False, costs, {}, profiles) == plan.fallback(config) == 6.0
+    # a run started from its twin's training is not its steps' worth
+    twin = (*swing[:7], True)
+    assert plan.estimate(twin, costs, rates, {twin: [2.0] * 10_000}) == (None, "fallback")
+    # the check: each recorded kind estimated as if it had not recorded, each way
+    lines = plan.validation_lines(costs, rates, {key("ddpg", predictor="dm"): [1.0] * 7000})
+    row = next(line for line in lines if line.startswith("| smash, ddpg, fe, False, 1000, dm,"))
+    # per step: 7,000 steps at the smash-DDPG class's rate without its own run (the plain
+    # DDPG kind has no steps recorded here: no rate); factor: DDPG's plain 0.14 times TD3's 3
+    assert row.split(" | ")[3:] == ["–", "0.420 (1.20) |"]
+    # and TD3's: its plain 0.2 times DDPG's 2.5 against the 0.6 it recorded
+    assert lines[-1] == "\nfactor: 2 kinds, estimated / recorded median 1.02, from 0.83 to 1.20"
+
+
 def test_compute_plan_lists_each_unfinished_row_with_its_checkpointed_progress(tmp_path):
     from tennis2d.experiments.runner import run_dir
     from tennis2d.experiments.specs import SPECS
@@ -315,7 +357,20 @@ def test_the_sweep_script_runs_exactly_our_rows_the_plan_still_counts():
             only = words[words.index("--only") + 1] if "--only" in words else "*"
             assert words[words.index("--out") + 1] == f"results/{table}"
             swept.setdefault(table, []).append(only)  # a table may come back, its other rows
-    assert next(iter(swept)) == "headline-rally"  # the held-out figure first
+    # The held-out figure first, or after only runs that cost little in all (2026-12-24: Table
+    # 5.1's 18, ~1.3 CPU-hours by the plan, six of our agent's comparisons).
+    before = list(swept)[: list(swept).index("headline-rally")]
+    results = plan.recorded_results(root / "results")
+    costs, profiles = plan.recorded_costs(results), plan.work_profiles(results)
+    rates = plan.recorded_rates(results)
+    ahead = 0.0
+    for table in before:
+        spec = SPECS[table]
+        runs = plan_runs(spec, profile_of(spec, "full"), "full")
+        for r in select_runs(runs, ",".join(swept[table]), table):
+            if finished_result(root / "results" / table, r) is None:
+                ahead += plan.cost_hours(root / "results" / table, r, runs, costs, profiles, rates)
+    assert ahead < 2.0, f"{ahead:.1f} CPU-hours swept before the held-out rally"
     for table in plan.TABLES:
         spec = SPECS[table]
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
