@@ -16,9 +16,9 @@ another learner on the task; else the agent steps a finished run of the kind pla
 from before the record have their ``episodes.csv``) times the CPU seconds per agent step
 that recorded runs of its task, learner, style, self-play (and predictor, where one did)
 took; else ``FALLBACK_HOURS``. ``--validate`` scores both estimates on the kinds that did
-record, each estimated as if it had not. A missing run part-way through, with a checkpoint it will
-continue from, costs the share of its work still to do (its kind's episode lengths where a
-finished run has them: a rally's episodes grow longer as its players learn).
+record, each estimated as if it had not. A missing run part-way through, with a checkpoint
+it will continue from, costs the share of its work still to do (its kind's episode lengths
+where a finished run has them: a rally's episodes grow longer as its players learn).
 
     .venv/bin/python scripts/compute_plan.py [--root results] [--seeds-ours 3] [--rows]
         [--update results/README.md] [--validate]
@@ -166,7 +166,7 @@ def _steps(directory: Path) -> float:
 
 def recorded_rates(results: dict[Path, dict]) -> dict[tuple, list[float]]:
     """Per kind, the CPU-hours per agent step of each finished run that trained (not started
-    from a twin) and recorded its compute; ``whole_hours`` pools them by ``rate_class``."""
+    from a twin) and recorded its compute; ``estimate`` pools them by ``rate_class``."""
     rates: dict[tuple, list[float]] = {}
     for directory, result in results.items():
         try:
