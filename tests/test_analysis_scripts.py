@@ -359,18 +359,20 @@ def test_the_sweep_script_runs_exactly_our_rows_the_plan_still_counts():
             swept.setdefault(table, []).append(only)  # a table may come back, its other rows
     # The held-out figure first, or after only runs that cost little in all (2026-12-24: Table
     # 5.1's 18, ~1.3 CPU-hours by the plan, six of our agent's comparisons).
-    before = list(swept)[: list(swept).index("headline-rally")]
-    results = plan.recorded_results(root / "results")
-    costs, profiles = plan.recorded_costs(results), plan.work_profiles(results)
-    rates = plan.recorded_rates(results)
-    ahead = 0.0
-    for table in before:
+    ahead = []
+    for table in list(swept)[: list(swept).index("headline-rally")]:
         spec = SPECS[table]
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
-        for r in select_runs(runs, ",".join(swept[table]), table):
-            if finished_result(root / "results" / table, r) is None:
-                ahead += plan.cost_hours(root / "results" / table, r, runs, costs, profiles, rates)
-    assert ahead < 2.0, f"{ahead:.1f} CPU-hours swept before the held-out rally"
+        chosen = select_runs(runs, ",".join(swept[table]), table)
+        ahead += [(table, r, runs) for r in chosen
+                  if finished_result(root / "results" / table, r) is None]  # fmt: skip
+    if ahead:  # the estimates read every finished run's logs: only when there is one to cost
+        results = plan.recorded_results(root / "results")
+        estimates = (plan.recorded_costs(results), plan.work_profiles(results),
+                     plan.recorded_rates(results))  # fmt: skip
+        hours = sum(plan.cost_hours(root / "results" / t, r, runs, *estimates)
+                    for t, r, runs in ahead)  # fmt: skip
+        assert hours < 2.0, f"{hours:.1f} CPU-hours swept before the held-out rally"
     for table in plan.TABLES:
         spec = SPECS[table]
         runs = plan_runs(spec, profile_of(spec, "full"), "full")
