@@ -255,8 +255,8 @@ def test_compute_plan_estimates_a_kind_nobody_recorded_from_the_kinds_that_did(t
     # the check: each recorded kind estimated as if it had not recorded, each way
     lines = plan.validation_lines(costs, rates, {key("ddpg", predictor="dm"): [1.0] * 7000})
     row = next(line for line in lines if line.startswith("| smash, ddpg, fe, False, 1000, dm,"))
-    # per step: 7,000 steps at the smash-DDPG class's rate without its own run (the plain
-    # DDPG kind has no steps recorded here: no rate); factor: DDPG's plain 0.14 times TD3's 3
+    # per step: none (the kind has 7,000 steps, but no other Smash DDPG run has a rate here);
+    # factor: DDPG's plain 0.14 times TD3's 3
     assert row.split(" | ")[3:] == ["–", "0.420 (1.20) |"]
     # and TD3's: its plain 0.2 times DDPG's 2.5 against the 0.6 it recorded
     assert lines[-1] == "\nfactor: 2 kinds, estimated / recorded median 1.02, from 0.83 to 1.20"
