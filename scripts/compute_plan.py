@@ -155,13 +155,14 @@ def spent_hours(results: dict[Path, dict], table_dir: Path) -> tuple[float, int]
     return hours, recorded
 
 
-def _steps(directory: Path) -> float:
-    """The agent steps a run played in training (``episodes.csv``'s lengths; 0 if none)."""
+def _lengths(directory: Path) -> list[float]:
+    """A run's training episodes' lengths in agent steps, in order (``episodes.csv``; empty
+    if it has none or they cannot be read)."""
     try:
         with (directory / "episodes.csv").open(newline="") as f:
-            return sum(float(row["length"]) for row in csv.DictReader(f))
+            return [float(row["length"]) for row in csv.DictReader(f)]
     except (OSError, KeyError, TypeError, ValueError):
-        return 0.0
+        return []
 
 
 def recorded_rates(results: dict[Path, dict]) -> dict[tuple, list[float]]:
@@ -175,7 +176,7 @@ def recorded_rates(results: dict[Path, dict]) -> dict[tuple, list[float]]:
             continue
         if "trained_by" in (result.get("train") or {}):
             continue
-        steps = _steps(directory)
+        steps = sum(_lengths(directory))
         if steps > 0:
             rates.setdefault(kind(result.get("config", {})), []).append(seconds / 3600 / steps)
     return rates
@@ -286,12 +287,11 @@ def work_profiles(results: dict[Path, dict]) -> dict[tuple, list[float]]:
         try:
             twin = "trained_by" in (result.get("train") or {})
             key = kind(result.get("config", {}), twin)
-            if key in profiles:
-                continue
-            with (directory / "episodes.csv").open(newline="") as f:
-                lengths = [float(row["length"]) for row in csv.DictReader(f)]
-        except (OSError, KeyError, TypeError, ValueError, AttributeError):
+        except (AttributeError, TypeError):  # a result whose config or train is not an object
             continue
+        if key in profiles:
+            continue
+        lengths = _lengths(directory)
         if lengths and sum(lengths) > 0:
             profiles[key] = lengths
     return profiles
