@@ -98,8 +98,8 @@ def test_a_resumed_run_counts_the_compute_of_the_processes_before_it(tmp_path):
     run_all([run], rl.execute, tmp_path, workers=1, progress=False)
     again = json.loads((out / "result.json").read_text())
     compute, this = again["compute"], again["compute"]["this_process"]
-    assert compute["wall_seconds"] == pytest.approx(3600.0 + this["wall_seconds"], abs=0.11)
-    assert compute["cpu_seconds"] == pytest.approx(3000.0 + this["cpu_seconds"], abs=0.11)
+    assert compute["wall_seconds"] == pytest.approx(3600.0 + this["wall_seconds"], abs=0.002)
+    assert compute["cpu_seconds"] == pytest.approx(3000.0 + this["cpu_seconds"], abs=0.002)
     assert 0 < this["wall_seconds"] < 600
     assert again["train"]["train_seconds"] == 3600.0
     assert again["train"]["train_cpu_seconds"] == 3000.0
@@ -111,7 +111,7 @@ def test_a_resumed_run_counts_the_compute_of_the_processes_before_it(tmp_path):
     run_all([run], rl.execute, tmp_path, workers=1, progress=False)
     old = json.loads((out / "result.json").read_text())["compute"]
     this = old["this_process"]
-    assert old["cpu_seconds"] == pytest.approx(1800.0 + this["cpu_seconds"], abs=0.11)
+    assert old["cpu_seconds"] == pytest.approx(1800.0 + this["cpu_seconds"], abs=0.002)
 
 
 def test_a_sweep_resumes_its_part_way_runs_first_the_furthest_along_first(tmp_path):

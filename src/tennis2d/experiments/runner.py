@@ -114,15 +114,16 @@ def _compute_record(wall: float, cpu: float, earlier: dict | None) -> dict[str, 
     spent, when ``execute`` resumed the run from a checkpoint and says so (its training seconds
     up to that checkpoint; work done after it and lost is not counted)."""
     before = {k: float((earlier or {}).get(k, 0.0)) for k in ("wall_seconds", "cpu_seconds")}
+    # to the millisecond: a process that only evaluates a small run can take under 50 ms
     record: dict[str, Any] = {
-        "wall_seconds": round(wall + before["wall_seconds"], 1),
-        "cpu_seconds": round(cpu + before["cpu_seconds"], 1),
+        "wall_seconds": round(wall + before["wall_seconds"], 3),
+        "cpu_seconds": round(cpu + before["cpu_seconds"], 3),
         # the same seed trains another agent on another CPU: keep which one it was
         "cpu_model": cpu_model(),
         "machine": platform.machine(),
     }
     if before["wall_seconds"] or before["cpu_seconds"]:
-        record["this_process"] = {"wall_seconds": round(wall, 1), "cpu_seconds": round(cpu, 1)}
+        record["this_process"] = {"wall_seconds": round(wall, 3), "cpu_seconds": round(cpu, 3)}
     return record
 
 
