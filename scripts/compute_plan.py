@@ -32,7 +32,6 @@ the ones there (results/README.md holds the plan of its date).
 from __future__ import annotations
 
 import argparse
-import csv
 import datetime
 import json
 import re
@@ -40,7 +39,7 @@ import statistics
 import sys
 from pathlib import Path
 
-from tennis2d.agents.agent_training import checkpointed_episode
+from tennis2d.agents.agent_training import checkpointed_episode, logged_episode_lengths
 from tennis2d.experiments.reports import run_tags
 from tennis2d.experiments.runner import Run, run_dir
 from tennis2d.experiments.specs import SPECS
@@ -155,13 +154,12 @@ def spent_hours(results: dict[Path, dict], table_dir: Path) -> tuple[float, int]
     return hours, recorded
 
 
-def _lengths(directory: Path) -> list[float]:
+def _lengths(directory: Path) -> list[int]:
     """A run's training episodes' lengths in agent steps, in order (``episodes.csv``; empty
     if it has none or they cannot be read)."""
     try:
-        with (directory / "episodes.csv").open(newline="") as f:
-            return [float(row["length"]) for row in csv.DictReader(f)]
-    except (OSError, KeyError, TypeError, ValueError):
+        return logged_episode_lengths(directory)
+    except (OSError, ValueError):
         return []
 
 

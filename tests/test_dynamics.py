@@ -3,6 +3,7 @@
 import math
 import re
 import time
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -281,7 +282,8 @@ def test_a_run_another_runner_finished_after_this_one_planned_it_is_not_trained_
 
 def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_eta(tmp_path):
     """A run of hours moves the bar of runs only when it ends: the bar's postfix counts the
-    runs' own progress (``work``), finished runs at their total, and the last half hour's rate."""
+    runs' own progress (``work``), finished runs at their final count, and the last half hour's
+    rate."""
     from tennis2d.experiments.runner import _WorkWatch
 
     class Bar:
@@ -298,14 +300,14 @@ def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_et
     watch = _WorkWatch(runs, tmp_path, lambda run, d: (done_by_run[run.id], 1000), results,
                        bar, "ep", every=0.02)  # fmt: skip
     assert watch.count() == (1400, 3000)
-    done_by_run["a"] = 0  # a finished run counts its total, whatever its progress says
-    results["b"] = {}  # b finishes
+    done_by_run["a"] = 0  # a finished run keeps the count it was read at once finished
+    results["b"] = {}  # b finishes: read once more, then it counts its whole total
     done_by_run["c"] = 400
     watch.samples[0] = (time.monotonic() - 120, 1400)  # 2 minutes in: 1000 episodes, 500 a minute
     assert watch.count() == (2400, 3000)
     assert watch.text() == "2,400/3,000 ep, 500.0 ep/min over 2 min, ETA 0h01m at this rate"
     # The rate is the last half hour's: an hour of 100 a minute, then half an hour of 10 a minute
-    # (a rally's long late episodes, or a pause), reads 10 a minute, not the average's 70.
+    # (a pause, or a run of long episodes), reads 10 a minute, not the average's 70.
     recent = _WorkWatch(runs[2:], tmp_path, lambda run, d: (6300, 6905), {}, Bar(), "ep")
     now = time.monotonic()
     recent.samples.clear()
@@ -325,7 +327,68 @@ def test_the_sweeps_bar_counts_the_work_of_unfinished_runs_with_a_rate_and_an_et
     def unreadable(run, directory):
         raise UnicodeDecodeError("utf-8", b"\xff", 0, 1, "a log half rewritten")
 
-    assert _WorkWatch(runs, tmp_path, unreadable, {}, Bar(), "ep").text() == "0/0 ep"
+    assert _WorkWatch(runs, tmp_path, unreadable, {}, Bar(), "ep").text() == (
+        "0/0 ep (+3 runs not estimated yet)")  # fmt: skip
+
+
+def test_a_run_with_nothing_to_project_from_takes_its_kinds_total_or_is_left_out_of_the_eta(
+    tmp_path,
+):
+    """A run not started yet (total None) counts the mean total of the runs that differ from it
+    only in the seed; with none, the ETA says it is a lower bound and how many are left out."""
+    from tennis2d.experiments.runner import _WorkWatch
+
+    class Bar:
+        def set_postfix_str(self, text):
+            pass
+
+    runs = [Run("rally-seed0", {"task": "rally", "seed": 0}),
+            Run("rally-seed1", {"task": "rally", "seed": 1}),
+            Run("rally-seed2", {"task": "rally", "seed": 2}),
+            Run("serve-seed0", {"task": "serve", "seed": 0})]  # fmt: skip
+    work = {"rally-seed0": (3000, 9000), "rally-seed1": (1000, 5000), "rally-seed2": (0, None),
+            "serve-seed0": (0, None)}  # fmt: skip
+    watch = _WorkWatch(runs, tmp_path, lambda run, d: work[run.id], {}, Bar(), "steps")
+    assert watch.count() == (4000, 21000)  # rally-seed2: (9000 + 5000) / 2; serve: left out
+    assert watch.unknown == 1
+    watch.samples[0] = (time.monotonic() - 600, 2000)  # 2,000 steps in 10 minutes
+    assert watch.text() == ("4,000/21,000 steps, 200.0 steps/min over 10 min, ETA ≥ 1h25m at "
+                            "this rate (+1 run not estimated yet)")  # fmt: skip
+    work["serve-seed0"] = (100, 700)
+    assert watch.count() == (4100, 21700) and watch.unknown == 0
+
+
+def test_a_runs_projected_steps_follow_the_growing_length_of_its_rallies():
+    """Half-way through each finished one-swing rally run committed under results/, the steps
+    projected to its end are within 0.6-1.5 of those it took, and on the whole far nearer than
+    the count by episodes (steps so far times episodes planned over episodes done), which reads
+    a rally's end early: its rallies lengthen as its players learn to return."""
+    from tennis2d.agents.agent_training import logged_episode_lengths
+    from tennis2d.experiments.tables import projected_steps
+
+    root = Path(__file__).resolve().parents[1] / "results"
+    directories = sorted(
+        d
+        for table in ("table-4.2", "table-7.3", "headline-rally")
+        for d in (root / table / "runs").glob("rally-*swing-self-play-sac*-seed*")
+        if (d / "result.json").exists()
+    )
+    assert len(directories) >= 10
+    projected_errors, naive_errors = [], []
+    for directory in directories:
+        lengths = logged_episode_lengths(directory)
+        half, taken = len(lengths) // 2, sum(lengths)
+        projected = projected_steps(lengths[:half], len(lengths)) / taken
+        naive = sum(lengths[:half]) * len(lengths) / half / taken
+        assert 0.6 <= projected <= 1.5, (directory.name, projected)
+        projected_errors.append(abs(projected - 1))
+        naive_errors.append(abs(naive - 1))
+    assert np.mean(projected_errors) < np.mean(naive_errors) / 2, (projected_errors, naive_errors)
+    assert projected_steps([5, 5, 5], 3) == 15  # all logged: nothing projected
+    assert projected_steps([2, 4], 4) == 6 + 4 + 4  # too few for a line: the last tenth's mean
+    assert projected_steps(list(range(1, 11)), 20) == 55 + sum(range(11, 21))  # along the line
+    with pytest.raises(ValueError, match="no episode logged"):
+        projected_steps([], 10)
 
 
 def test_a_sweep_with_progress_shows_its_runs_checkpointed_episodes(tmp_path, capsys):
@@ -333,12 +396,21 @@ def test_a_sweep_with_progress_shows_its_runs_checkpointed_episodes(tmp_path, ca
 
     part_way = Run("serve-sac-seed0", {"episodes": 40})
     directory = tmp_path / "runs" / part_way.id
-    assert training_progress(part_way, directory) == (0, 40)  # not started
+    assert training_progress(part_way, directory) == (0, None)  # not started: nothing to project
     directory.mkdir(parents=True)
     (directory / "episodes.csv").write_text("episode,length\n1,5\n2,5\n3,5\n")
-    assert training_progress(part_way, directory) == (0, 40)  # logs without a checkpoint: from 0
+    assert training_progress(part_way, directory) == (0, None)  # logs, no checkpoint: from 0
     (directory / "checkpoint.pt").write_bytes(b"")
-    assert training_progress(part_way, directory) == (3, 40)
+    assert training_progress(part_way, directory) == (15, 200)  # 3 of 40 episodes of 5 steps
+    (directory / "episodes.csv").write_text("episode,length\n1,5\n2,\n")
+    with pytest.raises(ValueError, match="whole-number length"):
+        training_progress(part_way, directory)  # (the bar shows the last reading instead)
+    finished = Run("serve-sac-seed1", {"episodes": 3})
+    directory = tmp_path / "runs" / finished.id
+    directory.mkdir()
+    (directory / "episodes.csv").write_text("episode,length\n1,5\n2,6\n3,7\n")
+    (directory / "result.json").write_text("{}")
+    assert training_progress(finished, directory) == (18, 18)  # finished: no checkpoint kept
     phase = Run("serve-gp-seed0", {"episodes": 40, "goal_calibration": {"episodes": 8}})
     assert training_progress(phase, tmp_path / "runs" / phase.id) == (0, 0)
     runs = [Run("a", {"x": 1}), Run("b", {"x": 2})]

@@ -52,6 +52,7 @@ __all__ = [
     "checkpointed_episode",
     "evaluation_diagnostics",
     "joint_policy",
+    "logged_episode_lengths",
     "store_relabeled",
     "train_agents",
 ]
@@ -66,6 +67,18 @@ def checkpointed_episode(out_dir: str | Path) -> int | None:
     (large) checkpoint itself is not loaded."""
     out = Path(out_dir)
     return _logged_episodes(out) if (out / "checkpoint.pt").exists() else None
+
+
+def logged_episode_lengths(out_dir: str | Path) -> list[int]:
+    """The agent steps of each training episode in ``out_dir/episodes.csv``, in order (empty if
+    there is none). A row without a whole-number length is a ValueError."""
+    try:
+        with open(Path(out_dir) / "episodes.csv", newline="") as f:
+            return [int(row["length"]) for row in csv.DictReader(f)]
+    except FileNotFoundError:
+        return []
+    except (KeyError, TypeError, ValueError) as e:
+        raise ValueError(f"{out_dir}/episodes.csv: a row without a whole-number length: {e}") from e
 
 
 def _logged_episodes(out: Path) -> int:

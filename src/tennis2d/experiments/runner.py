@@ -300,42 +300,64 @@ def _run_pool(todo: list[Run], replacing: set[str], execute: Callable, out_dir: 
 
 
 class _WorkWatch:
-    """The work done over a sweep's runs (e.g. training episodes), in its bar's postfix with
-    the recent rate and an ETA at that rate: the bar of runs moves only when a run ends, and a
+    """The work done over a sweep's runs (e.g. agent steps), in its bar's postfix with the
+    recent rate and an ETA at that rate: the bar of runs moves only when a run ends, and a
     rally run takes hours. ``work(run, directory) -> (done, total)`` is read for each unfinished
-    run every ``every`` seconds, in a thread; a finished run counts its total.
+    run every ``every`` seconds, in a thread, and once more when it has finished (its final
+    count). ``total`` may be a projection, or None where a run has nothing to project from
+    yet (not started): such a run takes the mean total of the runs of its kind (its config
+    but the seed) that have one, and is left out of the ETA, said so, where none has.
 
     The rate is the work of the last ``window`` seconds (since the start before then): a
-    rally's late episodes are its long ones, and a sweep paused for a benchmark would otherwise
-    read slow for the rest of its hours."""
+    sweep paused for a benchmark would otherwise read slow for the rest of its hours."""
 
     def __init__(self, runs: Sequence[Run], out_dir: Path, work: Callable[[Run, Path], tuple],
                  results: dict[str, dict], bar: Any, unit: str, every: float = 30.0,
                  window: float = 1800.0) -> None:  # fmt: skip
         self.runs, self.out_dir, self.work, self.results = runs, out_dir, work, results
         self.bar, self.unit, self.every, self.window = bar, unit, every, window
-        self.totals: dict[str, int] = {}
+        self.readings: dict[str, tuple[int, int | None]] = {}
+        self.final: set[str] = set()  # finished runs read since they finished
+        self.unknown = 0  # runs of the last count with no total of their own or their kind's
         # (time, done) readings, oldest first; the rate's base is the last one from at least
         # ``window`` ago (the first reading while the sweep is younger)
         self.samples: deque[tuple[float, int]] = deque([(time.monotonic(), self.count()[0])])
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._poll, name="work-watch", daemon=True)
 
+    def _read(self, run: Run) -> tuple[int, int | None]:
+        finished = run.id in self.results
+        if run.id in self.final:
+            return self.readings[run.id]
+        try:
+            d, t = self.work(run, run_dir(self.out_dir, run))
+            d, t = max(0, int(d)), None if t is None else max(0, int(t))
+        except Exception:  # a log being rewritten, an odd config: the bar never stops a sweep
+            d, t = self.readings.get(run.id, (0, None))
+        if finished:
+            self.final.add(run.id)
+            d = t = max(d, t or 0)  # a finished run has done all of its work
+        self.readings[run.id] = (d, t)
+        return d, t
+
     def count(self) -> tuple[int, int]:
-        """``(done, total)`` over the runs, now."""
-        done = total = 0
+        """``(done, total)`` over the runs, now (the total without the runs left unknown)."""
+        readings = {run.id: self._read(run) for run in self.runs}
+        by_kind: dict[str, list[int]] = {}
+        kinds = {run.id: json.dumps({k: v for k, v in run.config.items() if k != "seed"},
+                                    sort_keys=True, default=str) for run in self.runs}  # fmt: skip
         for run in self.runs:
-            if run.id in self.results and run.id in self.totals:
-                done, total = done + self.totals[run.id], total + self.totals[run.id]
+            if (t := readings[run.id][1]) is not None:
+                by_kind.setdefault(kinds[run.id], []).append(t)
+        done = total = self.unknown = 0
+        for run in self.runs:
+            d, t = readings[run.id]
+            if t is None and (same := by_kind.get(kinds[run.id])):
+                t = round(sum(same) / len(same))
+            if t is None:
+                self.unknown += 1
                 continue
-            try:
-                d, t = self.work(run, run_dir(self.out_dir, run))
-                t = max(0, int(t))
-            except Exception:  # a log being rewritten, an odd config: the bar never stops a sweep
-                d, t = 0, self.totals.get(run.id, 0)
-            self.totals[run.id] = t
-            done += t if run.id in self.results else min(max(0, int(d)), t)
-            total += t
+            done, total = done + min(d, t), total + t
         return done, total
 
     def text(self) -> str:
@@ -352,7 +374,10 @@ class _WorkWatch:
             eta = (total - done) / rate
             span = f"{minutes * 60:.0f} s" if minutes < 2 else f"{minutes:.0f} min"
             line += (f", {rate:,.1f} {self.unit}/min over {span}, "
-                     f"ETA {int(eta // 60)}h{int(eta % 60):02d}m at this rate")  # fmt: skip
+                     f"ETA {'≥ ' if self.unknown else ''}{int(eta // 60)}h{int(eta % 60):02d}m "
+                     "at this rate")  # fmt: skip
+        if self.unknown:
+            line += f" (+{self.unknown} run{'s' if self.unknown > 1 else ''} not estimated yet)"
         return line
 
     def _poll(self) -> None:
@@ -380,8 +405,8 @@ def run_all(
     backend: str = "local",
     address: str | None = None,
     current: Callable[[dict], bool] | None = None,
-    work: Callable[[Run, Path], tuple[int, int]] | None = None,
-    work_unit: str = "ep",
+    work: Callable[[Run, Path], tuple[int, int | None]] | None = None,
+    work_unit: str = "steps",
 ) -> tuple[dict[str, dict], dict[str, str]]:
     """Run what is not finished yet; return ``(results by id, failures by id)``.
 
@@ -389,8 +414,9 @@ def run_all(
     docstring; ``workers`` is the CPU count of a local Ray instance). ``current``: a finished
     run whose result it rejects (measured before the result had what the caller reads) is
     run again, its result replaced. ``work(run, directory) -> (done, total)``: how far a run
-    is, in ``work_unit`` (e.g. its checkpointed training episodes); with ``progress``, the bar
-    shows it over all runs, with a rate and an ETA.
+    is, in ``work_unit`` (e.g. its checkpointed agent steps, and those projected to its end;
+    total None: nothing to project from yet); with ``progress``, the bar shows it over all
+    runs, with a rate and an ETA.
     """
     from tqdm.auto import tqdm
 

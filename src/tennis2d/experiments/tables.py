@@ -11,10 +11,13 @@ import fnmatch
 import json
 import os
 import shutil
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from tennis2d.agents.agent_training import checkpointed_episode
+import numpy as np
+
+from tennis2d.agents.agent_training import checkpointed_episode, logged_episode_lengths
 from tennis2d.experiments import rl
 from tennis2d.experiments.reports import run_tags, write_rl_report
 from tennis2d.experiments.runner import Run, finished_result, load_result, run_all, run_dir
@@ -55,13 +58,42 @@ def unfinished_state(out_dir: str | Path, run: Run) -> str:
     return "not finished yet"
 
 
-def training_progress(run: Run, directory: Path) -> tuple[int, int]:
-    """``(episodes checkpointed, episodes planned)`` of an RL run, for the sweep's bar. A run
-    with a post-training phase counts none: it mostly starts from its twin's finished training
-    (``start_from_twin``), and a copied checkpoint is not work this sweep's rate should count."""
+def projected_steps(lengths: Sequence[int], episodes: int) -> int:
+    """The agent steps of a run of ``episodes`` episodes, projected from its first episodes'
+    ``lengths``: those logged, and the rest along the straight line fitted to the later half
+    of them (never falling, and never under the last tenth's mean). A rally's episodes grow as
+    its players learn to return, so an ETA by episodes read a swing run's end hours early.
+    Made half-way through the 15 finished one-swing rally runs of 2026-12-24, this projection
+    came to 0.73-1.22 of the steps they took, the count by episodes to 0.29-0.77."""
+    logged = [int(n) for n in lengths[:episodes]]
+    k = len(logged)
+    if k == 0:
+        raise ValueError("nothing to project from: no episode logged")
+    left = np.arange(k, episodes, dtype=float)
+    recent = float(np.mean(logged[k - max(1, k // 10) :]))
+    if k < 4:
+        return sum(logged) + round(recent * len(left))
+    x = np.arange(k // 2, k, dtype=float)
+    slope, intercept = np.polyfit(x, np.asarray(logged[k // 2 :], dtype=float), 1)
+    line = float(np.sum(intercept + max(slope, 0.0) * left))
+    return sum(logged) + round(max(line, recent * len(left)))
+
+
+def training_progress(run: Run, directory: Path) -> tuple[int, int | None]:
+    """``(agent steps checkpointed, agent steps projected to the run's end)`` of an RL run, for
+    the sweep's bar (:func:`projected_steps`; None: no checkpoint yet, nothing to project
+    from; a finished run counts the steps it logged). A run with a post-training phase counts
+    none: it mostly starts from its twin's finished training (``start_from_twin``), and a
+    copied checkpoint is not work this sweep's rate should count."""
     if twin_config(run) is not None:
         return 0, 0
-    return checkpointed_episode(directory) or 0, int(run.config["episodes"])
+    finished = (directory / "result.json").exists()  # (its checkpoint is not committed)
+    if not finished and checkpointed_episode(directory) is None:
+        return 0, None
+    lengths = logged_episode_lengths(directory)
+    if not lengths:
+        return 0, None
+    return sum(lengths), projected_steps(lengths, int(run.config["episodes"]))
 
 
 def plan_runs(spec: RLTable, profile: dict[str, Any], profile_name: str | None = None) -> list[Run]:
