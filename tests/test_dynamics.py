@@ -387,6 +387,8 @@ def test_a_runs_projected_steps_follow_the_growing_length_of_its_rallies():
     assert projected_steps([5, 5, 5], 3) == 15  # all logged: nothing projected
     assert projected_steps([2, 4], 4) == 6 + 4 + 4  # too few for a line: the last tenth's mean
     assert projected_steps(list(range(1, 11)), 20) == 55 + sum(range(11, 21))  # along the line
+    falling = [100] * 10 + list(range(100, 40, -10))  # ... 60, 50: the last tenth is 50
+    assert projected_steps(falling, 26) == sum(falling) + 10 * 50  # not up at the intercept
     with pytest.raises(ValueError, match="no episode logged"):
         projected_steps([], 10)
 

@@ -75,7 +75,9 @@ def projected_steps(lengths: Sequence[int], episodes: int) -> int:
         return sum(logged) + round(recent * len(left))
     x = np.arange(k // 2, k, dtype=float)
     slope, intercept = np.polyfit(x, np.asarray(logged[k // 2 :], dtype=float), 1)
-    line = float(np.sum(intercept + max(slope, 0.0) * left))
+    # a falling trend is not followed (a flat line at its intercept would overshoot): the
+    # last tenth's mean stands in for it
+    line = float(np.sum(intercept + slope * left)) if slope > 0 else 0.0
     return sum(logged) + round(max(line, recent * len(left)))
 
 
