@@ -63,7 +63,7 @@ def projected_steps(lengths: Sequence[int], episodes: int) -> int:
     ``lengths``: those logged, and the rest along the straight line fitted to the later half
     of them (never falling, and never under the last tenth's mean). A rally's episodes grow as
     its players learn to return, so an ETA by episodes read a swing run's end hours early.
-    Made half-way through the 15 finished one-swing rally runs of 2026-12-24, this projection
+    Made half-way through the 15 one-swing rally runs committed by 2026-12-24, this projection
     came to 0.73-1.22 of the steps they took, the count by episodes to 0.29-0.77."""
     logged = [int(n) for n in lengths[:episodes]]
     k = len(logged)
