@@ -319,6 +319,8 @@ class _WorkWatch:
         self.readings: dict[str, tuple[int, int | None]] = {}
         self.final: set[str] = set()  # finished runs read since they finished
         self.unknown = 0  # runs of the last count with no total of their own or their kind's
+        self.kinds = {run.id: json.dumps({k: v for k, v in run.config.items() if k != "seed"},
+                                         sort_keys=True, default=str) for run in runs}  # fmt: skip
         # (time, done) readings, oldest first; the rate's base is the last one from at least
         # ``window`` ago (the first reading while the sweep is younger)
         self.samples: deque[tuple[float, int]] = deque([(time.monotonic(), self.count()[0])])
@@ -344,8 +346,7 @@ class _WorkWatch:
         """``(done, total)`` over the runs, now (the total without the runs left unknown)."""
         readings = {run.id: self._read(run) for run in self.runs}
         by_kind: dict[str, list[int]] = {}
-        kinds = {run.id: json.dumps({k: v for k, v in run.config.items() if k != "seed"},
-                                    sort_keys=True, default=str) for run in self.runs}  # fmt: skip
+        kinds = self.kinds
         for run in self.runs:
             if (t := readings[run.id][1]) is not None:
                 by_kind.setdefault(kinds[run.id], []).append(t)
