@@ -11,8 +11,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from tennis2d.dynamics import datasets
-from tennis2d.dynamics.model_training import ModelTrainingConfig, train_model
+from tennis2d_lab.dynamics import datasets
+from tennis2d_lab.dynamics.model_training import ModelTrainingConfig, train_model
 
 
 def main() -> None:

@@ -21,7 +21,7 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from tennis2d.agents import make_agent
+from tennis2d_lab.agents import make_agent
 
 PUBLISHED = {"ddpg": (-152.099, 94.282), "td3": (-151.855, 90.227), "sac": (-156.995, 88.714)}
 ZOO = {  # rl-baselines3-zoo hyperparams/{ddpg,td3,sac}.yml, Pendulum-v1

@@ -1,11 +1,11 @@
 """Training speed: one DDPG update against Stable-Baselines3's, and the runner's parallel speed-up.
 
 1. One update of the thesis's DDPG (actor and critic MLPs [512, 256, 128], batch 128, 4 stacked
-   Tennis2D observations = 40 inputs) by ``tennis2d.agents.DDPG`` and by SB3's ``DDPG`` with the
+   Tennis2D observations = 40 inputs) by ``tennis2d_lab.agents.DDPG`` and by SB3's ``DDPG`` with the
    same network, batch and one torch thread, timed alternately in this one process (SB3 through
    ``model.train(gradient_steps=1)``, as its ``learn`` loop calls it at every step). The figure
    is the median of the per-round ratios.
-2. The runner (``tennis2d.experiments.runner.run_all``) running the same four Serve training
+2. The runner (``tennis2d_lab.experiments.runner.run_all``) running the same four Serve training
    runs (120 episodes each: long enough that the workers' start-up, about 3 s of imports, is
    not what is measured) with 1 and then 2 worker processes, one torch thread each.
 
@@ -53,7 +53,7 @@ def update_times(rounds: int, updates: int, device: str) -> tuple[list[float], l
     from stable_baselines3 import DDPG as SB3DDPG
     from stable_baselines3.common.logger import configure
 
-    from tennis2d.agents import DDPG
+    from tennis2d_lab.agents import DDPG
 
     ours = DDPG(40, 2, {"batch_size": 128}, seed=0, device=device)
     sb3 = SB3DDPG(
@@ -96,8 +96,8 @@ def update_times(rounds: int, updates: int, device: str) -> tuple[list[float], l
 
 
 def _throughput(workers: int, runs: int, episodes: int) -> float:
-    from tennis2d.experiments import tables
-    from tennis2d.experiments.runner import Run, run_all
+    from tennis2d_lab.experiments import tables
+    from tennis2d_lab.experiments.runner import Run, run_all
 
     out = Path(tempfile.mkdtemp(prefix="tennis2d-bench-"))
     try:

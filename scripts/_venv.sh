@@ -1,6 +1,7 @@
-# Sourced by the other scripts: create (once) and activate the project's virtual environment.
-# Reinstalls when pyproject.toml changes. torch, whenever the project depends on it, is installed
-# first and pinned (torch==2.13.0) so no other package can pull in a different build.
+# Sourced by the other scripts: create (once) and activate the project's virtual environment,
+# with the benchmark (the root) and the lab (lab/) installed editable. Reinstalls when either
+# pyproject.toml changes. torch (the lab's) is installed first and pinned (torch==2.13.0) so no
+# other package can pull in a different build.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV="$ROOT/.venv"
@@ -21,15 +22,15 @@ if [ ! -x "$VENV/bin/python" ]; then
     echo "creating the virtual environment in $VENV" >&2
     "$(find_python)" -m venv "$VENV"
 fi
-STAMP="$VENV/.installed-$(sha256sum "$ROOT/pyproject.toml" | cut -c1-16)"
+STAMP="$VENV/.installed-$(cat "$ROOT/pyproject.toml" "$ROOT/lab/pyproject.toml" | sha256sum | cut -c1-16)"
 if [ ! -f "$STAMP" ]; then
     echo "installing tennis2d and its dependencies into $VENV" >&2
     "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check --upgrade pip
-    if grep -q '"torch' "$ROOT/pyproject.toml"; then
-        "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "$TORCH_PIN"
-    fi
-    # The pin again, so no dependency resolution can swap the torch build.
-    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check -e "$ROOT[dev]" "$TORCH_PIN"
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check "$TORCH_PIN"
+    # The benchmark and the lab, both editable; the pin again, so no dependency resolution can
+    # swap the torch build.
+    "$VENV/bin/python" -m pip install --quiet --disable-pip-version-check \
+        -e "$ROOT[dev,video]" -e "$ROOT/lab[dev]" "$TORCH_PIN"
     rm -f "$VENV"/.installed-*
     touch "$STAMP"
 fi

@@ -22,10 +22,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from tennis2d.experiments import loading, rl
-from tennis2d.experiments.config import PRETRAINED
-from tennis2d.experiments.runner import Run
 from tennis2d.files import load_checkpoint
+from tennis2d_lab.experiments import loading, rl
+from tennis2d_lab.experiments.config import PRETRAINED
+from tennis2d_lab.experiments.runner import Run
 
 torch.set_num_threads(1)
 

@@ -6,7 +6,7 @@ from tennis2d.cli import main
 
 
 def test_evaluate_json(capsys):
-    from tennis2d.experiments.runner import cpu_model
+    from tennis2d.machine import cpu_model
 
     argv = ["evaluate", "counter", "--policy", "random", "--episodes", "5", "--json"]
     assert main([*argv, "--dynamics", "extrapolation"]) == 0
@@ -34,20 +34,6 @@ def test_evaluate_does_not_depend_on_the_worker_count(capsys):
     assert outputs[1]["SR"] > 50.0  # the heuristic plays in the workers too
     assert main(["evaluate", "serve", "--episodes", "2", "--workers", "0"]) == 2
     assert "workers must be >= 1" in capsys.readouterr().err
-
-
-def test_evaluate_rally_with_a_longer_or_shorter_time_limit(capsys):
-    """--max-cycles replaces the rally's time limit for a trained agent: the shipped one keeps
-    rally seed 1 going far past 60 control steps (196 returns in the default 3,000)."""
-    from tennis2d.experiments.config import PRETRAINED
-
-    agent = str(PRETRAINED / "agents" / "rally")
-    argv = ["evaluate", "rally", "--checkpoint", agent, "--seed", "1", "--episodes", "1", "--json"]
-    assert main([*argv, "--max-cycles", "60"]) == 0  # 4 s: its first few returns
-    out = json.loads(capsys.readouterr().out)
-    assert out["outcomes"] == {"time_limit": 1} and 1 <= out["hits"][0] <= 6
-    assert main(["evaluate", "serve", "--max-cycles", "100"]) == 2
-    assert "rally's time limit" in capsys.readouterr().err
 
 
 def test_record_gif_and_mp4(tmp_path):

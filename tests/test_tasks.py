@@ -1,16 +1,19 @@
 """Every rule and reward on constructed situations, and the absence of tunnelling."""
 
 import math
+import os
 
 import numpy as np
 import pytest
 
-from conftest import FULL
 from tennis2d import rewards
 from tennis2d.envs import Tennis2DEnv
 from tennis2d.physics import Contact, CourtConfig, Physics
 from tennis2d.rally_v0 import parallel_env
 from tennis2d.tasks import LEFT, RIGHT, Counter, RallyTask, Serve, Smash, Target, make_task
+
+# Slow checks run a reduced count by default (what CI runs); TENNIS2D_FULL=1 runs the full count.
+FULL = os.environ.get("TENNIS2D_FULL", "") == "1"
 
 COURT = CourtConfig()
 FLYING = (200.0, 300.0, 100.0, 100.0, 0.0)  # a ball state in mid-air, moving

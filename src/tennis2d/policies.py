@@ -70,6 +70,32 @@ def _to_world(index: int, torque: float, force: float) -> tuple[float, float]:
     return (-torque, -force) if index == RIGHT else (torque, force)
 
 
+_Best = tuple[float, SwingPlan | None]  # a search's best (cost, plan) so far
+
+
+def _score_candidates(
+    physics: Physics, snapshot: Any, score: Any, samples: np.ndarray, dirs: np.ndarray,
+    best: _Best, stop_at: float,
+) -> tuple[list[tuple[float, SwingPlan, np.ndarray, int]], _Best]:  # fmt: skip
+    """Each candidate plan scored in a world restored from ``snapshot``, in order, until one
+    costs at most ``stop_at``; ``(the scored candidates, the best so far)``."""
+    results = []
+    for row, d in zip(samples, dirs, strict=True):
+        plan = SwingPlan(
+            float(row[0]), float(row[1]), round(row[2]), int(d), float(row[3]), float(row[4])
+        )
+        # A fresh world per candidate: PyMunk's caches would otherwise carry over.
+        world = Physics(physics.court, snapshot["params"], n_rackets=len(physics.rackets))
+        world.restore(snapshot)
+        cost = score(world, plan)
+        results.append((cost, plan, row, d))
+        if cost < best[0]:
+            best = (cost, plan)
+        if cost <= stop_at:
+            break
+    return results, best
+
+
 class CEMPlanner:
     """CEM over :class:`SwingPlan` parameters, simulated in a private world."""
 
@@ -105,7 +131,6 @@ class CEMPlanner:
         mean, std = (lo + hi) / 2, (hi - lo) / 2
         p_cw = 0.5
         snapshot = physics.snapshot()
-        n_rackets = len(physics.rackets)
         best: tuple[float, SwingPlan | None] = (math.inf, None)
         if start is not None:
             mean = np.clip(
@@ -126,21 +151,9 @@ class CEMPlanner:
             dirs = np.where(self.rng.random(self.n_samples) < p_cw, 1, -1)
             if it == 0 and start is not None:
                 samples[0], dirs[0] = mean, start.direction
-            results = []
-            for row, d in zip(samples, dirs, strict=True):
-                plan = SwingPlan(
-                    float(row[0]), float(row[1]), round(row[2]), int(d), float(row[3]),
-                    float(row[4]),
-                )  # fmt: skip
-                # A fresh world per candidate: PyMunk's caches would otherwise carry over.
-                world = Physics(physics.court, snapshot["params"], n_rackets=n_rackets)
-                world.restore(snapshot)
-                cost = score(world, plan)
-                results.append((cost, plan, row, d))
-                if cost < best[0]:
-                    best = (cost, plan)
-                if start is not None and cost <= tolerance:
-                    break
+            stop_at = tolerance if start is not None else -math.inf
+            results, best = _score_candidates(physics, snapshot, score, samples, dirs, best,
+                                              stop_at)  # fmt: skip
             results.sort(key=lambda r: r[0])
             elite = results[: self.n_elite]
             rows = np.array([r[2] for r in elite])
@@ -226,6 +239,79 @@ class HeuristicPolicy:
         action = self._plan.action(self._step, *env.physics.racket_values(0))
         self._step += 1
         return np.array(action, dtype=np.float32)
+
+
+class _SwingCost:
+    """The cost of a swing plan of one racket of a rally, its call: simulated in a world
+    without the other racket, to where the ball lands (1000: a fault; 3000: no landing)."""
+
+    def __init__(self, heuristic: Any, index: int) -> None:
+        self.heuristic, self.index, self.other = heuristic, index, 1 - index
+        self.env, self.aim = heuristic.env, heuristic._aim(index)
+        self.court, self.zone = self.env.court, reach_zone(self.env.court, index)
+
+    def landing_cost(self, x: float, apex: float) -> float:
+        if (LEFT if x < self.court.net_x else RIGHT) != self.other:
+            return 1000.0
+        # Cooperative play: land near the aim from a high, soft arc.
+        return abs(x - self.aim) + 2.0 * max(0.0, self.heuristic.min_apex - apex)
+
+    def free_flight_cost(
+        self, world: Physics, task: Any, ball: Any, apex: float, steps: int
+    ) -> float | None:
+        """The cost of a hit ball's free flight to its landing, or None where it meets the net,
+        the ceiling or the hitter's reach first (the world plays that out)."""
+        states, contact = free_flight_until_contact(
+            ball[:4], world.params, self.court, steps, (self.zone,)
+        )
+        if contact is not None and contact.kind != "floor":
+            return None
+        for state in states:  # the rules' checks of each step's end
+            apex = max(apex, state[1])
+            if task.update(world, [], (*state, 0.0)).terminated:
+                return 1000.0
+        return 3000.0 if contact is None else self.landing_cost(contact.x, apex)
+
+    def __call__(self, world: Physics, plan: SwingPlan) -> float:
+        index, court = self.index, self.court
+        predict = self.heuristic.predict_flight
+        # The other racket is taken out of the planner's world: a plan is judged by where
+        # the ball lands, not by a lucky touch of a racket that is not being planned for.
+        world.detach_racket(self.other)
+        task = copy.copy(self.env.task)
+        task.bounce_counts = list(task.bounce_counts)
+        hit, apex = False, 0.0
+        for step in range(PLAN_HORIZON):
+            world.set_action(
+                index, *_to_world(index, *plan.action(step, *own_frame_racket(world, index)))
+            )
+            contacts = world.step()
+            for c in contacts:
+                if c.kind == "racket" and c.racket == index:
+                    hit = True
+                elif c.kind == "floor" and hit:
+                    return self.landing_cost(c.x, apex)
+            ball = world.ball_values()
+            if hit:
+                apex = max(apex, ball[1])
+            ev = task.update(world, contacts, ball)
+            if ev.terminated:
+                return 1000.0 if hit else _NO_TOUCH
+            if (
+                hit
+                and predict
+                and not world.ball_in_contact
+                and not within_reach(court, index, ball[0], ball[1])
+            ):
+                # Out of the hitter's reach (and the other racket is out of this world): the
+                # rest is free flight, integrated in Python to the same floats at a fraction of
+                # a world step's cost, unless it meets the net, the ceiling or the hitter's
+                # reach again, which the world then plays out.
+                predict = False
+                cost = self.free_flight_cost(world, task, ball, apex, PLAN_HORIZON - step - 1)
+                if cost is not None:
+                    return cost
+        return 3000.0  # still in flight at the horizon: never touched, or a hit held on
 
 
 class RallyHeuristic:
@@ -324,67 +410,8 @@ class RallyHeuristic:
         return 0.5 * (lo + hi) + (-60.0 if index == LEFT else 60.0)
 
     def _score_for(self, index: int) -> Any:
-        env = self.env
-        aim = self._aim(index)
-        other = 1 - index
-
-        court, zone = env.court, reach_zone(env.court, index)
-
-        def landing_cost(x: float, apex: float) -> float:
-            if (LEFT if x < court.net_x else RIGHT) != other:
-                return 1000.0
-            # Cooperative play: land near the aim from a high, soft arc.
-            return abs(x - aim) + 2.0 * max(0.0, self.min_apex - apex)
-
-        def score(world: Physics, plan: SwingPlan) -> float:
-            predict = self.predict_flight
-            # The other racket is taken out of the planner's world: a plan is judged by where
-            # the ball lands, not by a lucky touch of a racket that is not being planned for.
-            world.detach_racket(other)
-            task = copy.copy(env.task)
-            task.bounce_counts = list(task.bounce_counts)
-            hit, apex = False, 0.0
-            for step in range(PLAN_HORIZON):
-                world.set_action(
-                    index, *_to_world(index, *plan.action(step, *own_frame_racket(world, index)))
-                )
-                contacts = world.step()
-                for c in contacts:
-                    if c.kind == "racket" and c.racket == index:
-                        hit = True
-                    elif c.kind == "floor" and hit:
-                        return landing_cost(c.x, apex)
-                ball = world.ball_values()
-                if hit:
-                    apex = max(apex, ball[1])
-                ev = task.update(world, contacts, ball)
-                if ev.terminated:
-                    return 1000.0 if hit else _NO_TOUCH
-                if (
-                    hit
-                    and predict
-                    and not world.ball_in_contact
-                    and not within_reach(court, index, ball[0], ball[1])
-                ):
-                    # Out of the hitter's reach (and the other racket is out of this world):
-                    # the rest is free flight, integrated in Python to the same floats at a
-                    # fraction of a world step's cost, unless it meets the net, the ceiling
-                    # or the hitter's reach again, which the world then plays out.
-                    predict = False
-                    states, contact = free_flight_until_contact(
-                        ball[:4], world.params, court, PLAN_HORIZON - step - 1, (zone,)
-                    )
-                    if contact is None or contact.kind == "floor":
-                        for state in states:  # the rules' checks of each step's end
-                            apex = max(apex, state[1])
-                            if task.update(world, [], (*state, 0.0)).terminated:
-                                return 1000.0
-                        if contact is None:
-                            return 3000.0
-                        return landing_cost(contact.x, apex)
-            return 3000.0  # still in flight at the horizon: never touched, or a hit held on
-
-        return score
+        """The cost of a swing plan for racket ``index`` (the lower, the better)."""
+        return _SwingCost(self, index)
 
     def search_swing(
         self,

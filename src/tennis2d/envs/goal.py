@@ -33,7 +33,7 @@ the two x's where both flags are 1 and 0 elsewhere; the step's reward *is* that 
 final one. Use HER's ``goal_selection_strategy="final"``: "future" and "episode" mostly pick
 mid-flight steps, whose flag-0 goals teach nothing (they are refused no reward, just useless).
 The library's own agents relabel without this wrapper (``--relabel``,
-:mod:`tennis2d.agents.relabel`), with every stacked frame's target replaced.
+:mod:`tennis2d_lab.agents.relabel`), with every stacked frame's target replaced.
 
 The goals are float32, so a reward recomputed from them differs from the underlying
 :class:`~tennis2d.envs.single.Tennis2DEnv`'s float64 reward by float32 rounding (~1e-7).

@@ -24,7 +24,7 @@
   ball's next ``k`` predicted states to the observation.
 
 Apply :class:`PlanningStyle` first, :class:`FrameStack` around it and the augmentation last
-(``tennis2d.experiments.stack.make_env`` does), so the stack holds only what the agent observed.
+(``tennis2d_lab.experiments.stack.make_env`` does), so the stack holds only what the agent observed.
 
 They read the world through the environments' public API only: ``physics.ball_values()``,
 ``court``, ``elapsed_steps`` and the ``info`` keys the environments document.
@@ -228,7 +228,7 @@ class DynamicsAugment(gym.Wrapper):
 
     ``predictor`` is any object with ``history`` (true states it needs, newest first) and
     ``rollout(states (B, history, 4), k) -> (B, k, 4)`` in px and px/s — the true dynamics or
-    a learnt model (:mod:`tennis2d.dynamics.predictors`); it rolls out from the true current
+    a learnt model (:mod:`tennis2d_lab.dynamics.predictors`); it rolls out from the true current
     state at every agent step. If the predictor has ``observe(window, next_state, label)`` and
     ``learn`` is true, it is shown every free-flight transition (online fine-tuning).
     """
