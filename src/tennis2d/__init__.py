@@ -1,7 +1,8 @@
 """tennis2d: a physics-based tennis benchmark for reinforcement learning under changing dynamics.
 
 ``import tennis2d`` registers the Gymnasium ids ``Tennis2D/Serve-v1``, ``Tennis2D/Counter-v1``
-and ``Tennis2D/Smash-v1``, and their goal-conditioned forms for hindsight replay
+and ``Tennis2D/Smash-v1`` (``preset="thesis"``: the system the thesis's numbers were made in,
+:mod:`tennis2d.envs.thesis`), and their goal-conditioned forms for hindsight replay
 (``Tennis2D/ServeGoal-v1`` ..., :mod:`tennis2d.envs.goal`); the two-agent rally is
 ``tennis2d.rally_v0.parallel_env(...)``.
 
@@ -22,7 +23,7 @@ GYM_IDS = {task: f"Tennis2D/{task.capitalize()}-v1" for task in TASKS}
 
 for _task, _id in GYM_IDS.items():
     for _env_id, _entry in (
-        (_id, "tennis2d.envs.single:Tennis2DEnv"),
+        (_id, "tennis2d.envs:task_env"),
         (_id.replace("-v", "Goal-v"), "tennis2d.envs.goal:TargetGoalEnv"),
     ):
         if _env_id not in registry:

@@ -12,6 +12,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 import io
+import math
 import tokenize
 from collections.abc import Iterable
 from typing import Any
@@ -60,3 +61,14 @@ def field_docs(cls: Any) -> dict[str, str]:
                 docs[name] = trailing.get(number, "") or " ".join(above)
             above = []
     return docs
+
+
+def check_finite(where: str, **values: Any) -> None:
+    """``ValueError`` naming the first of ``values`` (numbers, or sequences of numbers) that is
+    not a finite number."""
+    for name, value in values.items():
+        items = value if isinstance(value, tuple | list) else (value,)
+        for item in items:
+            number = isinstance(item, int | float) and not isinstance(item, bool)
+            if not number or not math.isfinite(item):
+                raise ValueError(f"{where}: {name} must be finite numbers, got {value!r}")

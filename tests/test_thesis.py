@@ -1,0 +1,232 @@
+"""The ``thesis`` preset: its API, its rules, and its physics checked against the equations.
+
+The physics is checked against our own integration of the author's equations (a free flight
+with drag and wind impulses at every substep, a floor bounce, a hit), not against itself; the
+whole environment against the author's code is ``lab/scripts/author_env_check.py``'s job
+(results/author-reference/env-check.json).
+"""
+
+import math
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import tennis2d  # noqa: F401  (registers the ids)
+from tennis2d.envs import make_env
+from tennis2d.envs.thesis import ThesisEnv, ThesisFrameStack
+from tennis2d.thesis_tasks import PARAMETER_SETS, Tally, start_of, target_reward
+from tennis2d.thesis_world import Substep, ThesisParams, ThesisWorld
+
+SERVE_LIMITS = (math.radians(30), math.radians(185))
+G, DT, K = 1000.0, 0.01, 5e-4  # the author's gravity, substep and drag constant
+
+
+def _flight(x, y, vx, vy, mass, wind, substeps):
+    """The author's equations, integrated here: each substep the drag and wind impulses change
+    the velocity, then Chipmunk moves the ball with it and adds gravity."""
+    for _ in range(substeps):
+        speed = math.hypot(vx, vy)
+        if speed > 0:
+            vx, vy = vx - K * speed * vx / mass, vy - K * speed * vy / mass
+            vx += wind / mass
+        x, y = x + vx * DT, y + vy * DT
+        vy -= G * DT
+    return x, y, vx, vy
+
+
+@pytest.mark.parametrize("task", ["serve", "counter", "smash"])
+def test_each_task_passes_gymnasiums_checker_and_replays_a_seed(task):
+    env = gym.make(f"Tennis2D/{task.capitalize()}-v1", preset="thesis")
+    check_env(env.unwrapped, skip_render_check=True)
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (150, 2)).astype(np.float32)
+
+    def episode():
+        obs, _ = env.reset(seed=7)
+        trace = [obs]
+        for a in actions:
+            obs, reward, terminated, truncated, info = env.step(a)
+            trace.append(obs)
+            if terminated or truncated:
+                return np.array(trace), reward, info["outcome"]
+        raise AssertionError("no end within 150 decisions")
+
+    first, second = episode(), episode()
+    assert np.array_equal(first[0], second[0]) and first[1:] == second[1:]
+    assert env.observation_space.shape == (13,)
+
+
+def test_bad_input_is_refused_with_a_clear_error():
+    env = ThesisEnv("serve")
+    env.reset(seed=0)
+    for bad in ([0.0], [np.nan, 0.0], [[0.0, 0.0]], "ab"):
+        with pytest.raises(ValueError, match="action"):
+            env.step(bad)
+    with pytest.raises(ValueError, match="preset"):
+        make_env("serve", preset="thesys")
+    with pytest.raises(ValueError, match="reward"):
+        ThesisEnv("serve", reward="gaussian")
+    with pytest.raises(ValueError, match="task"):
+        ThesisEnv("rally")
+    with pytest.raises(ValueError, match="parameter set"):
+        ThesisEnv("counter", dynamics="extrapolation")
+    with pytest.raises(ValueError, match="params"):
+        env.reset(options={"params": {"mass": 3}})
+    with pytest.raises(ValueError, match="ball_mass"):
+        env.reset(options={"params": {"ball_mass": -1.0}})
+    with pytest.raises(ValueError, match="start"):
+        env.reset(options={"start": {"ball": (1, 2)}})
+
+
+def test_a_free_flight_follows_the_authors_equations_with_drag_and_wind_impulses():
+    for mass, wind in ((10.0, 0.0), (14.0, 25.0), (9.0, -7.5)):
+        world = ThesisWorld()
+        impulse = (mass * 300.0, mass * 450.0)
+        world.reset(ThesisParams(ball_mass=mass, wind=wind), SERVE_LIMITS, 120.0,
+                    (450.0, 300.0), impulse, (600.0, 60.0))  # fmt: skip
+        for _ in range(5):  # 20 substeps in the air, nothing touched
+            seen = world.step(0.0, 0.0)
+            assert not any(s.racket or s.floor or s.net or s.target for s in seen)
+        x, y, vx, vy, _ = world.ball_state()
+        ex, ey, evx, evy = _flight(450.0, 300.0, 300.0, 450.0, mass, wind, 20)
+        assert abs(x - ex) < 1e-6 and abs(y - ey) < 1e-6, (x, ex, y, ey)
+        assert abs(vx - evx) < 1e-6 and abs(vy - evy) < 1e-6
+
+
+def test_a_ball_bounces_off_the_floor_elastically_and_the_tally_counts_the_side():
+    world = ThesisWorld()
+    world.reset(ThesisParams(), SERVE_LIMITS, 120.0, (600.0, 100.0), (0.0, -10 * 300.0),
+                (700.0, 60.0))  # fmt: skip
+    tally, before = Tally("serve"), None
+    for _ in range(10):
+        for seen in world.step(0.0, 0.0):
+            if before is None and seen.floor:
+                before = world.ball_state()[3]  # (the reading precedes the bounce's step)
+            tally.update(seen)
+        if tally.ended:
+            break
+    assert tally.outcome == "landed" and tally.right == 1 and 590 < tally.landing_x < 610
+    _, _, _, vy, _ = world.ball_state()
+    # elasticity 1 (ball 1.0 × floor 1.0): the ball leaves as fast as it came, up to gravity
+    # and drag over the few substeps since
+    assert vy > 0 and abs(vy) == pytest.approx(abs(before), rel=0.08)
+
+
+def test_a_ball_dropped_on_the_resting_racket_is_a_hit_and_bounces_back_up():
+    world = ThesisWorld()
+    # The racket points left from its pivot (120, 150); the ball falls onto its middle.
+    world.reset(ThesisParams(), SERVE_LIMITS, 120.0, (80.0, 190.0), (0.0, -10 * 200.0),
+                (600.0, 60.0))  # fmt: skip
+    tally = Tally("serve")
+    for _ in range(6):
+        for seen in world.step(0.0, 0.0):
+            tally.update(seen)
+    assert tally.hits >= 1
+    _, y, _, vy, _ = world.ball_state()
+    assert vy > 0 and y > 170  # bounced off a racket 1,000 times its mass
+
+
+def test_the_contacts_are_those_pymunks_own_query_finds():
+    # The preset reads contacts geometrically; PyMunk's shapes_collide (the author's reading)
+    # must agree on every placement. (PyMunk 7 asserts where it finds no point: no contact.)
+    def pymunk_contact(a, b):
+        try:
+            return bool(a.shapes_collide(b).points)
+        except AssertionError:
+            return False
+
+    rng = np.random.default_rng(3)
+    world, agree = ThesisWorld(), 0
+    for _ in range(400):
+        angle = rng.uniform(*SERVE_LIMITS)
+        world.reset(ThesisParams(), SERVE_LIMITS, 120.0, (600.0, 300.0), (0.0, 0.0),
+                    (600.0, 60.0))  # fmt: skip
+        b = world.bodies
+        b.racket.angle = angle
+        b.ball.position = (rng.uniform(20, 250), rng.uniform(40, 260))
+        if rng.random() < 0.3:
+            b.ball.position = (rng.uniform(560, 640), rng.uniform(40, 90))
+        b.space.reindex_shapes_for_body(b.ball)
+        b.space.reindex_shapes_for_body(b.racket)
+        seen = world.contacts()
+        ball = next(iter(b.ball.shapes))
+        statics = {s: s for s in b.space.shapes if s.body.body_type == pymunk.Body.STATIC}
+        floor = next(s for s in statics if isinstance(s, pymunk.Segment) and s.a.y == s.b.y == 50)
+        box = next(s for s in statics if isinstance(s, pymunk.Poly))
+        expected = (
+            pymunk_contact(ball, next(iter(b.racket.shapes))),
+            pymunk_contact(ball, floor),
+            pymunk_contact(ball, box),
+        )
+        agree += (seen.racket, seen.floor, seen.target) == expected
+    assert agree == 400
+
+
+def test_counter_ends_uncounted_at_a_hit_before_the_bounce_and_short_episodes_end_at_the_hit():
+    tally = Tally("counter")
+    tally.update(Substep(200.0, 150.0, racket=True, floor=False, net=False, target=False))
+    assert tally.ended and tally.outcome == "hit_before_bounce" and tally.hits == 0
+    # Serve: a ball tossed onto the racket; the hit's decision plays the point out.
+    env = ThesisEnv("serve")
+    drop = {"racket_x": 120.0, "ball": (80.0, 190.0), "impulse": (0.0, -2000.0), "target_x": 600}
+    env.reset(seed=0, options={"start": drop})
+    obs, reward, terminated, truncated, info = env.step(np.zeros(2))
+    steps = 1
+    while not terminated:
+        obs, reward, terminated, truncated, info = env.step(np.zeros(2))
+        steps += 1
+    assert info["hits"] >= 1 and info["decisions"] > steps  # decisions played out inside
+    long = ThesisEnv("serve", short_episodes=False)
+    long.reset(seed=0, options={"start": drop})
+    n = 0
+    while True:
+        *_, terminated, _, info = long.step(np.zeros(2))
+        n += 1
+        if terminated:
+            break
+    assert n == info["decisions"] > steps
+
+
+def test_the_rewards_and_the_time_limit_are_the_authors():
+    assert target_reward("rbf", 0.0) == 1.0
+    assert target_reward("rbf", 60.0) == pytest.approx(math.exp(-0.5))  # σ = 60 px
+    assert target_reward("linear", 250.0) == pytest.approx(0.75)
+    assert target_reward("polynomial", 100.0) == pytest.approx(1 - 2.2 * 0.1**0.75)
+    env = ThesisEnv("serve")
+    env.reset(seed=0, options={"start": {"racket_x": 120.0, "ball": (300.0, 590.0),
+                                         "impulse": (0.0, 0.0), "target_x": 600.0}})  # fmt: skip
+    env.world.bodies.ball.body_type = pymunk.Body.KINEMATIC  # held in the air: no rule fires
+    n, terminated = 0, False
+    while not terminated:
+        *_, terminated, truncated, info = env.step(np.array([0.3, -0.2]))
+        n += 1
+    assert n == 150 and info["outcome"] == "time_limit" and not truncated
+
+
+def test_the_parameter_sets_and_smashs_start_follow_the_authors_lists():
+    assert len(PARAMETER_SETS["dm-training"]) == 25
+    ood = [p.wind for p in PARAMETER_SETS["counter-ood"]]
+    assert len(ood) == 27 and ood.count(-25.0) == 6 and -15.0 not in ood  # the missing comma
+    assert {p.ball_mass for p in PARAMETER_SETS["smash-ood"]} == {11.0, 12.0}
+    assert start_of("smash", -10.0).impulse == (3.0, 4.0)
+    assert start_of("smash", 25.0).impulse == (7.0, 8.0)
+    assert start_of("smash", 15.0) == start_of("smash", 0.0)
+    env = ThesisEnv("smash", dynamics="smash-ood")
+    masses = set()
+    for seed in range(30):
+        _, info = env.reset(seed=seed)
+        masses.add(info["params"].ball_mass)
+    assert masses == {11.0, 12.0}
+
+
+def test_the_frame_stack_opens_each_episode_with_three_zero_decisions():
+    env = ThesisFrameStack(ThesisEnv("counter"), 4)
+    obs, info = env.reset(seed=1)
+    assert obs.shape == (52,) and info["decisions"] == 3
+    frames = obs.reshape(4, 13)
+    assert frames[0, 6] > frames[3, 6]  # the served ball moves left over the three decisions
+    obs2, *_ = env.step(np.zeros(2))
+    assert np.array_equal(obs2.reshape(4, 13)[:3], frames[1:])
