@@ -167,7 +167,7 @@ def test_a_finetuning_run_resumes_bit_for_bit(tmp_path):
         agents = rl.make_agents(cfg, env, "cpu")
         calls = []
 
-        def evaluate_fn(policy):
+        def evaluate_fn(policy, episode):
             calls.append(1)
             if crash_at is not None and len(calls) == crash_at:
                 raise KeyboardInterrupt  # a crash between two checkpoints

@@ -27,9 +27,9 @@ cce0741). This module is our own implementation of the physics that code simulat
   x = −100 and 900. The target is a static 40 × 10 box, elasticity 1 (l. 263-272).
 
 Contacts are read as the author reads them: before each substep's PyMunk step, from the shapes'
-overlap (``shapes_collide``, l. 556-561). Here they are computed geometrically — a circle
-against a capsule (segment with a radius) or a box — which is what Chipmunk's narrow phase does
-for these shapes (``tests/test_thesis.py`` checks it against PyMunk's own query).
+overlap (``shapes_collide``, l. 556-561). The racket's is PyMunk's own query; the static shapes'
+are computed geometrically (a circle against a capsule or a box, what Chipmunk's narrow phase
+does for them; ``tests/test_thesis.py`` checks both against PyMunk's query).
 """
 
 from __future__ import annotations
@@ -195,6 +195,7 @@ class ThesisWorld:
         space.add(box_body, box)
         self._b = _Bodies(space, ball, racket, (float(target[0]), float(target[1])),
                           (float(low), float(high)), params)  # fmt: skip
+        self._b.extras = {"ball_shape": shape, "racket_shape": next(iter(racket.shapes))}
 
     @staticmethod
     def _racket(space: pymunk.Space, x: float, limits: tuple[float, float]) -> pymunk.Body:
@@ -239,13 +240,11 @@ class ThesisWorld:
         """Which shapes the ball overlaps now (the author's pre-step reading)."""
         b = self.bodies
         bx, by = b.ball.position
-        (rx, ry), angle = b.racket.position, b.racket.angle
-        tip_x, tip_y = rx + RACKET_LENGTH * math.cos(angle), ry + RACKET_LENGTH * math.sin(angle)
         line = BALL_RADIUS + LINE_RADIUS
         return Substep(
             ball_x=bx,
             ball_y=by,
-            racket=_segment_distance(bx, by, rx, ry, tip_x, tip_y) < BALL_RADIUS + RACKET_RADIUS,
+            racket=self._touches_racket(),
             floor=_segment_distance(bx, by, 0.0, FLOOR_Y, SCREEN[0], FLOOR_Y) < line,
             net=_segment_distance(bx, by, NET_X, FLOOR_Y, NET_X, NET_TOP) < line,
             target=_box_distance(bx, by, *b.target, TARGET_SIZE[0] / 2, TARGET_SIZE[1] / 2)
@@ -253,6 +252,16 @@ class ThesisWorld:
             wall=min(_segment_distance(bx, by, x, FLOOR_Y, x, CEILING_Y) for x in WALL_XS) < line,
             ceiling=_segment_distance(bx, by, 0.0, CEILING_Y, SCREEN[0], CEILING_Y) < line,
         )
+
+    def _touches_racket(self) -> bool:
+        # PyMunk's own query, as the author's (l. 556): it reads the racket where the last step
+        # put it, before the angle limit moved its body back (l. 237-244), which a reading of the
+        # body's angle would not. (PyMunk 7 asserts where it finds no contact point.)
+        b = self.bodies
+        try:
+            return bool(b.extras["ball_shape"].shapes_collide(b.extras["racket_shape"]).points)
+        except AssertionError:
+            return False
 
     def step(self, force: float, torque: float) -> list[Substep]:
         """One decision: ``force`` (right +) and ``torque`` (counter-clockwise +) as fractions

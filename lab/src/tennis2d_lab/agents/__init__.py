@@ -1,4 +1,5 @@
-"""Off-policy agents that see vectors, not tennis: DDPG (the thesis's), TD3 and SAC."""
+"""Off-policy agents that see vectors, not tennis: DDPG (the thesis's published settings), the
+thesis's DDPG as its author ran it (``thesis_ddpg``), TD3 and SAC."""
 
 from __future__ import annotations
 
@@ -8,6 +9,7 @@ from tennis2d_lab.agents.base import OffPolicyAgent
 from tennis2d_lab.agents.ddpg import DDPG, DDPGConfig
 from tennis2d_lab.agents.sac import SAC, SACConfig
 from tennis2d_lab.agents.td3 import TD3, TD3Config
+from tennis2d_lab.agents.thesis_ddpg import ThesisDDPG, ThesisDDPGConfig
 
 __all__ = [
     "ALGOS",
@@ -18,10 +20,14 @@ __all__ = [
     "OffPolicyAgent",
     "SACConfig",
     "TD3Config",
+    "ThesisDDPG",
+    "ThesisDDPGConfig",
     "make_agent",
 ]
 
-ALGOS: dict[str, type[OffPolicyAgent]] = {"ddpg": DDPG, "td3": TD3, "sac": SAC}
+ALGOS: dict[str, type[OffPolicyAgent]] = {
+    "ddpg": DDPG, "td3": TD3, "sac": SAC, "thesis_ddpg": ThesisDDPG,
+}  # fmt: skip
 
 
 def make_agent(

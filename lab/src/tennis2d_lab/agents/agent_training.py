@@ -4,9 +4,9 @@ It knows agents and environments through their interfaces only: a Gymnasium env 
 or a PettingZoo parallel env with one independent agent per player (thesis §4.3.2: each has its
 own actor, critic and buffer, all trained at the same time) — or one agent for several players
 (self-play: the same object under each name; it acts for each and stores every player's
-transitions in its one buffer). Episodes are played by
-:func:`tennis2d.episodes.play`. ``evaluate_fn(policy) -> dict`` is given by the caller and scores
-a policy; ``score_key`` names the entry that picks the best model.
+transitions in its one buffer). Episodes are played by :func:`tennis2d.episodes.play`.
+``evaluate_fn(policy, episode) -> dict`` is given by the caller and scores a policy after
+training episode ``episode``; ``score_key`` names the entry that picks the best model.
 
 Files in ``out_dir``:
 
@@ -215,7 +215,7 @@ class AgentTraining:
         agents: OffPolicyAgent | dict[str, OffPolicyAgent],
         config: AgentTrainingConfig,
         out_dir: str | Path,
-        evaluate_fn: Callable[[Callable], dict[str, Any]] | None = None,
+        evaluate_fn: Callable[[Callable, int], dict[str, Any]] | None = None,
         score_key: str = "AR",
         meta: dict[str, Any] | None = None,
         extras: dict[str, Any] | None = None,
@@ -351,7 +351,7 @@ class AgentTraining:
         if self.evaluate_fn is None:
             return
         recorder = ObservationRecorder(joint_policy(self.agents))
-        metrics = self.evaluate_fn(recorder)
+        metrics = self.evaluate_fn(recorder, episode)
         score = float(metrics[self.score_key])
         row = {"episode": episode, "score": score}
         row |= evaluation_diagnostics(self.agents, recorder, metrics)
@@ -451,7 +451,7 @@ def train_agents(
     agents: OffPolicyAgent | dict[str, OffPolicyAgent],
     config: AgentTrainingConfig,
     out_dir: str | Path,
-    evaluate_fn: Callable[[Callable], dict[str, Any]] | None = None,
+    evaluate_fn: Callable[[Callable, int], dict[str, Any]] | None = None,
     score_key: str = "AR",
     meta: dict[str, Any] | None = None,
     extras: dict[str, Any] | None = None,

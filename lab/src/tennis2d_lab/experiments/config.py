@@ -34,9 +34,11 @@ from pathlib import Path
 from typing import Any
 
 from tennis2d.envs.rally import MAX_CYCLES
+from tennis2d.envs.thesis import thesis_params_schedule
 from tennis2d.envs.wrappers import STYLES
 from tennis2d.physics import CourtConfig
 from tennis2d.tasks import TASK_NAMES
+from tennis2d.thesis_tasks import THESIS_REWARDS, THESIS_TASKS
 from tennis2d.validation import field_docs, field_names, refuse_unknown
 from tennis2d_lab.agents import ALGOS
 from tennis2d_lab.agents.base import config_from_dict
@@ -124,6 +126,9 @@ class Evaluation:
     # protocol's evaluation episodes, which are reported. A study that chooses settings
     # scores them on a range of its own (e.g. 3·10**6), so the reported episodes stay unseen.
     final_seed: int = 0
+    # Each periodic evaluation on episodes of its own (the thesis author's validation draws
+    # fresh ones each time, main_rl.py l. 342, 377-396), not the same ``episodes`` every time.
+    fresh: bool = False
 
 
 _JSON_OF_EVALUATION = {
@@ -133,9 +138,10 @@ _JSON_OF_EVALUATION = {
     "final_eval_episodes": "final_episodes",
     "evaluations": "dynamics",
     "final_eval_seed": "final_seed",
+    "eval_fresh": "fresh",
 }
 # Evaluation keys added after v1, written only when they differ from these defaults.
-_EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"final_eval_seed": 0}
+_EVALUATION_OMITTED_WHEN_DEFAULT: dict[str, Any] = {"final_eval_seed": 0, "eval_fresh": False}
 # Keys of archived options (docs/ARCHIVED.md) with their "off" values.
 ARCHIVED_KEYS: dict[str, Any] = {
     "action_repeat": 1, "release_end": False, "decisive_search": None, "confirm_eval_episodes": 0,
@@ -145,7 +151,7 @@ ARCHIVED_KEYS: dict[str, Any] = {
 # Keys added after v1, written only when they differ from these defaults, so that the configs
 # (and checkpoints) of earlier runs still match.
 _OMITTED_WHEN_DEFAULT: dict[str, Any] = {
-    "mirror": False, "self_play": False, "goal_calibration": None, "court": None,
+    "mirror": False, "self_play": False, "goal_calibration": None, "court": None, "preset": None,
 }  # fmt: skip
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
@@ -185,6 +191,9 @@ class RunConfig:
     # limits, the control rate, ...), which the thesis does not publish. None: the defaults.
     court: dict[str, Any] | None = None
     augment: Augment | None = None  # DynARL: {"predictor": true|dm|l2cdm|FILE, "k", "finetune"}
+    # The environment's system: None (-v1, ours) or "thesis" (the author's, tennis2d.envs.thesis:
+    # its world, rules, rewards and episode end; its frame stack opens with zero decisions).
+    preset: str | None = None
     evaluation: Evaluation = field(default_factory=Evaluation)
 
     @property
@@ -315,9 +324,34 @@ class RunConfig:
                 agent |= {k: v for k, v in defaults.items() if k in has and k not in agent}
         return agent
 
+    def _validate_preset(self) -> None:
+        """The thesis preset is the author's system: its tasks, rewards and parameter sets, in
+        the full-episode style, with nothing of ours on top (relabeling, calibration, DynARL,
+        court overrides, our reward's distance scale)."""
+        if self.preset is None:
+            return
+        if self.preset != "thesis":
+            raise ValueError(f"unknown preset {self.preset!r}; known: None (-v1), 'thesis'")
+        if self.task not in THESIS_TASKS:
+            raise ValueError(f"the thesis preset has no {self.task!r} yet: {THESIS_TASKS}")
+        if self.reward not in THESIS_REWARDS:
+            raise ValueError(
+                f"unknown thesis reward {self.reward!r}; known: {list(THESIS_REWARDS)}"
+            )
+        ours = {"style": self.style != "fe", "relabel": self.relabel is not None,
+                "goal_calibration": self.goal_calibration is not None,
+                "augment": self.augment is not None, "court": self.court is not None,
+                "distance_scale": self.distance_scale != 400.0}  # fmt: skip
+        used = sorted(k for k, on in ours.items() if on)
+        if used:
+            raise ValueError(f"the thesis preset takes none of our options; this run sets {used}")
+        for dyn in (self.dynamics, *self.evaluation.dynamics.values()):
+            thesis_params_schedule(dyn)  # an unknown set fails now
+
     def _validate_options(self) -> None:
         """The options that apply to some tasks only: relabeling, goal calibration, the rally's
         mirror, self-play and swing style."""
+        self._validate_preset()
         if self.relabel is not None:
             if self.rally:
                 raise ValueError("relabel is for the single-agent tasks (the rally has no target)")

@@ -37,6 +37,10 @@ def plan_runs(spec: RLTable, profile: dict[str, Any], profile_name: str | None =
                 if only is not None and profile_name is not None and profile_name not in only:
                     continue  # (no profile_name: every row, e.g. to check the spec)
                 factor = r.pop("episodes_factor", 1)
+                # A row may train fewer seeds than the profile (the first ``max_seeds``).
+                limit = r.pop("max_seeds", None)
+                if limit is not None and seed >= first + int(limit):
+                    continue
                 config = merge_settings(
                     {"env_version": rl.ENV_VERSION}, spec.fixed, g, settings, r, {"seed": seed}
                 )

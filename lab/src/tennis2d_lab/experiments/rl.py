@@ -106,7 +106,7 @@ def final_evaluation(
     learnt predictor stays frozen); single tasks add the ball's flight statistics."""
     episodes, predictor = cfg.evaluation.final_episodes, predictor or make_predictor(cfg)
     first = cfg.seeds.first_final_episode
-    if cfg.rally:
+    if cfg.rally or cfg.preset is not None:  # (the flights are read off -v1's physics)
         env = make_env(cfg, dynamics, predictor=predictor)
         m = evaluate(policy, env, episodes, seed=first, progress=progress)
         m.pop("hits", None)
@@ -234,8 +234,9 @@ def execute(
     extras = {"predictor": predictor} if hasattr(predictor, "observe") else {}
     ev = cfg.evaluation
 
-    def evaluate_fn(policy: Any) -> dict[str, Any]:
-        m = evaluate(policy, eval_env, ev.episodes, seed=cfg.seeds.first_periodic_episode)
+    def evaluate_fn(policy: Any, episode: int) -> dict[str, Any]:
+        first = cfg.seeds.periodic_episodes(episode, ev.episodes, ev.fresh)
+        m = evaluate(policy, eval_env, ev.episodes, seed=first)
         m.pop("hits", None)
         m["selection_score"] = selection_score(m, ev.select_by)
         return m

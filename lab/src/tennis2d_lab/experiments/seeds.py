@@ -12,7 +12,8 @@ agent of player ``i``       ``100 s + i``                           networks, no
 the one self-play agent     ``100 s``                               (both players share it)
 target relabeler            ``100 s + 50``                          hindsight goals
 training episode ``e``      ``10**9 + 10**6 s + e``                 the episode loop
-periodic evaluation ``i``   ``10**6 + i`` (every seed alike)        best-model selection
+periodic evaluation ``i``   ``10**6 + i`` (every seed alike; fresh:  best-model selection
+                            ``+ episode × n`` after each episode)
 final evaluation ``i``      ``final_eval_seed + i`` (0: protocol)   the reported figures
 calibration episode ``i``   ``3·10**9 + 10**6 s + i``               goal calibration's fit
 calibrator                  ``s``; its batches ``s + 7002``         goal calibration's fit
@@ -58,6 +59,11 @@ class RunSeeds:
     @property
     def first_periodic_episode(self) -> int:
         return PERIODIC_EVAL_SEED
+
+    def periodic_episodes(self, episode: int, episodes: int, fresh: bool = False) -> int:
+        """The first reset seed of the periodic evaluation after training episode ``episode``:
+        the same ``episodes`` every time, or (``fresh``) episodes of its own."""
+        return PERIODIC_EVAL_SEED + (episode * episodes if fresh else 0)
 
     @property
     def first_calibration_episode(self) -> int:

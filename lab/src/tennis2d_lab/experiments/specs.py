@@ -775,6 +775,50 @@ THESIS_DDPG = RLTable(**{
                "smash": {"thesis": _m(100.0, 0, 83.0, 1.8, 44.6, 7.5)}},
 })  # fmt: skip
 
+# The thesis's system as its author ran it (issue 56): the thesis preset (the author's world,
+# rules, rewards and episode end; tennis2d.envs.thesis), the author's DDPG (thesis_ddpg) and
+# protocol: 1,000 episodes, a validation of 30 fresh episodes every 10, the best model by its
+# validation return, 1,000 evaluation episodes (main_rl.py l. 63-115, 554). The author trains
+# 30 seeds and reports the 5 with the highest best validation return (utils.py l. 120-133);
+# this table trains the RBF row at 30 seeds (the linear and polynomial rows at 10) and reports
+# both: all seeds, and the top 5. Seeds 0-29 and the protocol's evaluation episodes (reset
+# seeds 0-999), as every thesis row here; nothing was chosen on them.
+THESIS_PRESET = {"algo": "thesis_ddpg", "preset": "thesis", "style": "fe", "select_by": "AR"}
+TABLE_4_1_THESIS = RLTable(**{
+    "name": "table-4.1-thesis",
+    "title": "Table 4.1 under the thesis preset: the author's system, DDPG and protocol "
+             "(HR / NPR / SR, %)",
+    "protocol": "single",
+    "in_all": False,  # 150 runs of about 10 CPU-minutes: not the main job's
+    "fixed": THESIS_PRESET,
+    "curve": "SR",
+    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"},
+               "smash": {"task": "smash"}},
+    "rows": {"linear": {"reward": "linear", "max_seeds": 10},
+             "polynomial": {"reward": "polynomial", "max_seeds": 10},
+             "rbf": {"reward": "rbf"}},
+    "top_by_validation": 5,
+    "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
+               "serve": "Serve", "counter": "Counter", "smash": "Smash"},
+    "profiles": {
+        "full": {"single": {"seeds": 30, "episodes": 1000, "eval_every": 10,
+                            "eval_episodes": 30, "eval_fresh": True,
+                            "final_eval_episodes": 1000}},
+        "quick": {"single": {"seeds": 1, "episodes": 40, "eval_every": 10, "eval_episodes": 5,
+                             "eval_fresh": True, "final_eval_episodes": 50}},
+    },
+    "evaluations": ["in"],
+    "metrics": ["HR", "NPR", "SR", "AR"],
+    "thesis": TABLE_4_1.thesis,
+    "claims": [
+        Claim(f"RBF beats {shape}", g, "rbf", shape)
+        for shape in ("linear", "polynomial") for g in ("serve", "counter", "smash")
+    ] + [
+        Claim("Serve is easy", "serve", "rbf", "rbf", worse_group=g) for g in ("counter", "smash")
+    ],
+})  # fmt: skip
+
+
 # Held-out figures of our agents (issue 34): the shipped agents' settings, frozen, trained on
 # fresh seeds (5-9) that no study used and scored on evaluation episodes that no selection,
 # calibration or tuning played (reset seeds 7,000,000 and up; the studies used 0-999 for final
@@ -856,6 +900,6 @@ SPECS: dict[str, RLTable | DynamicsTable] = {
     spec.name: spec
     for spec in (
         TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
-        AGENTS, THESIS_DDPG, HEADLINE, HEADLINE_RALLY,
+        AGENTS, THESIS_DDPG, TABLE_4_1_THESIS, HEADLINE, HEADLINE_RALLY,
     )
 }  # fmt: skip

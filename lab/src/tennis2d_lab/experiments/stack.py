@@ -9,8 +9,8 @@ reports all build their environments with :func:`make_env`, from the run's
 * the rally: :class:`~tennis2d.envs.rally.RallyEnv` → frame stack (→ augmentation) (→ one
   swing per return, :class:`~tennis2d.envs.swing.RallySwings`, for style ``swing``).
 
-A reference policy (heuristic, random) plays the same stack with ``frame_stack=1`` and style
-``fe``, which is the plain task env with its time limit.
+* the thesis preset: :class:`~tennis2d.envs.thesis.ThesisEnv` → its frame stack (which opens
+  each episode with the author's zero decisions).
 
 DynARL's predictor is the true dynamics (bound to each environment's own physics, built here)
 or a learnt model (:func:`make_predictor`, once per run: its training and evaluation
@@ -27,6 +27,7 @@ import gymnasium as gym
 from tennis2d.envs.rally import RallyEnv
 from tennis2d.envs.single import MAX_EPISODE_STEPS, Tennis2DEnv
 from tennis2d.envs.swing import RallySwings
+from tennis2d.envs.thesis import ThesisEnv, ThesisFrameStack
 from tennis2d.envs.wrappers import (
     DynamicsAugment,
     FrameStack,
@@ -62,6 +63,8 @@ def make_predictor(cfg: RunConfig) -> Any:
 def make_task_env(cfg: RunConfig, dynamics: Any = "train", render_mode: str | None = None) -> Any:
     """The bare task environment of ``cfg`` (no wrapper); ``dynamics="train"``: the run's."""
     dyn = cfg.dynamics if dynamics == "train" else dynamics
+    if cfg.preset == "thesis":
+        return ThesisEnv(cfg.task, reward=cfg.reward, dynamics=dyn, render_mode=render_mode)
     if cfg.rally:
         return RallyEnv(
             reward=cfg.reward, dynamics=dyn, render_mode=render_mode, max_cycles=cfg.max_cycles,
@@ -105,6 +108,8 @@ def make_env(
     env = make_task_env(cfg, dynamics, render_mode)
     if inner is not None:
         env = inner(env)
+    if cfg.preset == "thesis":  # the author's learner's view: its own stack, its own end
+        return ThesisFrameStack(env, cfg.frame_stack)
     if cfg.rally:
         env = _augment(RallyFrameStack(env, cfg.frame_stack), cfg, predictor, learn)
         return RallySwings(env) if cfg.style == "swing" else env

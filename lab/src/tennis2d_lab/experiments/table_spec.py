@@ -130,6 +130,9 @@ class RLTable:
     notes: str | None = None
     in_all: bool = True
     held_out: bool = False
+    # The thesis author's protocol (utils.py l. 120-133): each row's k seeds with the highest
+    # best validation return, shown beside all its seeds (0: all seeds only).
+    top_by_validation: int = 0
     claims: tuple[Claim, ...] = ()
     goals: tuple[Goal, ...] = ()
 
