@@ -384,3 +384,50 @@ def test_the_sweep_script_runs_exactly_our_rows_the_plan_still_counts():
             out = root / "results" / table
             left = [r.id for r in runs if r.id in ours and finished_result(out, r) is None]
             assert not left, f"{table}: our rows not finished and not swept: {left}"
+
+
+def test_the_reference_report_sets_both_systems_distributions_side_by_side(tmp_path):
+    report = load_script("reference_report")
+    ref, preset = tmp_path / "ref", tmp_path / "preset"
+    for seed, (sr, best) in enumerate([(40.0, 0.84), (75.0, 0.91), (95.0, 0.93)]):
+        run = ref / "runs" / f"serve-rbf-seed{seed}"
+        run.mkdir(parents=True)
+        (run / "result.json").write_text(json.dumps({
+            "task": "serve", "reward": "rbf", "seed": seed, "protocol": True, "HR": 100.0,
+            "NPR": 99.5, "SR": sr, "AR": best, "best_validation_return": best}))  # fmt: skip
+    smoke = ref / "runs" / "serve-rbf-seed9"
+    smoke.mkdir(parents=True)
+    (smoke / "result.json").write_text(json.dumps({
+        "task": "serve", "reward": "rbf", "seed": 9, "protocol": False, "HR": 0, "NPR": 0,
+        "SR": 0, "AR": 0, "best_validation_return": 0}))  # fmt: skip
+    for seed, (sr, best) in enumerate([(50.0, 0.86), (80.0, 0.90), (93.0, 0.92), (60.0, 0.88)]):
+        d = preset / "runs" / f"serve-rbf-seed{seed}"
+        d.mkdir(parents=True)
+        (d / "result.json").write_text(json.dumps({
+            "config": {"task": "serve", "reward": "rbf", "seed": seed},
+            "evaluations": {"in": {"HR": 100.0, "NPR": 99.0, "SR": sr, "AR": best}},
+            "train": {"best_score": best}}))  # fmt: skip
+    path = report.write(ref, preset)
+    text = path.read_text()
+    table = json.loads((ref / "comparison.json").read_text())["serve/rbf"]
+    assert table["n_reference"] == 3 and table["n_preset"] == 4  # the smoke test left out
+    assert table["SR"]["reference"] == [57.5, 75.0, 85.0]
+    assert table["SR"]["rule"] == "not different" and 0 < table["SR"]["mann_whitney_p"] <= 1
+    assert table["top5_preset"]["n"] == 4 and table["top5_reference"]["SR_mean"] == 70.0
+    assert "95.5 (1.4)" in text and (ref / "validation-vs-sr.png").stat().st_size > 1000
+
+
+def test_a_derived_row_is_the_top_k_of_its_base_row_by_best_validation_score():
+    from tennis2d_lab.experiments.run_values import with_derived_rows
+    from tennis2d_lab.experiments.specs import SPECS
+
+    spec = SPECS["table-4.1-thesis"]
+    results = {
+        f"serve-rbf-seed{s}": {"group": "serve", "row": "rbf", "seed": s,
+                               "train": {"best_score": score}}
+        for s, score in enumerate([0.5, 0.9, 0.7, 0.95, 0.1, 0.8, 0.85])
+    }  # fmt: skip
+    selected = with_derived_rows(spec, results)
+    top = sorted(r["seed"] for r in selected.values() if r["row"] == "rbf-top5")
+    assert top == [1, 2, 3, 5, 6] and len(selected) == len(results) + 5
+    assert {r["row"] for r in results.values()} == {"rbf"}  # the runs themselves unchanged

@@ -33,6 +33,8 @@ def plan_runs(spec: RLTable, profile: dict[str, Any], profile_name: str | None =
                 # one swing per return makes an episode many times cheaper, an expert's
                 # labels many times dearer).
                 r = dict(r)
+                if "top_of" in r:
+                    continue  # a selection of another row's runs: nothing of its own to train
                 only = r.pop("profiles", None)
                 if only is not None and profile_name is not None and profile_name not in only:
                     continue  # (no profile_name: every row, e.g. to check the spec)

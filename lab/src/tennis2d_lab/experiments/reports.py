@@ -38,6 +38,7 @@ from tennis2d_lab.experiments.run_values import (
     run_metric,
     thesis_numbers,
     values_of,
+    with_derived_rows,
 )
 from tennis2d_lab.experiments.statistics import StatisticsCache
 from tennis2d_lab.experiments.table_spec import RLTable
@@ -86,8 +87,11 @@ def _per_seed(spec: RLTable, results: dict[str, dict]) -> list[str]:
     labels, evaluation = spec.labels, spec.evaluations[0]
     metrics = [m for m in spec.metrics if m not in ("max_hits", "min_hits")]
     lines = ["", "## Each run", ""]
-    lines.append("| run | best at episode | " + " | ".join(METRIC_NAMES[m] for m in metrics) + " |")
-    lines.append("|---|---|" + "---|" * len(metrics))
+    # A table that selects runs by their validation shows each run's best validation score.
+    scored = bool(spec.derived_rows)
+    head = "| run | best at episode | " + ("best validation score | " if scored else "")
+    lines.append(head + " | ".join(METRIC_NAMES[m] for m in metrics) + " |")
+    lines.append("|---|---|" + ("---|" if scored else "") + "---|" * len(metrics))
     for group in spec.groups:
         for row in spec.rows:
             runs = [r for r in results.values() if r["group"] == group and r["row"] == row]
@@ -97,8 +101,11 @@ def _per_seed(spec: RLTable, results: dict[str, dict]) -> list[str]:
                     v = run_metric(m, r, evaluation)
                     cells.append("–" if v is None else f"{v:.{metric_digits(m)}f}")
                 name = f"{labels.get(group, group)}, {labels.get(row, row)}, seed {r['seed']}"
-                best = r.get("train", {}).get("best_episode", "–")
-                lines.append(f"| {name} | {best} | " + " | ".join(cells) + " |")
+                train = r.get("train", {})
+                score = train.get("best_score")
+                score = "" if not scored else "– | " if score is None else f"{score:.3f} | "
+                lines.append(f"| {name} | {train.get('best_episode', '–')} | {score}"
+                             + " | ".join(cells) + " |")  # fmt: skip
     return lines
 
 
@@ -421,12 +428,13 @@ def write_rl_report(
     notes = out_dir / spec.notes if spec.notes else None
     if notes is not None and notes.exists():  # the study's own prose, kept beside its results
         lines += ["", notes.read_text().strip()]
-    lines += _summary_tables(spec, results)
+    selected = with_derived_rows(spec, results)  # and the rows that select others' runs
+    lines += _summary_tables(spec, selected)
     cache = StatisticsCache.load(out_dir / STATISTICS_CACHE)
-    lines += _over_seeds(spec, results, cache)
-    claims = claim_records(spec, results, cache)
+    lines += _over_seeds(spec, selected, cache)
+    claims = claim_records(spec, selected, cache)
     lines += claims_section(claims, spec)
-    goals = goal_records(spec, results, cache)
+    goals = goal_records(spec, selected, cache)
     lines += goals_section(goals, spec)
     lines += _per_seed(spec, results)  # every run, so a collapsed seed is seen
     if spec.collapse_check:

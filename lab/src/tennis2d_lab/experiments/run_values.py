@@ -76,3 +76,17 @@ def values_of(results: dict[str, dict], group: str, row: str, metric: str, evalu
     runs = sorted((r for r in results.values() if r["group"] == group and r["row"] == row),
                   key=lambda r: r["seed"])  # fmt: skip
     return [v for v in (run_metric(metric, r, evaluation) for r in runs) if v is not None]
+
+
+def with_derived_rows(spec: Any, results: dict[str, dict]) -> dict[str, dict]:
+    """``results`` and, for each derived row of ``spec`` (``RLTable.derived_rows``), the runs it
+    selects: its base row's ``k`` runs with the highest best validation return (the best
+    periodic score, ``train.best_score``), in each group, under the derived row's name."""
+    out = dict(results)
+    for name, (base, k) in spec.derived_rows.items():
+        for group in spec.groups:
+            runs = [r for r in results.values() if r["group"] == group and r["row"] == base]
+            best = sorted(runs, key=lambda r: -float(r["train"]["best_score"]))[:k]
+            for r in best:
+                out[f"{group}-{name}-seed{r['seed']}"] = {**r, "row": name, "derived": True}
+    return out

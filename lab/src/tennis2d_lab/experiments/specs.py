@@ -796,9 +796,14 @@ TABLE_4_1_THESIS = RLTable(**{
                "smash": {"task": "smash"}},
     "rows": {"linear": {"reward": "linear", "max_seeds": 10},
              "polynomial": {"reward": "polynomial", "max_seeds": 10},
-             "rbf": {"reward": "rbf"}},
-    "top_by_validation": 5,
+             "rbf": {"reward": "rbf"},
+             # the author's protocol: each row's 5 seeds with the highest best validation return
+             **{f"{shape}-top5": {"top_of": shape, "top": 5}
+                for shape in ("linear", "polynomial", "rbf")}},
     "labels": {"linear": "Linear", "polynomial": "Polynomial", "rbf": "RBF",
+               "linear-top5": "Linear, top 5 by validation",
+               "polynomial-top5": "Polynomial, top 5 by validation",
+               "rbf-top5": "RBF, top 5 by validation",
                "serve": "Serve", "counter": "Counter", "smash": "Smash"},
     "profiles": {
         "full": {"single": {"seeds": 30, "episodes": 1000, "eval_every": 10,
@@ -809,12 +814,17 @@ TABLE_4_1_THESIS = RLTable(**{
     },
     "evaluations": ["in"],
     "metrics": ["HR", "NPR", "SR", "AR"],
-    "thesis": TABLE_4_1.thesis,
+    # The thesis's figures are its top 5 of 30: beside the top-5 rows.
+    "thesis": {group: {f"{row}-top5": numbers for row, numbers in rows.items()}
+               for group, rows in TABLE_4_1.thesis.items()},
+    # Read on all seeds, and on each row's top 5 (the thesis's own figures).
     "claims": [
-        Claim(f"RBF beats {shape}", g, "rbf", shape)
+        Claim(f"RBF beats {shape}{label}", g, f"rbf{sfx}", f"{shape}{sfx}")
+        for sfx, label in (("", ""), ("-top5", " (top 5)"))
         for shape in ("linear", "polynomial") for g in ("serve", "counter", "smash")
     ] + [
-        Claim("Serve is easy", "serve", "rbf", "rbf", worse_group=g) for g in ("counter", "smash")
+        Claim(f"Serve is easy{label}", "serve", f"rbf{sfx}", f"rbf{sfx}", worse_group=g)
+        for sfx, label in (("", ""), ("-top5", " (top 5)")) for g in ("counter", "smash")
     ],
 })  # fmt: skip
 

@@ -130,9 +130,6 @@ class RLTable:
     notes: str | None = None
     in_all: bool = True
     held_out: bool = False
-    # The thesis author's protocol (utils.py l. 120-133): each row's k seeds with the highest
-    # best validation return, shown beside all its seeds (0: all seeds only).
-    top_by_validation: int = 0
     claims: tuple[Claim, ...] = ()
     goals: tuple[Goal, ...] = ()
 
@@ -154,6 +151,9 @@ class RLTable:
             raise bad(f"protocol {self.protocol!r} is not one of {PROTOCOLS}")
         if any("-" in g for g in self.groups):
             raise bad("group names may not contain '-' (they start run ids)")
+        for row, base in self.derived_rows.items():
+            if base[0] not in self.rows or base[0] in self.derived_rows or int(base[1]) < 1:
+                raise bad(f"row {row!r}: top_of must name a trained row, top a count >= 1")
         unlabelled = [r for r in self.rows if r not in self.labels]
         if unlabelled:
             raise bad(f"rows without a label: {unlabelled}")
@@ -185,6 +185,13 @@ class RLTable:
         object.__setattr__(self, "claims", tuple(self.claims))
         object.__setattr__(self, "goals", tuple(self.goals))
         self._check_claims_goals_and_numbers(bad)
+
+    @property
+    def derived_rows(self) -> dict[str, tuple[str, int]]:
+        """Rows that train nothing: ``{"top_of": ROW, "top": k}`` is ROW's k seeds with the
+        highest best validation return (the thesis author's protocol, utils.py l. 120-133)."""
+        return {name: (r["top_of"], int(r["top"])) for name, r in self.rows.items()
+                if "top_of" in r}  # fmt: skip
 
     def _check_claims_goals_and_numbers(self, bad: Callable[[str], ValueError]) -> None:
         """Each claim, goal and thesis number names groups, rows and metrics the table has."""
