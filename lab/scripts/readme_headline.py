@@ -15,20 +15,34 @@ import sys
 from pathlib import Path
 
 from tennis2d.files import write_text_atomic
-from tennis2d_lab.experiments.verdicts import headline_table
+from tennis2d_lab.experiments.verdicts import collect, headline_table, systems_table
 
 REPO = Path(__file__).resolve().parents[2]
 BEGIN = "<!-- headline table: lab/scripts/readme_headline.py writes it from its files -->"
 END = "<!-- end of the headline table -->"
+CLAIMS_BEGIN = "<!-- claims table: lab/scripts/readme_headline.py writes it from verdicts -->"
+CLAIMS_END = "<!-- end of the claims table -->"
+
+
+def claims_summary(root: Path) -> list[str]:
+    """Table 4.1's claims by system and the page's verdicts by learner (the verdicts page has
+    the rule and every comparison)."""
+    return systems_table(collect(root)[0])
+
+
+def _replaced(readme: str, begin: str, end: str, lines: list[str]) -> str:
+    head, found, rest = readme.partition(begin)
+    _, found_end, tail = rest.partition(end)
+    if not found or not found_end:
+        raise ValueError(f"the README has no {begin!r} ... {end!r} block")
+    return head + begin + "\n" + "\n".join(lines) + "\n" + end + tail
 
 
 def with_table(readme: str, root: Path) -> str:
-    """``readme`` with the text between the two markers replaced by the table of ``root``."""
-    head, begin, rest = readme.partition(BEGIN)
-    _, end, tail = rest.partition(END)
-    if not begin or not end:
-        raise ValueError(f"the README has no {BEGIN!r} ... {END!r} block")
-    return head + BEGIN + "\n" + "\n".join(headline_table(root)) + "\n" + END + tail
+    """``readme`` with the headline and the claims tables (between their markers) rewritten
+    from the files under ``root``."""
+    readme = _replaced(readme, BEGIN, END, headline_table(root))
+    return _replaced(readme, CLAIMS_BEGIN, CLAIMS_END, claims_summary(root))
 
 
 def main(argv: list[str] | None = None) -> int:

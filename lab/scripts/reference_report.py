@@ -5,9 +5,9 @@ Reads every run of ``lab/scripts/author_reference.py`` (``<reference>/runs/*/res
 every finished run of the preset's Table 4.1 (``<preset>/runs/<task>-<reward>-seed*/``), and
 writes ``<reference>/README.md`` and ``comparison.json``: per task and reward, both systems'
 distributions over runs (median and quartiles of HR, NPR, SR and the best validation return),
-each metric read by the verdicts' rule (P(preset > reference) and its interval;
-``statistics.verdict``: *different* where the interval excludes ½) and by a two-sided
-Mann-Whitney U test (its p-value, a rule of known level), the top 5 of each system by best
+each metric read by the verdicts' rule (the exact rank-sum test, two-sided at 0.05:
+``rule.rank_test``; *not different* where neither side's one-sided p reaches 0.025) beside
+P(preset > reference) and its interval, the top 5 of each system by best
 validation return beside the thesis's figure, and a figure of best validation return against
 SR. The replay check of the environments (``env-check.json``) is summarised too.
 
@@ -24,11 +24,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from scipy.stats import mannwhitneyu
 
 from tennis2d.files import atomic_path, write_json_atomic, write_text_atomic
+from tennis2d_lab.experiments.rule import rank_test
 from tennis2d_lab.experiments.specs import TABLE_4_1
-from tennis2d_lab.experiments.statistics import improvement, verdict
+from tennis2d_lab.experiments.statistics import improvement
 
 METRICS = ("HR", "NPR", "SR", "best_validation")
 REWARD_NAMES = {"rbf": "rbf", "linear": "linear", "poly": "polynomial"}  # the author's → ours
@@ -78,13 +78,11 @@ def compare(ref: list[dict[str, Any]], ours: list[dict[str, Any]]) -> dict[str, 
         if len(x) >= 2 and len(y) >= 2:
             p = improvement(x, y)
             row["P(preset > reference)"] = [p.probability, p.low, p.high]
-            rule = verdict(p)
+            test = rank_test(x, y)
             row["rule"] = {"reproduced": "preset higher", "contradicted": "preset lower",
-                           "inconclusive": "not different"}[rule]  # fmt: skip
-            same = all(v == x[0] for v in x + y)
-            row["mann_whitney_p"] = (
-                1.0 if same else float(mannwhitneyu(x, y, alternative="two-sided").pvalue)
-            )
+                           "inconclusive": "not different",
+                           "too few seeds": "too few runs"}[test.verdict]  # fmt: skip
+            row["p_two_sided"] = min(1.0, 2 * min(test.p_greater, test.p_less))
         out[m] = row
     out["top5_reference"] = _top5(ref) if ref else None
     out["top5_preset"] = _top5(ours) if ours else None
@@ -136,13 +134,14 @@ def write(reference: Path, preset: Path) -> Path:
         f"and `{preset}/runs/*/result.json` (`tennis2d reproduce table-4.1-thesis --profile "
         "full`). Each system's runs: median [first, third quartile] of its 1,000-episode HR / "
         "NPR / SR (%) and of its best validation return (the author's ranking of runs). *rule*: "
-        "P(a preset run > a reference run) and its 95 % bootstrap interval (`statistics.verdict`: "
-        "different where it excludes ½); *MW p*: two-sided Mann-Whitney U. A reference run is "
+        "the verdicts' exact rank-sum test, two-sided at 0.05 (`rule.rank_test`), and its p; "
+        "P(a preset run > a reference run) with its 95 % bootstrap interval, how far apart the "
+        "two are. A reference run is "
         "one draw: the author's code seeds numpy and torch, not `random`, so its seed fixes no "
         "run; ours seeds `random` too (each run records its seed and changes).",
         "",
         "| task, reward | metric | reference (n) | preset (n) | P(preset > reference) [95 %] "
-        "| rule | MW p |",
+        "| rule | p (two-sided) |",
         "|---|---|---|---|---|---|---|",
     ]
     for key, c in table.items():
@@ -150,7 +149,7 @@ def write(reference: Path, preset: Path) -> Path:
             row, digits = c[m], 3 if m == "best_validation" else 1
             p = row.get("P(preset > reference)")
             pcell = "–" if p is None else f"{p[0]:.2f} [{p[1]:.2f}, {p[2]:.2f}]"
-            mw = row.get("mann_whitney_p")
+            mw = row.get("p_two_sided")
             lines.append(
                 f"| {key} | {m} | {_cell(row['reference'], digits)} ({c['n_reference']}) | "
                 f"{_cell(row['preset'], digits)} ({c['n_preset']}) | {pcell} | "

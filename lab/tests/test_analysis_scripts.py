@@ -324,12 +324,14 @@ def test_the_readmes_headline_table_is_what_its_files_say(tmp_path, capsys):
     script = load_script("readme_headline")
     assert script.main(["--check"]) == 0  # the committed README and results agree
     readme = tmp_path / "README.md"
-    readme.write_text(f"# x\n\n{script.BEGIN}\n| stale |\n{script.END}\n\nafter\n")
+    readme.write_text(f"# x\n\n{script.BEGIN}\n| stale |\n{script.END}\n\n"
+                      f"{script.CLAIMS_BEGIN}\n{script.CLAIMS_END}\n\nafter\n")  # fmt: skip
     assert script.main(["--check", "--readme", str(readme)]) == 1
     assert "differs from its files" in capsys.readouterr().err
     assert script.main(["--readme", str(readme)]) == 0
     text = readme.read_text()
-    assert "| stale |" not in text and text.endswith(f"{script.END}\n\nafter\n")
+    assert "| stale |" not in text and text.endswith(f"{script.CLAIMS_END}\n\nafter\n")
+    assert "| Serve is easy (C2) |" in text
     assert "| Serve | SR |" in text and script.main(["--check", "--readme", str(readme)]) == 0
     readme.write_text("# no markers\n")
     with pytest.raises(ValueError, match="no '<!-- headline table"):
@@ -389,7 +391,8 @@ def test_the_sweep_script_runs_exactly_our_rows_the_plan_still_counts():
 def test_the_reference_report_sets_both_systems_distributions_side_by_side(tmp_path):
     report = load_script("reference_report")
     ref, preset = tmp_path / "ref", tmp_path / "preset"
-    for seed, (sr, best) in enumerate([(40.0, 0.84), (75.0, 0.91), (95.0, 0.93)]):
+    for seed, (sr, best) in enumerate([(40.0, 0.84), (75.0, 0.91), (95.0, 0.93), (85.0, 0.92),
+                                       (55.0, 0.87)]):  # fmt: skip
         run = ref / "runs" / f"serve-rbf-seed{seed}"
         run.mkdir(parents=True)
         (run / "result.json").write_text(json.dumps({
@@ -410,10 +413,11 @@ def test_the_reference_report_sets_both_systems_distributions_side_by_side(tmp_p
     path = report.write(ref, preset)
     text = path.read_text()
     table = json.loads((ref / "comparison.json").read_text())["serve/rbf"]
-    assert table["n_reference"] == 3 and table["n_preset"] == 4  # the smoke test left out
-    assert table["SR"]["reference"] == [57.5, 75.0, 85.0]
-    assert table["SR"]["rule"] == "not different" and 0 < table["SR"]["mann_whitney_p"] <= 1
+    assert table["n_reference"] == 5 and table["n_preset"] == 4  # the smoke test left out
+    assert table["SR"]["reference"] == [55.0, 75.0, 85.0]
+    assert table["SR"]["rule"] == "not different" and 0 < table["SR"]["p_two_sided"] <= 1
     assert table["top5_preset"]["n"] == 4 and table["top5_reference"]["SR_mean"] == 70.0
+    assert table["top5_reference"]["n"] == 5
     assert "95.5 (1.4)" in text and (ref / "validation-vs-sr.png").stat().st_size > 1000
 
 

@@ -158,6 +158,8 @@ def test_the_headline_runs_are_held_out_from_every_other_spec():
         for profile in ("quick", "full"):
             for run in tables.plan_runs(spec, tables.profile_of(spec, profile), profile):
                 cfg = RunConfig.from_dict(run.config)
-                assert cfg.seed not in range(5, 10), (name, run.id)
+                # the thesis preset is another system (its own world and learner): its seeds
+                # 5-9 share nothing with the held-out runs, and the held-out report says so
+                assert cfg.seed not in range(5, 10) or cfg.preset == "thesis", (name, run.id)
                 last = cfg.evaluation.final_seed + cfg.evaluation.final_episodes
                 assert last <= 7_000_000 or cfg.evaluation.final_seed > 7_010_000, (name, run.id)

@@ -191,32 +191,36 @@ def test_a_report_gives_each_row_over_seeds_and_reads_each_claim_by_its_improvem
                        Claim("RBF beats poly", "counter", "rbf", "poly"),
                        Claim("linear no worse than RBF", "counter", "linear", "rbf",
                              no_worse=True)]})  # fmt: skip
-    sr = {"rbf": [30.0, 35.0, 40.0], "linear": [10.0, 12.0, 20.0], "poly": [33.0]}
+    sr = {"rbf": [30.0, 35.0, 40.0, 45.0], "linear": [10.0, 12.0, 20.0, 14.0], "poly": [33.0]}
     results = {
         f"counter-{row}-seed{i}": {"id": f"counter-{row}-seed{i}", "group": "counter",
                                    "row": row, "seed": i, "train": {},
                                    "evaluations": {"in": {"SR": v}}}
         for row, values in sr.items() for i, v in enumerate(values)
     }  # fmt: skip
-    profile = {"seeds": 3, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
+    profile = {"seeds": 4, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
                "final_eval_episodes": 1}  # fmt: skip
     text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
     rbf = next(line for line in text.splitlines() if line.startswith("| counter: RBF |"))
     cells = rbf.split(" | ")
-    assert cells[1:3] == ["3", "35.0 (5.0)"]  # n, mean (std, ddof 1)
+    assert cells[1:3] == ["4", "37.5 (6.5)"]  # n, mean (std, ddof 1)
     low, high = (float(v) for v in cells[3].split("[")[1].rstrip("] |").split(", "))
-    assert 30.0 <= low <= 35.0 <= high <= 40.0
+    assert 30.0 <= low <= 37.5 <= high <= 45.0
     assert "| counter: Poly | 1 | 33.0 | 33.0 (n = 1) |" in text
     claims = {line.split(":")[0].lstrip("| "): line for line in text.splitlines()
               if line.startswith(("| RBF beats", "| linear no worse"))}  # fmt: skip
+    # 4 against 4, fully apart: the exact rank test's p is 1 / C(8, 4) = 1/70
     assert claims["RBF beats linear"].endswith(
-        "| 37.0 vs 20.3 | 35.0 vs 14.0 (n = 3, 3) | 1.00 [1.00, 1.00] | reproduced |"
+        "| 37.0 vs 20.3 | 37.5 vs 14.0 (n = 4, 4) | 1.00 [1.00, 1.00] | 0.014 | reproduced |"
     )
-    assert claims["RBF beats poly"].endswith("| 0.67 (no interval: n = 1) | inconclusive (n = 1) |")
-    assert claims["linear no worse than RBF"].endswith("| contradicted |")
+    # one seed against four can never decide (1 / C(5, 1) = 0.2)
+    assert claims["RBF beats poly"].endswith(
+        "| 0.75 (no interval: n = 1) | 0.400 | too few seeds |"
+    )
+    assert claims["linear no worse than RBF"].endswith("| 1.000 | contradicted |")
     stored = json.loads((tmp_path / "results.json").read_text())["claims"]
-    assert [c["verdict"] for c in stored] == ["reproduced", "inconclusive", "contradicted"]
-    assert stored[0]["n"] == [3, 3] and stored[0]["thesis"] == [37.0, 20.3]
+    assert [c["verdict"] for c in stored] == ["reproduced", "too few seeds", "contradicted"]
+    assert stored[0]["n"] == [4, 4] and stored[0]["thesis"] == [37.0, 20.3]
 
 
 def test_a_claim_may_compare_two_tasks_and_a_lower_is_better_metric_reads_lower_as_better(
@@ -233,25 +237,25 @@ def test_a_claim_may_compare_two_tasks_and_a_lower_is_better_metric_reads_lower_
                        Claim("Serve lands closer", "serve", "rbf", "rbf", "median_error",
                              worse_group="counter")]})  # fmt: skip
     numbers = {
-        "serve": ([90.0, 92.0, 95.0], [10.0, 12.0, 9.0]),
-        "counter": ([30.0, 40.0, 35.0], [80.0, 90.0, 70.0]),
+        "serve": ([90.0, 92.0, 95.0, 92.0], [10.0, 12.0, 9.0, 10.0]),
+        "counter": ([30.0, 40.0, 35.0, 35.0], [80.0, 90.0, 70.0, 80.0]),
     }
     results = {
         f"{g}-rbf-seed{i}": {"id": f"{g}-rbf-seed{i}", "group": g, "row": "rbf", "seed": i,
                              "train": {}, "evaluations": {"in": {
                                  "SR": sr[i], "landing_error": {"median": err[i]}}}}
-        for g, (sr, err) in numbers.items() for i in range(3)
+        for g, (sr, err) in numbers.items() for i in range(4)
     }  # fmt: skip
-    profile = {"seeds": 3, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
+    profile = {"seeds": 4, "episodes": 1, "eval_every": 1, "eval_episodes": 1,
                "final_eval_episodes": 1}  # fmt: skip
     text = write_rl_report(spec, tmp_path, "full", profile, [], results, {}, "cmd").read_text()
     assert (
         "| Serve is easy: RBF vs RBF, Serve vs Counter | thesis | SR (in-distribution) | "
-        "95.5 vs 37.0 | 92.3 vs 35.0 (n = 3, 3) | 1.00 [1.00, 1.00] | reproduced |"
+        "95.5 vs 37.0 | 92.2 vs 35.0 (n = 4, 4) | 1.00 [1.00, 1.00] | 0.014 | reproduced |"
     ) in text
     # Serve's errors are the lower: "lands closer" holds, not its opposite
     closer = next(line for line in text.splitlines() if line.startswith("| Serve lands"))
-    assert closer.endswith("| 10.3 vs 80.0 (n = 3, 3) | 1.00 [1.00, 1.00] | reproduced |")
+    assert closer.endswith("| 10.2 vs 80.0 (n = 4, 4) | 1.00 [1.00, 1.00] | 0.014 | reproduced |")
     with pytest.raises(ValueError, match="names a group or row it does not have"):
         replace(spec, claims=[Claim("x", "serve", "rbf", "rbf", worse_group="smash")])
 
@@ -266,16 +270,20 @@ def test_episodes_to_plateau_times_the_smoothed_curve_to_nine_tenths_of_its_rise
     assert episodes_to_plateau(run) == 350.0  # i = 7
     flat = {"periodic": [{"episode": 50.0 * i, "SR": 0.0} for i in range(5)]}
     assert episodes_to_plateau(flat) is None  # nothing learned: no plateau to time
+    # still rising at the end of its budget: cut off, not timed (its 90 % comes after 80 % of it)
     rally = {"periodic": [{"episode": 100.0 * i, "average_hits": float(i)} for i in range(3)]}
-    assert episodes_to_plateau(rally) == 200.0
+    assert episodes_to_plateau(rally) is None
+    held = {"periodic": [{"episode": 100.0 * i, "average_hits": float(min(i, 2))}
+                         for i in range(11)]}  # fmt: skip
+    assert episodes_to_plateau(held) == 500.0  # trailing means reach 1.8 at i = 5
     assert episodes_to_plateau({"periodic": []}) is None
     # the rise from the first evaluation, not the peak: an untrained rally player returning the
     # ball once is not "90 % of the way" to a learnt 1.08 at episode 0 (1.0 >= 0.9 * 1.08).
-    # Trailing means 1.0, 0.8, 0.87, 0.925, 0.96, 0.98, 1.08: the rise is 0.08, 90 % of it
-    # (1.072) reached at i = 6.
-    dips = [1.0, 0.6, 1.0, 1.1, 1.1, 1.1, 1.1]
+    # Trailing means 1.0, 0.8, 0.87, 0.925, 0.96, 0.98, 1.08, 1.1, ...: the rise is 0.1, 90 %
+    # of it (1.09) reached at i = 7, within 80 % of the 900 episodes.
+    dips = [1.0, 0.6, 1.0, 1.1, 1.1, 1.1, 1.1, 1.1, 1.1, 1.1]
     rally = {"periodic": [{"episode": 100.0 * i, "average_hits": v} for i, v in enumerate(dips)]}
-    assert episodes_to_plateau(rally) == 600.0
+    assert episodes_to_plateau(rally) == 700.0
     never = [1.0, 0.5, 0.8, 0.9, 1.0]  # never above its start: nothing to time
     assert episodes_to_plateau({"periodic": [{"episode": i, "SR": v} for i, v in enumerate(never)]
                                 }) is None  # fmt: skip
@@ -294,15 +302,19 @@ def test_table_6_1s_claims_read_the_lower_rmse_as_better():
                 for i, (p, v, a) in enumerate(zip(pos, vel, sep, strict=True))]  # fmt: skip
 
     per_variant = {
-        "dm": runs("dm", [0.2, 0.21, 0.19], [0.5, 0.6, 0.55], [0.5, 0.45, 0.4]),
-        "bilinear-cdm": runs("bilinear-cdm", [0.3, 0.31, 0.29], [0.9, 0.8, 0.85], [0.6] * 3),
-        "l2cdm": runs("l2cdm", [0.1, 0.11, 0.12], [0.9, 0.95, 0.85], [0.45, 0.5, 0.42]),
+        "dm": runs("dm", [0.2, 0.21, 0.19, 0.2], [0.5, 0.6, 0.55, 0.52], [0.5, 0.45, 0.4, 0.46]),
+        "bilinear-cdm": runs(
+            "bilinear-cdm", [0.3, 0.31, 0.29, 0.3], [0.9, 0.8, 0.85, 0.87], [0.6] * 4
+        ),
+        "l2cdm": runs(
+            "l2cdm", [0.1, 0.11, 0.12, 0.115], [0.9, 0.95, 0.85, 0.88], [0.45, 0.5, 0.42, 0.47]
+        ),
     }
     records = claim_records(per_variant)
     by = {(r["claim"], r["group"], r["worse"]): r for r in records}
     lowest = by[("L2CDM has the lowest position RMSE", "extrapolation", "dm")]
     assert lowest["verdict"] == "reproduced" and lowest["thesis"] == [9.40, 9.60]
-    assert lowest["ours"] == [pytest.approx(0.11), pytest.approx(0.2)]
+    assert lowest["ours"] == [pytest.approx(0.11125), pytest.approx(0.2)]
     velocity = by[("the contrastive loss does not help velocity prediction", "training",
                    "l2cdm")]  # fmt: skip
     assert velocity["verdict"] == "reproduced" and velocity["no_worse"]
@@ -310,19 +322,19 @@ def test_table_6_1s_claims_read_the_lower_rmse_as_better():
     separates = by[("L2CDM's z separates the parameters better than the vanilla DM's",
                     "training", "dm")]  # fmt: skip
     assert separates["thesis"] == [None, None] and separates["verdict"] == "inconclusive"
-    assert separates["ours"] == [pytest.approx(0.4567, abs=1e-4), pytest.approx(0.45)]
+    assert separates["ours"] == [pytest.approx(0.46), pytest.approx(0.4525)]
     assert len(records) == 14 and all(r["evaluation"] is None for r in records)
     rows = claims_table(records, {"table-6.1": {"l2cdm": "L2CDM", "dm": "Vanilla DM"}})
     assert (
         "| L2CDM's z separates the parameters better than the vanilla DM's: L2CDM vs Vanilla "
-        "DM, training | thesis | z's separation (held-out k-NN accuracy) | – vs – | 0.457 vs "
-        "0.450 (n = 3, 3) |"
+        "DM, training | thesis | z's separation (held-out k-NN accuracy) | – vs – | 0.460 vs "
+        "0.453 (n = 4, 4) |"
     ) in "\n".join(rows)
-    # a row of one seed gives its P but no interval, and says n = 1 beside its verdict
+    # a row of one seed gives its P but no interval; 4 against 1 can never decide
     one = claim_records({v: rs[:1] if v == "dm" else rs for v, rs in per_variant.items()})
     lines = "\n".join(claims_table(one, {"table-6.1": {}}))
-    assert "(n = 3, 1) | 1.00 (no interval: n = 1) | inconclusive (n = 1) |" in lines
-    assert not [line for line in lines.splitlines() if "(n = 3, 1) | 1.00 [" in line]
+    assert "(n = 4, 1) | 1.00 (no interval: n = 1) | 0.200 | too few seeds |" in lines
+    assert not [line for line in lines.splitlines() if "(n = 4, 1) | 1.00 [" in line]
     # runs from before the score count for the RMSE claims and leave this one not run
     for rs in per_variant.values():
         for r in rs:

@@ -1,5 +1,5 @@
 """Statistics over seeds (rliable): the IQM and its interval, the probability of improvement,
-the verdicts' rule."""
+and their cache."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import json
 import numpy as np
 import pytest
 
-from tennis2d_lab.experiments.statistics import Improvement, improvement, over_seeds, verdict
+from tennis2d_lab.experiments.statistics import improvement, over_seeds
 
 REPS = 500  # enough for the properties below; reports use statistics.REPS
 
@@ -41,29 +41,17 @@ def test_bad_scores_are_refused(bad):
         over_seeds(bad)
 
 
-def test_probability_of_improvement_and_the_verdicts():
+def test_probability_of_improvement_reads_how_far_apart_two_rows_are():
     better, worse = [95.0, 94.0, 96.0, 93.0], [40.0, 30.0, 35.0, 20.0, 50.0]
     p = improvement(better, worse, reps=REPS)
     assert (p.probability, p.low, p.high, p.n_x, p.n_y) == (1.0, 1.0, 1.0, 4, 5)
-    assert verdict(p) == "reproduced"
-    assert verdict(improvement(worse, better, reps=REPS)) == "contradicted"
     same = improvement([1.0, 2.0, 3.0], [1.0, 2.0, 3.0], reps=REPS)
     assert same.probability == pytest.approx(0.5)  # ties count half
-    assert same.low < 0.5 < same.high and verdict(same) == "inconclusive"
+    assert same.low < 0.5 < same.high
     # Overlapping rows: a probability between, with an interval around it.
     mixed = improvement([5.0, 7.0, 9.0, 11.0], [4.0, 6.0, 8.0, 10.0], reps=REPS)
     assert mixed.probability == pytest.approx(10 / 16)
     assert mixed.low <= mixed.probability <= mixed.high
-
-
-def test_no_verdict_below_three_seeds_a_row():
-    assert verdict(Improvement(1.0, 1.0, 1.0, 1, 5)) == "inconclusive"
-    assert verdict(improvement([90.0], [10.0, 12.0], reps=REPS)) == "inconclusive"
-    # Two runs a row, fully apart: the interval is [1, 1], yet chance alone orders 4 runs
-    # so 1 time in 6; a third seed each (1 in 20) gives the verdict.
-    two = improvement([90.0, 91.0], [10.0, 12.0], reps=REPS)
-    assert (two.low, two.high) == (1.0, 1.0) and verdict(two) == "inconclusive"
-    assert verdict(improvement([90.0, 91.0, 92.0], [10.0, 12.0, 11.0], reps=REPS)) == "reproduced"
 
 
 def test_the_cache_gives_back_what_was_computed_and_keeps_only_what_a_report_used(

@@ -1,5 +1,5 @@
 """The thesis's claims a table tests: each read from its rows' per-seed values by the verdict
-rule (statistics.verdict), and the claims table of a report."""
+rule (:mod:`tennis2d_lab.experiments.rule`), and the claims table of a report."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from tennis2d_lab.experiments.rule import rank_test
 from tennis2d_lab.experiments.run_values import (
     EVAL_NAMES,
     METRIC_NAMES,
@@ -14,7 +15,6 @@ from tennis2d_lab.experiments.run_values import (
     thesis_numbers,
     values_of,
 )
-from tennis2d_lab.experiments.statistics import MIN_SEEDS
 from tennis2d_lab.experiments.table_spec import LOWER_IS_BETTER, Claim, RLTable
 
 
@@ -23,9 +23,10 @@ def read_claim(
 ) -> dict[str, Any]:
     """One claim read on its two rows' values over seeds (``x``: the better row's): the
     thesis's two figures, our means and seed counts, P(better > worse) with its 95 % bootstrap
-    interval and the verdict (statistics.verdict's rule; ``not run`` while a row has no value).
-    On a metric of ``LOWER_IS_BETTER`` the probability is of the lower value."""
-    from tennis2d_lab.experiments.statistics import improvement, verdict
+    interval (how far apart the rows are), the exact rank test's one-sided p-values and the
+    verdict (:func:`~tennis2d_lab.experiments.rule.rank_test`; ``not run`` while a row has no
+    value). On a metric of ``LOWER_IS_BETTER`` both read the lower value as the better."""
+    from tennis2d_lab.experiments.statistics import improvement
 
     c = claim
     record: dict[str, Any] = {
@@ -33,13 +34,16 @@ def read_claim(
         "worse": c.worse, "metric": c.metric, "evaluation": c.evaluation,
         "learner": c.learner, "no_worse": c.no_worse, "thesis": thesis,
         "ours": [float(np.mean(v)) if v else None for v in (x, y)],
-        "n": [len(x), len(y)], "improvement": None, "verdict": "not run",
+        "n": [len(x), len(y)], "improvement": None, "p": None, "verdict": "not run",
     }  # fmt: skip
     if x and y:
         sign = -1.0 if c.metric in LOWER_IS_BETTER else 1.0
-        p = improvement([sign * v for v in x], [sign * v for v in y], cache=cache)
+        sx, sy = [sign * v for v in x], [sign * v for v in y]
+        p = improvement(sx, sy, cache=cache)
         record["improvement"] = [p.probability, p.low, p.high]
-        record["verdict"] = verdict(p)
+        test = rank_test(sx, sy)
+        record["p"] = [test.p_greater, test.p_less]  # one-sided: better > worse, and below
+        record["verdict"] = test.verdict
     return record
 
 
@@ -53,23 +57,35 @@ def claim_records(spec: RLTable, results: dict[str, dict], cache: Any = None) ->
             thesis.append(None if v is None else float(v[0]))
         x = values_of(results, c.group, c.better, c.metric, c.evaluation)
         y = values_of(results, c.against, c.worse, c.metric, c.evaluation)
-        records.append({"table": spec.name, **read_claim(c, thesis, x, y, cache)})
+        record = {"table": spec.name, **read_claim(c, thesis, x, y, cache)}
+        ran = [any(r["group"] == g and r["row"] == row for r in results.values())
+               for g, row in ((c.group, c.better), (c.against, c.worse))]  # fmt: skip
+        if record["verdict"] == "not run" and all(ran):
+            # runs, but no value: a curve that never reached its plateau within the budget
+            record["verdict"] = "not measurable"
+        records.append(record)
     return records
 
 
 VERDICT_RULE = (
-    "P(X > Y): the probability that a run of the first row scores above a run of the second "
-    "(rliable's probability of improvement), with its 95 % bootstrap interval over seeds. "
-    "Verdict: *reproduced* when the interval lies above 1/2, *contradicted* when it lies "
-    f"below, *inconclusive* otherwise or with n < {MIN_SEEDS} (a claim of *no worse* that is "
-    "inconclusive is at least not contradicted)."
+    'Each claim "X beats Y" is read on the two rows\' per-seed values (one final evaluation '
+    "per training seed) by the exact Wilcoxon-Mann-Whitney rank-sum test: *reproduced* when X's "
+    "values rank high (one-sided p ≤ 0.025), *contradicted* when they rank low (p ≤ 0.025 the "
+    "other way), *inconclusive* otherwise, *too few seeds* where n and m seeds can never reach "
+    "p ≤ 0.025 (1 / C(n + m, n) > 0.025, e.g. 3 against 3). A two-sided test at level 0.05: "
+    "under no difference it says *reproduced* or *contradicted* at most 5 % of the time (the "
+    "exact rate at each n, m is on the verdicts page). P(X > Y) (rliable's probability of "
+    "improvement, 95 % bootstrap interval) is shown for how far apart the rows are; it decides "
+    "nothing. A claim of *no worse* that is inconclusive is at least not contradicted. Episodes "
+    "to plateau count only runs whose curve got there within the first 80 % of its budget; "
+    "where a row has none, the comparison is *not measurable*."
 )
 
 
 def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list[str]:
     """Markdown rows of claim records (``labels``: per table, its spec's labels)."""
     lines = ["| claim | learner | metric | thesis | ours (mean, n) | P(X > Y) [95 % CI] | "
-             "verdict |", "|---|---|---|---|---|---|---|"]  # fmt: skip
+             "p (one-sided) | verdict |", "|---|---|---|---|---|---|---|---|"]  # fmt: skip
     for r in records:
         names = labels.get(r["table"], {})
         d = metric_digits(r["metric"])
@@ -84,10 +100,12 @@ def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list
         else:
             poi = "{:.2f} [{:.2f}, {:.2f}]".format(*r["improvement"])
         said = r["verdict"]
-        if said == "inconclusive" and min(r["n"]) < MIN_SEEDS:
-            said += f" (n = {min(r['n'])})"
-        elif said == "inconclusive" and r["no_worse"]:
+        if said == "inconclusive" and r["no_worse"]:
             said += " (not contradicted)"
+        if r.get("holm"):  # set by the verdicts page: survives Holm's correction there
+            said += ", Holm ✓"
+        pv = r.get("p")
+        pcell = "–" if pv is None else f"{pv[0]:.3f}"
         rows = f"{names.get(r['better'], r['better'])} vs {names.get(r['worse'], r['worse'])}"
         where = names.get(r["group"], r["group"])
         against = r.get("worse_group") or r["group"]  # records from before cross-task claims
@@ -97,7 +115,7 @@ def claims_table(records: list[dict], labels: dict[str, dict[str, str]]) -> list
         if r["evaluation"] is not None:  # Table 6.1's claims have a set, not an evaluation
             metric += f" ({EVAL_NAMES.get(r['evaluation'], r['evaluation'])})"
         lines.append(f"| {r['claim']}: {rows}, {where} | {r['learner']} | {metric} | {thesis} | "
-                     f"{ours} | {poi} | {said} |")  # fmt: skip
+                     f"{ours} | {poi} | {pcell} | {said} |")  # fmt: skip
     return lines
 
 

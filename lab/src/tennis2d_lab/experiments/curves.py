@@ -49,11 +49,17 @@ PLATEAU_WINDOW = 5
 PLATEAU_SHARE = 0.9
 
 
+# A curve has reached its plateau only if it got there by this share of its budget (its last
+# evaluation's episode): one still rising at the end is cut off by the budget, not timed.
+PLATEAU_BY = 0.8
+
+
 def episodes_to_plateau(run: dict) -> float | None:
     """Training episodes until a run's smoothed periodic SR (the rally's: average hits) first
     makes ``PLATEAU_SHARE`` of its rise from its first evaluation to its peak; None without
-    evaluations, or where the curve never rises above its first evaluation (nothing learned:
-    no plateau to time)."""
+    evaluations, where the curve never rises above its first evaluation (nothing learned: no
+    plateau to time), or where it gets there only in the last ``1 − PLATEAU_BY`` of its budget
+    (still rising: not measurable)."""
     rows = sorted(run.get("periodic") or [], key=lambda r: r["episode"])
     key = "SR" if any("SR" in r for r in rows) else "average_hits"
     rows = [r for r in rows if key in r]
@@ -67,7 +73,8 @@ def episodes_to_plateau(run: dict) -> float | None:
     if peak <= start:
         return None
     first = int(np.argmax(smoothed >= start + PLATEAU_SHARE * (peak - start)))
-    return float(rows[first]["episode"])
+    episode = float(rows[first]["episode"])
+    return None if episode > PLATEAU_BY * float(rows[-1]["episode"]) else episode
 
 
 def first_reaching(run: dict, level: float) -> int | None:

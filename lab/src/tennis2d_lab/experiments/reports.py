@@ -381,7 +381,12 @@ def _ranges(profile: dict[str, Any], held_out: bool = False) -> str:
     episode = int(profile.get("final_eval_seed", 0))
     n = int(profile["final_eval_episodes"])
     if held_out:
-        why = " (held out: no other table trains these seeds or plays these episodes)."
+        why = (
+            " (held out: no other RL table of `-v1` trains these seeds or plays these "
+            "episodes; Table 6.1's dynamics models count seeds 0-9 and `table-4.1-thesis` "
+            "seeds 0-29 of the thesis preset, other kinds of run that share no episode, "
+            "network or data with these)."
+        )
     elif episode == 0:
         why = " (the protocol's evaluation episodes)."
     else:

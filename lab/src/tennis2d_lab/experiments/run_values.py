@@ -53,7 +53,8 @@ METRIC_NAMES = {
     "q_overestimate_late": f"Q(s₀) − return, last {STABILITY_WINDOW} ep.",
     "saturated_late": f"saturated actions, last {STABILITY_WINDOW} ep.",
     "preact_abs_late": f"mean pre-tanh, last {STABILITY_WINDOW} ep.",
-    "episodes_to_plateau": f"episodes to {PLATEAU_SHARE * 100:.0f} % of the rise to the peak",
+    "episodes_to_plateau": f"episodes to {PLATEAU_SHARE * 100:.0f} % of the rise to the peak "
+    "(runs that got there within 80 % of the budget)",
     "position_rmse": "position RMSE (px)", "velocity_rmse": "velocity RMSE (px/s)",
     "separation": "z's separation (held-out k-NN accuracy)",
 }  # fmt: skip

@@ -332,6 +332,9 @@ TABLE_5_1 = RLTable(**{
                   learner=learner),
             Claim("full-episode beats single-step", g, f"fe{sfx}", f"sfe{sfx}",
                   learner=learner),
+            # §5.1: full-episode returns more than half-episode (AR 0.74 vs 0.66, 0.58 vs 0.57)
+            Claim("full-episode beats half-episode on AR", g, f"fe{sfx}", f"he{sfx}", "AR",
+                  learner=learner),
         )
     ],
 })  # fmt: skip
@@ -500,6 +503,11 @@ TABLE_7_2 = replace(TABLE_7_1, **{
               evaluation="out"),
         *(Claim("a learned model does not help", "smash", "vanilla", row, evaluation="out",
                 no_worse=True) for row in ("dynarl-dm", "dynarl-l2cdm")),
+        # §7.2: in distribution DynARL does slightly better than vanilla
+        *(Claim("DynARL beats vanilla in distribution", "smash", row + sfx, base,
+                learner=learner)
+          for sfx, base, learner in (("", "vanilla", "thesis"), ("-sac-ours", "sac-ours", "ours"))
+          for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
         Claim("DynARL (true dynamics) beats vanilla", "smash", "dynarl-true-sac-ours",
               "sac-ours", evaluation="out", learner="ours"),
         *(Claim("a learned model does not help", "smash", "sac-ours", f"{row}-sac-ours",
@@ -546,6 +554,12 @@ TABLE_7_3 = RLTable(**{
               "average_hits", "out"),
         *(Claim("a learned model does not help", "rally", "vanilla", row, "average_hits",
                 "out", no_worse=True) for row in ("dynarl-dm", "dynarl-l2cdm")),
+        # §7.3: in distribution DynARL rallies much longer than vanilla
+        *(Claim("DynARL beats vanilla in distribution", "rally", row, "vanilla",
+                "average_hits") for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
+        *(Claim("DynARL beats vanilla in distribution", "rally", f"{row}-swing-self-play-sac",
+                "swing-self-play-sac", "average_hits", learner="ours")
+          for row in ("dynarl-dm", "dynarl-l2cdm", "dynarl-true")),
         Claim("DynARL (true dynamics) beats vanilla", "rally",
               "dynarl-true-swing-self-play-sac", "swing-self-play-sac", "average_hits", "out",
               learner="ours"),
@@ -861,13 +875,13 @@ HEADLINE = RLTable(**{
     # No thesis rows: the goals (issue 34) compare the row we ship for each task with the
     # thesis's best row there.
     "goals": [
-        Goal("Serve", "serve", "sac-ours-gp", "SR", "in", 95.5, "Table 4.1, DDPG + RBF"),
+        Goal("Serve", "serve", "sac-ours-gp", "SR", "in", 95.5, "Table 4.1, DDPG + RBF", 1.4),
         Goal("Counter, in distribution", "counter", "sac-ours-gp", "SR", "in", 53.2,
-             "Table 7.1, DynARL + true dynamics"),
+             "Table 7.1, DynARL + true dynamics", 3.5),
         Goal("Counter, out of distribution", "counter", "sac-ours-gp", "NPR", "out", 83.7,
-             "Table 7.1, trained nonstationary"),
+             "Table 7.1, trained nonstationary", 3.1),
         Goal("Smash, out of distribution", "smash", "sac-ours", "SR", "out", 17.1,
-             "Table 7.2, DynARL + true dynamics"),
+             "Table 7.2, DynARL + true dynamics", 5.6),
     ],
 })  # fmt: skip
 
@@ -903,7 +917,10 @@ HEADLINE_RALLY = RLTable(**{
     "figures": {"learning_curves": True},
     # No thesis rows: the goal compares it with the thesis's best rally row.
     "goals": [Goal("Rally, in distribution", "rally", "dynarl-true-swing-self-play-sac-long",
-                   "average_hits", "in", 76.3, "Table 7.3, DynARL + L2CDM")],
+                   "average_hits", "in", 76.3, "Table 7.3, DynARL + L2CDM", 93.6,
+                   note="ours acts once per return (one swing, not one action per control "
+                        "step), trains 40,000 rallies against the thesis's 2,000, and its "
+                        "rallies are capped at 200 s")],
 })  # fmt: skip
 
 SPECS: dict[str, RLTable | DynamicsTable] = {

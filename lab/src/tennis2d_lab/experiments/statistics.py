@@ -6,9 +6,9 @@ A row of a table is a handful of seeds, each one final evaluation. Over them:
 * :func:`over_seeds`: the mean and the standard deviation (ddof 1), the interquartile mean
   (IQM) and its 95 % stratified-bootstrap interval;
 * :func:`improvement`: the probability that a run of one row scores higher than a run of the
-  other (ties count half), with its bootstrap interval — how a thesis claim "X beats Y" is read;
-* :func:`verdict`: the rule the verdicts apply to it (written once, here);
-* :func:`goal_verdict`: whether a row's IQM clears a figure it is to beat.
+  other (ties count half), with its bootstrap interval — how far apart two rows are.
+
+The verdicts' rule (which decides) is :mod:`tennis2d_lab.experiments.rule`'s.
 
 The bootstrap is seeded, so a report rebuilt from the same runs says the same. It is also slow
 (rliable resamples in Python: seconds per row), so a report keeps what it computed in a
@@ -19,7 +19,6 @@ runs computes nothing again.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass
@@ -30,10 +29,7 @@ import numpy as np
 
 from tennis2d.files import write_json_atomic
 
-__all__ = [
-    "REPS", "Improvement", "SeedStats", "StatisticsCache", "goal_verdict", "improvement",
-    "over_seeds", "verdict",
-]  # fmt: skip
+__all__ = ["REPS", "Improvement", "SeedStats", "StatisticsCache", "improvement", "over_seeds"]
 
 # Bootstrap resamples: at n ≤ 10 seeds there are few distinct resamples to draw. Read at each
 # call (a function given no ``reps`` uses the module's value then), so a test of how reports read
@@ -192,47 +188,3 @@ def _improvement(sx: np.ndarray, sy: np.ndarray, reps: int, seed: int) -> Improv
         )  # fmt: skip
     low, high = (float(v) for v in np.ravel(intervals["x,y"]))
     return Improvement(float(points["x,y"]), low, high, len(sx), len(sy))
-
-
-# The fewest seeds per row a verdict is read on. Two would do for an interval, not for a verdict:
-# with 2 runs a row, every run of one row scoring above every run of the other (the bootstrap
-# interval is then [1, 1]) happens by chance 1 time in 6 (2! 2! / 4!); with 3, 1 in 20.
-MIN_SEEDS = 3
-
-
-def verdict(p: Improvement) -> str:
-    """The verdicts' rule for a thesis claim "X beats (or is no worse than) Y", from
-    P(X > Y) and its 95 % interval:
-
-    * ``reproduced``: the interval lies above 1/2 (X's runs score higher);
-    * ``contradicted``: the interval lies below 1/2 (Y's runs score higher);
-    * ``inconclusive``: the interval holds 1/2 — and always when a row has fewer than
-      :data:`MIN_SEEDS` seeds.
-
-    A claim of "no worse" that is inconclusive is at least not contradicted; the verdicts page
-    says so beside it rather than softening the rule.
-    """
-    if min(p.n_x, p.n_y) < MIN_SEEDS or any(math.isnan(v) for v in (p.low, p.high)):
-        return "inconclusive"
-    if p.low > 0.5:
-        return "reproduced"
-    if p.high < 0.5:
-        return "contradicted"
-    return "inconclusive"
-
-
-def goal_verdict(stats: SeedStats, threshold: float) -> str:
-    """Whether a row beats a figure (a goal), from its IQM's 95 % interval over seeds:
-
-    * ``met``: the interval lies above ``threshold``;
-    * ``short``: it lies below (the row falls short by ``threshold`` less its IQM);
-    * ``inconclusive``: it holds ``threshold`` — and always with fewer than :data:`MIN_SEEDS`
-      seeds.
-    """
-    if stats.n < MIN_SEEDS or any(math.isnan(v) for v in (stats.low, stats.high)):
-        return "inconclusive"
-    if stats.low > threshold:
-        return "met"
-    if stats.high < threshold:
-        return "short"
-    return "inconclusive"

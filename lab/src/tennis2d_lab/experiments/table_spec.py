@@ -57,7 +57,7 @@ class Claim:
     is at least as good) on ``metric`` of ``evaluation``, in ``group`` (``worse_group``: the
     worse row's group, where the claim compares two tasks). ``learner`` says whose rows they
     are: ``thesis`` (the thesis's DDPG) or ``ours`` (our agent on the same question). The report
-    reads it by the probability of improvement (statistics.verdict); on a metric of
+    reads it by the exact rank test (rule.rank_test); on a metric of
     ``LOWER_IS_BETTER``, "beats" means "is lower". Table 6.1's claims use the same record: its
     group is an evaluation set, its rows are model variants, ``evaluation`` is unused."""
 
@@ -91,6 +91,8 @@ class Goal:
     evaluation: str
     threshold: float
     source: str
+    threshold_std: float | None = None  # the thesis's spread over its 5 seeds, where it gives one
+    note: str | None = None  # how our row differs from the thesis's beyond the learner (a footnote)
 
 
 @dataclass(frozen=True)
@@ -185,6 +187,10 @@ class RLTable:
         object.__setattr__(self, "claims", tuple(self.claims))
         object.__setattr__(self, "goals", tuple(self.goals))
         self._check_claims_goals_and_numbers(bad)
+
+    def goal(self, text: str) -> Goal | None:
+        """The goal of this table named ``text``."""
+        return next((g for g in self.goals if g.text == text), None)
 
     @property
     def derived_rows(self) -> dict[str, tuple[str, int]]:

@@ -20,12 +20,18 @@ from pathlib import Path
 from tennis2d.files import write_text_atomic
 from tennis2d_lab.experiments.claims import VERDICT_RULE, claims_table
 from tennis2d_lab.experiments.goals import GOAL_RULE, goal_records, goals_table, iqm_cell
+from tennis2d_lab.experiments.rule import false_verdict_rate, holm
 from tennis2d_lab.experiments.run_values import METRIC_NAMES, metric_digits
 from tennis2d_lab.experiments.specs import SPECS
 
-__all__ = ["VERDICTS", "by_claim", "collect", "collect_goals", "headline_table", "write_verdicts"]
+__all__ = [
+    "VERDICTS", "by_claim", "collect", "collect_goals", "headline_table", "systems_table",
+    "write_verdicts",
+]  # fmt: skip
 
-VERDICTS = ("reproduced", "contradicted", "inconclusive", "not run")  # the page's column order
+VERDICTS = (
+    "reproduced", "contradicted", "inconclusive", "too few seeds", "not measurable", "not run",
+)  # fmt: skip
 
 
 def collect(root: Path) -> tuple[list[dict], list[str]]:
@@ -80,6 +86,7 @@ def headline_table(root: str | Path) -> list[str]:
     episodes that study used: ``root/evaluation/<task>-shipped[-extrapolation].json``), the
     held-out IQM with its interval and verdict (``collect_goals``) and the figure to beat."""
     root = Path(root)
+    notes: list[str] = []
     lines = ["| goal | metric | heuristic (privileged oracle) | shipped agent, development "
              "(n = 1) | held out: IQM [95 % CI] (n), verdict | the thesis's best row |",
              "|---|---|---|---|---|---|"]  # fmt: skip
@@ -97,8 +104,54 @@ def headline_table(root: str | Path) -> list[str]:
             held_out = "not run"
         else:
             held_out = f"{iqm_cell(g['iqm'], g['interval'], g['n'], d)}, {g['verdict']}"
-        lines.append(f"| {g['goal']} | {METRIC_NAMES[g['metric']]} | {cells[0]} | {cells[1]} | "
-                     f"{held_out} | {g['threshold']:.{d}f} ({g['source']}) |")  # fmt: skip
+        goal = SPECS[g["table"]].goal(g["goal"]) if g.get("table") in SPECS else None
+        mark = ""
+        if goal is not None and goal.note:
+            notes.append(goal.note)
+            mark = f" [{len(notes)}]"
+        to_beat = f"{g['threshold']:.{d}f} ({g['source']})"
+        lines.append(f"| {g['goal']}{mark} | {METRIC_NAMES[g['metric']]} | {cells[0]} | "
+                     f"{cells[1]} | {held_out} | {to_beat} |")  # fmt: skip
+    lines += ["", "Every row of ours plays `-v1`, our system; the thesis's figures were made in "
+              "its author's (docs/thesis-preset.md: other physics, target, reward and episode "
+              "end)."]  # fmt: skip
+    lines += [f"[{i}] {note}." for i, note in enumerate(notes, start=1)]
+    return lines
+
+
+def _counts(records: list[dict]) -> str:
+    counts = Counter(r["verdict"] for r in records)
+    return ", ".join(f"{counts[v]} {v}" for v in VERDICTS if counts[v]) or "–"
+
+
+def systems_table(records: list[dict]) -> list[str]:
+    """Table 4.1's two claims (C1: RBF beats linear and polynomial; C2: Serve is easy) for each
+    system they are read on — the thesis's DDPG at its published settings on ``-v1``, the
+    author's DDPG on the thesis preset over all seeds and over its top 5 by validation, our
+    agent on ``-v1`` — then every claim of the page by learner."""
+    systems = (
+        ("DDPG, published settings, `-v1`", "table-4.1", "thesis", False),
+        ("the author's DDPG, thesis preset, all seeds", "table-4.1-thesis", "thesis", False),
+        ("the same, its top 5 by validation (the thesis's protocol)", "table-4.1-thesis",
+         "thesis", True),
+        ("our agent (SAC), `-v1`", "table-4.1", "ours", False),
+    )  # fmt: skip
+
+    def pick(table: str, learner: str, top: bool, claim: str) -> list[dict]:
+        return [r for r in records if r["table"] == table and r["learner"] == learner
+                and r["claim"].removesuffix(" (top 5)").startswith(claim)
+                and r["claim"].endswith(" (top 5)") == top]  # fmt: skip
+
+    lines = ["| claim | " + " | ".join(s[0] for s in systems) + " |",
+             "|---|" + "---|" * len(systems)]  # fmt: skip
+    for text, claim in (("RBF beats linear and polynomial (C1)", "RBF beats"),
+                        ("Serve is easy (C2)", "Serve is easy")):  # fmt: skip
+        lines.append(f"| {text} | "
+                     + " | ".join(_counts(pick(t, lr, top, claim)) for _, t, lr, top in systems)
+                     + " |")  # fmt: skip
+    for learner, name in (("thesis", "the thesis's learner"), ("ours", "our agent")):
+        mine = [r for r in records if r["learner"] == learner]
+        lines.append(f"| every claim of the page, {name} | {_counts(mine)} | | | |")
     return lines
 
 
@@ -131,6 +184,34 @@ def by_claim(records: list[dict], missing: Sequence[str] = ()) -> list[str]:
     return lines
 
 
+def error_rates(records: list[dict]) -> list[str]:
+    """The rule's exact false-verdict rate at each (n, m) of ``records``, the expected number of
+    false verdicts among them were nothing different anywhere, and Holm's correction over them
+    (each record that survives it is marked ``holm``)."""
+    decided = [r for r in records if r.get("p")
+               and r["verdict"] in ("reproduced", "contradicted", "inconclusive")]  # fmt: skip
+    pairs = Counter(tuple(r["n"]) for r in decided)
+    expected = sum(false_verdict_rate(*pair) * count for pair, count in pairs.items())
+    two_sided = [min(1.0, 2 * min(r["p"])) for r in decided]
+    for r, survives in zip(decided, holm(two_sided), strict=True):
+        r["holm"] = survives and r["verdict"] in ("reproduced", "contradicted")
+    given = sum(r["verdict"] in ("reproduced", "contradicted") for r in decided)
+    kept = sum(bool(r["holm"]) for r in decided)
+    cells = ", ".join(f"{n} v {m}: {100 * false_verdict_rate(n, m):.1f} % ({c})"
+                      for (n, m), c in sorted(pairs.items()))  # fmt: skip
+    return [
+        "**Its error rate.** Counted exactly at each seed count the comparisons below use "
+        "(n v m: the rate of a verdict other than *inconclusive* when the rows do not differ; "
+        "in brackets, how many comparisons): " + (cells or "none yet") + ".",
+        "",
+        f"**Many comparisons.** {len(decided)} comparisons can decide; were no row different "
+        f"from any other, about {expected:.1f} of them would still say *reproduced* or "
+        f"*contradicted* by chance; {given} of them say so. Holm's correction over all "
+        f"{len(decided)} (two-sided p, family-wise 5 %) keeps {kept} of those {given}, marked "
+        "*Holm ✓* below; the others are what one comparison says on its own.",
+    ]
+
+
 def write_verdicts(root: str | Path, out: str | Path | None = None, command: str = "") -> Path:
     """Write the verdicts page of the tables under ``root`` (default ``root/verdicts.md``)."""
     root = Path(root)
@@ -146,6 +227,8 @@ def write_verdicts(root: str | Path, out: str | Path | None = None, command: str
         "Each table's report has the rows, the seeds and the evaluation episodes behind them.",
         "",
         "**The rule.** " + VERDICT_RULE,
+        "",
+        *error_rates(records),
         "",
         "| learner | " + " | ".join(VERDICTS) + " |",
         "|---|" + "---|" * len(VERDICTS),
