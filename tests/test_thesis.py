@@ -230,3 +230,20 @@ def test_the_frame_stack_opens_each_episode_with_three_zero_decisions():
     assert frames[0, 6] > frames[3, 6]  # the served ball moves left over the three decisions
     obs2, *_ = env.step(np.zeros(2))
     assert np.array_equal(obs2.reshape(4, 13)[:3], frames[1:])
+
+
+def test_the_ablation_knobs_put_one_detail_of_v1_into_the_authors_system():
+    wide = ThesisEnv("serve", target_range=(440.0, 760.0))
+    xs = [wide.reset(seed=s)[1]["target_x"] for s in range(200)]
+    assert 440 <= min(xs) < 480 and 720 < max(xs) <= 760
+    narrow = ThesisEnv("serve")
+    xs = [narrow.reset(seed=s)[1]["target_x"] for s in range(200)]
+    assert min(xs) >= 580 and max(xs) <= 620
+    v1 = ThesisEnv("serve", reward_form="v1")
+    v1.reset(seed=0)
+    v1.tally.hits, v1.tally.landing_x = 1, v1.world.target[0] + 100.0
+    assert v1._reward() == pytest.approx(math.exp(-(0.25**2)))  # -v1's: d = 100 / 400
+    with pytest.raises(ValueError, match="target_range"):
+        ThesisEnv("serve", target_range=(300.0, 500.0))
+    with pytest.raises(ValueError, match="reward_form"):
+        ThesisEnv("serve", reward_form="mine")

@@ -93,16 +93,23 @@ def start_of(task: str, wind: float) -> Start:
     return start
 
 
-def draw_start(task: str, params: ThesisParams, rng: Any) -> dict[str, Any]:
+TARGET_RANGE = (TARGET_CENTRE_X - TARGET_HALF_RANGE, TARGET_CENTRE_X + TARGET_HALF_RANGE)
+
+
+def draw_start(
+    task: str, params: ThesisParams, rng: Any, target_range: tuple[float, float] = TARGET_RANGE
+) -> dict[str, Any]:
     """One episode's start from ``rng`` (a NumPy Generator): the racket's x, the ball's
-    position and impulse, the target's centre."""
+    position and impulse, the target's centre (its x uniform in ``target_range``)."""
     start = start_of(task, params.wind)
     racket_x = float(RACKET_STARTS[int(rng.integers(len(RACKET_STARTS)))])
     ball = (float(rng.uniform(*start.x)), float(rng.uniform(*start.y)))
     magnitude = float(rng.uniform(*start.impulse)) * IMPULSE_UNIT
     angle = math.radians(float(rng.uniform(*start.angle)))
     impulse = (magnitude * math.cos(angle), magnitude * math.sin(angle))
-    target_x = TARGET_CENTRE_X + TARGET_HALF_RANGE * (2.0 * float(rng.random()) - 1.0)
+    low, high = target_range
+    centre, half = (low + high) / 2, (high - low) / 2  # (600, 20): the author's, exactly
+    target_x = centre + half * (2.0 * float(rng.random()) - 1.0)
     return {"racket_x": racket_x, "ball": ball, "impulse": impulse,
             "target": (target_x, TARGET_Y)}  # fmt: skip
 
@@ -121,6 +128,16 @@ THESIS_REWARDS = {
 def target_reward(name: str, distance_px: float) -> float:
     """The reward ``name`` of a ball ``distance_px`` from the target's centre."""
     return THESIS_REWARDS[name](distance_px / SCREEN_DIAGONAL)
+
+
+# ``-v1``'s rewards (tennis2d.rewards, eqs. 4.5-4.7 as printed), of d = |landing x − target x| /
+# 400 px: for the ablation that puts them in the author's system.
+V1_REWARDS = {
+    "rbf": lambda d: math.exp(-d * d),
+    "linear": lambda d: max(1.0 - d, 0.0),
+    "polynomial": lambda d: max(1.0 - d, 0.0) ** 0.75,
+}
+V1_DISTANCE_SCALE = 400.0  # px
 
 
 @dataclass

@@ -27,6 +27,10 @@ author's learner bootstraps from none), ``truncated`` is never set.
 
 **Reward** ``reward="rbf" | "linear" | "polynomial"``, paid once at the end (thesis_tasks).
 
+**Ablation knobs** (each puts one detail of ``-v1`` into the author's system):
+``short_episodes=False`` (the episode goes on after the hit), ``target_range=(440, 760)``
+(``-v1``'s target range), ``reward_form="v1"`` (``-v1``'s rewards, of the landing's x / 400).
+
 **Dynamics** ``dynamics=None`` (nominal: mass 10, no wind), a :data:`PARAMETER_SETS` name (a set
 member drawn per episode), a ``ThesisParams``, or ``(mass, wind)``; ``reset(options={"params":
 {"ball_mass": m, "wind": w}})`` plays one episode with those. ``reset(options={"start": {...}})``
@@ -54,8 +58,11 @@ from tennis2d.thesis_tasks import (
     ANGLE_LIMITS,
     MAX_DECISIONS,
     PARAMETER_SETS,
+    TARGET_RANGE,
     THESIS_REWARDS,
     THESIS_TASKS,
+    V1_DISTANCE_SCALE,
+    V1_REWARDS,
     Tally,
     draw_start,
     target_reward,
@@ -122,6 +129,8 @@ class ThesisEnv(gym.Env):
         dynamics: Any = None,
         render_mode: str | None = None,
         short_episodes: bool = True,
+        target_range: tuple[float, float] = TARGET_RANGE,
+        reward_form: str = "author",
     ) -> None:
         if task not in THESIS_TASKS:
             raise ValueError(f"unknown task {task!r} for the thesis preset; known: {THESIS_TASKS}")
@@ -131,6 +140,13 @@ class ThesisEnv(gym.Env):
         self.task, self.reward_name, self.render_mode = task, reward, render_mode
         self.schedule = thesis_params_schedule(dynamics)
         self.short_episodes = bool(short_episodes)
+        low, high = (float(v) for v in target_range)
+        if not 400.0 < low <= high < 800.0:
+            raise ValueError(f"target_range {target_range} must lie right of the net")
+        self.target_range = (low, high)
+        if reward_form not in ("author", "v1"):
+            raise ValueError(f"reward_form must be 'author' or 'v1', got {reward_form!r}")
+        self.reward_form = reward_form
         low, high = ANGLE_LIMITS[task]
         self.angle_limits = (math.radians(low), math.radians(high))
         self.observation_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (OBS_DIM,), np.float32)
@@ -153,7 +169,7 @@ class ThesisEnv(gym.Env):
             params = _params_option(options["params"])
         else:
             params = self.schedule[int(self.np_random.integers(len(self.schedule)))]
-        start = draw_start(self.task, params, self.np_random)
+        start = draw_start(self.task, params, self.np_random, self.target_range)
         if options.get("start") is not None:
             start = _start_option(options["start"])
         self.world.reset(params, self.angle_limits, start["racket_x"], start["ball"],
@@ -169,14 +185,25 @@ class ThesisEnv(gym.Env):
         self._decide(force, -torque_cw)
         while self.short_episodes and not self.tally.ended and self.tally.hits > 0:
             self._decide(0.0, 0.0)  # the rest of the point, inside this step (short_eps)
-        reward = 0.0
-        if self.tally.ended and self.world.ball_state()[0] > NET_X:
-            last = self.tally.last  # the distance as the last substep saw it, before it stepped
-            tx, ty = self.world.target
-            reward = target_reward(self.reward_name, math.hypot(last.ball_x - tx, last.ball_y - ty))
+        reward = self._reward() if self.tally.ended else 0.0
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, self.tally.ended, False, self._info()
+
+    def _reward(self) -> float:
+        """The end's reward: the author's (of the ball's distance to the target's centre as the
+        last substep saw it, if the ball is right of the net), or ``-v1``'s (of the landing's
+        x after a hit; the ablation's ``reward_form="v1"``)."""
+        t = self.tally
+        if self.reward_form == "v1":
+            if t.hits == 0 or t.landing_x is None:
+                return 0.0
+            d = abs(t.landing_x - self.world.target[0]) / V1_DISTANCE_SCALE
+            return V1_REWARDS[self.reward_name](d)
+        if self.world.ball_state()[0] <= NET_X:
+            return 0.0
+        tx, ty = self.world.target
+        return target_reward(self.reward_name, math.hypot(t.last.ball_x - tx, t.last.ball_y - ty))
 
     def _decide(self, force: float, torque_ccw: float) -> None:
         for seen in self.world.step(force, torque_ccw):

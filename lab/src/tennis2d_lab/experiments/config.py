@@ -66,6 +66,7 @@ AGENT_DEFAULTS_BY_KIND: dict[str, dict[str, Any]] = {
     "single_step": {"random_steps": 40},
 }
 SINGLE_STEP_STYLES = ("sfe", "she")
+THESIS_ENV_OPTIONS = ("short_episodes", "target_range", "reward_form")  # ThesisEnv's knobs
 
 
 def _positive_int(value: Any, key: str) -> None:
@@ -152,6 +153,7 @@ ARCHIVED_KEYS: dict[str, Any] = {
 # (and checkpoints) of earlier runs still match.
 _OMITTED_WHEN_DEFAULT: dict[str, Any] = {
     "mirror": False, "self_play": False, "goal_calibration": None, "court": None, "preset": None,
+    "env_options": None,
 }  # fmt: skip
 # The rally's styles: every control step (the thesis's), or one swing per return (beyond it,
 # tennis2d.envs.swing).
@@ -194,6 +196,9 @@ class RunConfig:
     # The environment's system: None (-v1, ours) or "thesis" (the author's, tennis2d.envs.thesis:
     # its world, rules, rewards and episode end; its frame stack opens with zero decisions).
     preset: str | None = None
+    # The thesis preset's ablation knobs (ThesisEnv: short_episodes, target_range, reward_form),
+    # each putting one detail of -v1 into the author's system. None: none.
+    env_options: dict[str, Any] | None = None
     evaluation: Evaluation = field(default_factory=Evaluation)
 
     @property
@@ -329,7 +334,15 @@ class RunConfig:
         the full-episode style, with nothing of ours on top (relabeling, calibration, DynARL,
         court overrides, our reward's distance scale)."""
         if self.preset is None:
+            if self.env_options is not None:
+                raise ValueError("env_options are the thesis preset's ablation knobs: set preset")
             return
+        if self.env_options is not None:
+            if not isinstance(self.env_options, dict):
+                raise ValueError(
+                    f"run config 'env_options' must be a dict, got {self.env_options!r}"
+                )
+            refuse_unknown(self.env_options, THESIS_ENV_OPTIONS, "env_options key(s)")
         if self.preset != "thesis":
             raise ValueError(f"unknown preset {self.preset!r}; known: None (-v1), 'thesis'")
         if self.task not in THESIS_TASKS:

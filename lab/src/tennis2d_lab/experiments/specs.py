@@ -842,6 +842,46 @@ TABLE_4_1_THESIS = RLTable(**{
     ],
 })  # fmt: skip
 
+# Which details matter (issue 56): from the full thesis preset, one detail at a time reverted
+# to -v1's, on tuning seeds and episodes of its own (nothing reported elsewhere). The seed
+# selection's part (top 5 of 30 against all seeds) is read on table-4.1-thesis's own rows.
+THESIS_ABLATION = RLTable(**{
+    "name": "thesis-ablation",
+    "title": "Which details matter: the thesis preset with one detail of -v1 at a time (RBF)",
+    "protocol": "single",
+    "in_all": False,  # a study, not a thesis table
+    "fixed": {**THESIS_PRESET, "reward": "rbf"},
+    "curve": "SR",
+    "groups": {"serve": {"task": "serve"}, "counter": {"task": "counter"}},
+    "rows": {
+        "preset": {},
+        "v1-target": {"env_options": {"target_range": [440.0, 760.0]}},
+        "v1-reward": {"env_options": {"reward_form": "v1"}},
+        "v1-episode-end": {"env_options": {"short_episodes": False}},
+        "v1-learner": {"algo": "ddpg"},  # the published settings, our choices where silent
+        # -v1's environment whole (physics, control step, target, reward and end together):
+        # the author's learner and protocol in our system
+        "v1-environment": {"preset": None},
+    },
+    "labels": {"preset": "the thesis preset (the author's system, DDPG, protocol)",
+               "v1-target": "-v1's target range (440-760 px)",
+               "v1-reward": "-v1's reward (landing x, / 400 px)",
+               "v1-episode-end": "-v1's episode end (the point goes on after the hit)",
+               "v1-learner": "-v1's DDPG (published settings, our choices where silent)",
+               "v1-environment": "-v1's environment, the author's DDPG and protocol",
+               "serve": "Serve", "counter": "Counter"},
+    "profiles": {
+        "full": {"single": {"seeds": 5, "first_seed": TUNING_SEED, "episodes": 1000,
+                            "eval_every": 10, "eval_episodes": 30, "eval_fresh": True,
+                            "final_eval_episodes": 1000, "final_eval_seed": TUNING_EPISODES}},
+        "quick": {"single": {"seeds": 1, "first_seed": TUNING_SEED, "episodes": 40,
+                             "eval_every": 10, "eval_episodes": 5, "eval_fresh": True,
+                             "final_eval_episodes": 50, "final_eval_seed": TUNING_EPISODES}},
+    },
+    "evaluations": ["in"],
+    "metrics": ["HR", "NPR", "SR", "AR"],
+})  # fmt: skip
+
 
 # Held-out figures of our agents (issue 34): the shipped agents' settings, frozen, trained on
 # fresh seeds (5-9) that no study used and scored on evaluation episodes that no selection,
@@ -927,6 +967,6 @@ SPECS: dict[str, RLTable | DynamicsTable] = {
     spec.name: spec
     for spec in (
         TABLE_4_1, TABLE_4_2, TABLE_5_1, TABLE_6_1, TABLE_7_1, TABLE_7_2, TABLE_7_3, CALIBRATION,
-        AGENTS, THESIS_DDPG, TABLE_4_1_THESIS, HEADLINE, HEADLINE_RALLY,
+        AGENTS, THESIS_DDPG, TABLE_4_1_THESIS, THESIS_ABLATION, HEADLINE, HEADLINE_RALLY,
     )
 }  # fmt: skip

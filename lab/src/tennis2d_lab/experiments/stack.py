@@ -64,7 +64,11 @@ def make_task_env(cfg: RunConfig, dynamics: Any = "train", render_mode: str | No
     """The bare task environment of ``cfg`` (no wrapper); ``dynamics="train"``: the run's."""
     dyn = cfg.dynamics if dynamics == "train" else dynamics
     if cfg.preset == "thesis":
-        return ThesisEnv(cfg.task, reward=cfg.reward, dynamics=dyn, render_mode=render_mode)
+        options = dict(cfg.env_options or {})
+        if "target_range" in options:
+            options["target_range"] = tuple(options["target_range"])
+        return ThesisEnv(cfg.task, reward=cfg.reward, dynamics=dyn, render_mode=render_mode,
+                         **options)  # fmt: skip
     if cfg.rally:
         return RallyEnv(
             reward=cfg.reward, dynamics=dyn, render_mode=render_mode, max_cycles=cfg.max_cycles,
