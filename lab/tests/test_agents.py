@@ -20,6 +20,10 @@ from tennis2d_lab.agents.noise import GaussianNoise, OrnsteinUhlenbeckNoise, lin
 
 SMALL = {"hidden": [32, 32], "batch_size": 16, "learning_starts": 16, "random_steps": 0}
 RL_ALGOS = sorted(ALGOS)
+# Our learners' own properties (their ±3e-3 output layers, critics read [-1, 1] actions): the
+# thesis's DDPG as its author ran it has neither (PyTorch's default layers, a critic of [0, 1]
+# actions); lab/tests/test_thesis_ddpg.py tests it on its own terms.
+OUR_ALGOS = [a for a in RL_ALGOS if a != "thesis_ddpg"]
 
 
 def test_buffer_is_a_ring_and_round_trips():
@@ -114,7 +118,7 @@ def _fill(agent, n=64, seed=0):
                       float(rng.random()), rng.standard_normal(agent.obs_dim), False)  # fmt: skip
 
 
-@pytest.mark.parametrize("algo", RL_ALGOS)
+@pytest.mark.parametrize("algo", OUR_ALGOS)
 def test_each_algorithm_fits_a_constant_reward(algo):
     # One-step episodes with reward 1 everywhere: Q(s, a) must learn 1 for every s, a.
     cfg = {**SMALL, "critic_lr": 3e-3, "actor_lr": 1e-3}
@@ -264,7 +268,7 @@ def test_critic_weight_decay_shrinks_the_critic_and_leaves_the_actor_alone():
     assert actor_plain == actor_decayed == 0.0
 
 
-@pytest.mark.parametrize("algo", RL_ALGOS)
+@pytest.mark.parametrize("algo", OUR_ALGOS)
 def test_diagnostics_read_the_critic_the_saturation_and_the_preactivation(algo):
     agent = make_agent(algo, 4, 2, SMALL, device="cpu")
     obs = np.random.default_rng(0).standard_normal((50, 4))

@@ -111,3 +111,19 @@ def test_a_thesis_run_trains_in_the_preset_and_refuses_our_options(tmp_path):
                  {"reward": "drop"}, {"preset": "thesys"}):  # fmt: skip
         with pytest.raises(ValueError):
             rl.resolve({**config, **ours})
+
+
+def test_its_critic_fits_a_constant_reward_over_its_own_actions():
+    agent = _agent(batch_size=32, learning_starts=32, critic_lr=3e-3, actor_lr=1e-3)
+    rng = np.random.default_rng(0)
+    agent.start_episode(0, 10)
+    for _ in range(600):
+        obs = rng.normal(size=8)
+        agent.observe(obs, agent.act(obs), 1.0, rng.normal(size=8), True)
+    x = torch.as_tensor(rng.normal(size=(256, 8)), dtype=torch.float32)
+    a01 = torch.as_tensor(rng.uniform(0, 1, (256, 2)), dtype=torch.float32)
+    with torch.no_grad():
+        q = agent.critic(x, a01)
+    assert float((q - 1.0).abs().mean()) < 0.15  # every step terminal: Q = 1
+    d = agent.diagnostics(x[:5].numpy(), x.numpy())
+    assert abs(d["q_first"] - 1.0) < 0.3 and 0.0 <= d["saturated"] <= 1.0

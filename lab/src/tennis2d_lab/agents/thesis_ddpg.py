@@ -197,7 +197,8 @@ class ThesisDDPG(OffPolicyAgent):
         obs, actions01, rewards, next_obs, dones = batch
         with torch.no_grad():
             next_q = self.critic_target(next_obs, self.actor_target(next_obs))
-            target = rewards + c.gamma * (1.0 - dones) * next_q
+            # (``value_bounds``, ours, is off by default as in the author's code)
+            target = self.bounded(rewards + c.gamma * (1.0 - dones) * next_q)
         critic_loss = nn.functional.smooth_l1_loss(self.critic(obs, actions01), target,
                                                    reduction="sum")  # fmt: skip
         descend(self.critic_opt, critic_loss)

@@ -217,7 +217,12 @@ def reproduce(
             if done is not None:
                 results[run.id] = done
             elif run not in todo or report_only:
-                failures[run.id] = unfinished_state(out_dir, run)
+                # The report says only that it is not finished: how far a run got lives in its
+                # checkpoint, which a clone may not have, and a report is what its committed
+                # runs say (lab/scripts/rebuild_reports.py checks it). The console says more.
+                failures[run.id] = "not finished yet"
+                if progress:
+                    print(f"{run.id}: {unfinished_state(out_dir, run)}", flush=True)
         if not report_only:
             new, failed = run_all(
                 run_order([r for r in todo if r.id not in results], out_dir), execute, out_dir,

@@ -149,7 +149,7 @@ def systems_table(records: list[dict]) -> list[str]:
         lines.append(f"| {text} | "
                      + " | ".join(_counts(pick(t, lr, top, claim)) for _, t, lr, top in systems)
                      + " |")  # fmt: skip
-    for learner, name in (("thesis", "the thesis's learner"), ("ours", "our agent")):
+    for learner, name in (("thesis", "the thesis's DDPG (either system)"), ("ours", "our agent")):
         mine = [r for r in records if r["learner"] == learner]
         lines.append(f"| every claim of the page, {name} | {_counts(mine)} | | | |")
     return lines
