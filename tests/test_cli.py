@@ -82,3 +82,16 @@ def test_play_runs_with_the_keyboard_policy_until_the_window_closes(monkeypatch)
     assert main(["play", "counter"]) == 0
     assert calls["n"] == 41
     assert not pygame.display.get_init()
+
+
+def test_evaluate_and_record_the_thesis_preset(capsys, tmp_path):
+    args = ["evaluate", "counter", "--preset", "thesis", "--policy", "random", "--episodes", "20"]
+    assert main([*args, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["episodes"] == 20 and 0 <= out["HR"] <= 100
+    assert main(["evaluate", "serve", "--preset", "thesis", "--episodes", "2"]) == 2
+    assert "thesis preset has none" in capsys.readouterr().err  # no heuristic there
+    gif = tmp_path / "serve.gif"
+    assert main(["record", "serve", "--preset", "thesis", "--policy", "random", "--out",
+                 str(gif)]) == 0  # fmt: skip
+    assert gif.stat().st_size > 1000

@@ -23,7 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from tennis2d import __version__
-from tennis2d.envs import make_env
+from tennis2d.envs import PRESETS, ThesisEnv, make_env
 from tennis2d.episodes import SINGLE, is_multi_agent, parallel_policy, parallel_view, play
 from tennis2d.files import write_text_atomic
 from tennis2d.machine import cpu_model
@@ -55,6 +55,8 @@ class Commands:
 def make_policy(name: str, env: Any, seed: int) -> Any:
     """A policy by name for ``env``: single-agent ones take an observation, rally ones a dict."""
     rally = is_multi_agent(env)
+    if name == "heuristic" and isinstance(getattr(env, "unwrapped", env), ThesisEnv):
+        raise ValueError("the heuristic plans in -v1's physics: the thesis preset has none")
     if name == "heuristic":
         return RallyHeuristic(env, seed=seed) if rally else HeuristicPolicy(env, seed=seed)
     if name == "random":
@@ -80,10 +82,10 @@ def task_name(name: str) -> str:
 
 def built_reference(
     task: str, reward: str | None, dynamics: str | None, policy: str,
-    max_cycles: int | None = None,
+    max_cycles: int | None = None, preset: str | None = None,
 ) -> tuple[Any, Callable[[int], Any]]:  # fmt: skip
     """(env, policy_for) of a reference policy: the policy of an episode seeded by its seed."""
-    env = make_env(task, reward, dynamics, None, max_cycles=max_cycles)
+    env = make_env(task, reward, dynamics, None, max_cycles=max_cycles, preset=preset)
     return env, functools.partial(make_policy, policy, env)
 
 
@@ -94,8 +96,9 @@ def cmd_evaluate(args: argparse.Namespace, factory: Any = None) -> int:
         return 2
     if factory is None:
         factory = functools.partial(
-            built_reference, args.task, args.reward, args.dynamics, args.policy, args.max_cycles
-        )
+            built_reference, args.task, args.reward, args.dynamics, args.policy, args.max_cycles,
+            args.preset,
+        )  # fmt: skip
     m = evaluate_parallel(
         factory, args.episodes, seed=args.seed, workers=args.workers,
         progress=not args.json and sys.stderr.isatty(),
@@ -115,7 +118,7 @@ def cmd_record(args: argparse.Namespace, env_policy: Any = None) -> int:
     from tennis2d.video import record_episode
 
     if env_policy is None:
-        env = make_env(args.task, args.reward, args.dynamics, "rgb_array")
+        env = make_env(args.task, args.reward, args.dynamics, "rgb_array", preset=args.preset)
         env_policy = env, make_policy(args.policy, env, args.seed)
     env, policy = env_policy
     out = record_episode(
@@ -139,7 +142,7 @@ def cmd_play(args: argparse.Namespace) -> int:
     if args.task == "rally":
         print("play supports the single-agent tasks (serve, counter, smash)", file=sys.stderr)
         return 2
-    env = make_env(args.task, args.reward, args.dynamics, "human")
+    env = make_env(args.task, args.reward, args.dynamics, "human", preset=args.preset)
     view, act = parallel_view(env), parallel_policy(KeyboardPolicy(), env)
     print("←/→ move the racket, ↑/↓ turn it (↑ clockwise); Esc or close the window to quit.")
     episode = 0
@@ -213,6 +216,8 @@ def task_options(sp: argparse.ArgumentParser) -> None:
     sp.add_argument("--reward", help="linear|polynomial|rbf (single), counter_hit|drop (rally)")
     sp.add_argument("--dynamics", help="nominal|training|interpolation|extrapolation|gusts[:SET]")
     sp.add_argument("--seed", type=int, default=0)
+    sp.add_argument("--preset", choices=PRESETS, default=None,
+                    help="v1 (ours, the default) or thesis (the author's system)")  # fmt: skip
 
 
 def _add_evaluate(commands: Commands) -> None:
