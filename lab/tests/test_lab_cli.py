@@ -1,4 +1,4 @@
-"""The command line."""
+"""The lab's commands: evaluate with a checkpoint, reproduce's seed, row settings."""
 
 import json
 

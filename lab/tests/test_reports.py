@@ -1,4 +1,4 @@
-"""The evaluation's numbers: landing error, SR at tolerances, the best-model score."""
+"""The reports of the RL tables: cells over seeds, claims, goals, curves, instruments, compute."""
 
 import json
 from dataclasses import replace

@@ -1,23 +1,6 @@
-"""The rally's mirror option: the court is symmetric about the net, so player_1 can play in
-player_0's frame, and one policy can play both sides."""
+"""Self-play in the rally: one learner plays both sides and stores both players' transitions."""
 
-import numpy as np
 import pytest
-
-from tennis2d.envs.common import BALL_MIRROR, RACKET_MIRROR
-
-SIGNS = np.array(BALL_MIRROR + RACKET_MIRROR + RACKET_MIRROR, dtype=np.float32)
-
-
-def _play(env, actions_for, seed, steps=300):
-    out, (obs, _) = [], env.reset(seed=seed)
-    out.append(obs)
-    for t in range(steps):
-        if not env.agents:
-            break
-        obs, rew, term, trunc, info = env.step(actions_for(t))
-        out.append((obs, rew, term, trunc, info["player_0"]["hits"]))
-    return out
 
 
 def test_self_play_is_one_learner_for_both_sides_with_both_players_transitions(tmp_path):

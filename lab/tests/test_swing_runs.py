@@ -1,19 +1,14 @@
-"""One swing per return (tennis2d.envs.swing): the rally's turns (RallySwings)."""
+"""Runs of the rally played one swing per return: config, evaluation, training and reload."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from tennis2d.envs.rally import RallyEnv
 from tennis2d.envs.swing import RallySwings
 from tennis2d.metrics import evaluate
 from tennis2d_lab.experiments.config import RunConfig
 from tennis2d_lab.experiments.stack import make_env
-
-
-def _swings() -> RallySwings:
-    return RallySwings(RallyEnv(mirror=True))
 
 
 def test_run_config_and_evaluation():
