@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Stage what a sweep has finished in one table, safely while the sweep goes on; then `git commit`.
 #
-#   lab/scripts/land_runs.sh TABLE      # e.g. headline-rally, table-7.2
+#   lab/scripts/land_runs.sh TABLE      # e.g. headline-rally, table-7.2, author-reference
 #
 # 1. each finished run not yet committed (a result.json git does not track): its directory,
 #    never a checkpoint (a part-way run's are un-ignored by carry_checkpoints.py, and a run that
@@ -12,7 +12,7 @@
 # 3. the tests that check those files against each other.
 # Never `git add results/TABLE`: it would take the part-way runs' directories and checkpoints.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+cd "$(dirname "$0")/../.."
 [ $# -eq 1 ] || { echo "usage: lab/scripts/land_runs.sh TABLE" >&2; exit 2; }
 table=$1
 [ -d "results/$table/runs" ] || { echo "no results/$table/runs" >&2; exit 2; }
@@ -32,15 +32,24 @@ if git diff --cached --name-only | grep -q '\.pt$'; then
     echo "error: a checkpoint was staged (unstaged again); nothing else changed" >&2
     exit 1
 fi
-"$bin/tennis2d" reproduce "$table" --profile full --out "results/$table" --report-only >/dev/null
+if [ "$table" != author-reference ]; then
+    "$bin/tennis2d" reproduce "$table" --profile full --out "results/$table" --report-only >/dev/null
+fi
+case $table in author-reference|table-4.1-thesis)  # the author's code beside the preset
+    "$bin/python" lab/scripts/reference_report.py >/dev/null
+    git add -- results/author-reference ;;
+esac
 "$bin/tennis2d" verdicts --root results >/dev/null
-case $table in headline*) "$bin/python" lab/scripts/readme_headline.py ;; esac
+"$bin/python" lab/scripts/readme_headline.py  # the headline and the claims tables
 "$bin/python" lab/scripts/compute_plan.py --update results/README.md >/dev/null
-git add -- "results/$table/report.md" "results/$table/results.json" results/verdicts.md \
-    results/README.md README.md
+git add -- results/verdicts.md results/README.md README.md
+for f in "results/$table/report.md" "results/$table/results.json"; do
+    if [ -e "$f" ]; then git add -- "$f"; fi
+done
 for f in "results/$table"/*.png "results/$table/statistics-cache.json"; do
     if [ -e "$f" ]; then git add -- "$f"; fi
 done
-"$bin/python" -m pytest -q -p no:cacheprovider lab/tests/test_main_job.py lab/tests/test_analysis_scripts.py
+"$bin/python" -m pytest -q -p no:cacheprovider lab/tests/test_main_job.py \
+    lab/tests/test_analysis_scripts.py lab/tests/test_verdicts.py
 git status --short | grep -v '^??' || true
 echo "staged; read the report's changes (git diff --cached), then git commit"

@@ -16,7 +16,7 @@
 # lists that run as held; one written after it finished has it); finished runs are skipped,
 # part-way runs continue from their checkpoints. Rewrite a table's report from every finished
 # run with `tennis2d reproduce TABLE --profile full --out results/TABLE --report-only`.
-cd "$(dirname "$0")/.." || exit 1
+cd "$(dirname "$0")/../.." || exit 1
 T=.venv/bin/tennis2d
 $T reproduce table-5.1 --profile full --out results/table-5.1 --workers 1 \
   --only '*-sac-ours-seed[012]'
