@@ -20,6 +20,8 @@ from tennis2d.envs.thesis import ThesisEnv, ThesisFrameStack
 from tennis2d.thesis_tasks import PARAMETER_SETS, Tally, start_of, target_reward
 from tennis2d.thesis_world import Substep, ThesisParams, ThesisWorld
 
+AGENTS = ("player_0", "player_1")
+
 SERVE_LIMITS = (math.radians(30), math.radians(185))
 G, DT, K = 1000.0, 0.01, 5e-4  # the author's gravity, substep and drag constant
 
@@ -247,3 +249,76 @@ def test_the_ablation_knobs_put_one_detail_of_v1_into_the_authors_system():
         ThesisEnv("serve", target_range=(300.0, 500.0))
     with pytest.raises(ValueError, match="reward_form"):
         ThesisEnv("serve", reward_form="mine")
+
+
+def test_the_rally_preset_passes_pettingzoos_api_test_and_replays_a_seed():
+    from pettingzoo.test import parallel_api_test
+
+    from tennis2d import rally_v0
+
+    parallel_api_test(rally_v0.parallel_env(preset="thesis"), num_cycles=300)
+    env = rally_v0.parallel_env(preset="thesis")
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, (400, 2, 2))
+
+    def rally():
+        obs, _ = env.reset(seed=4)
+        trace, n = [obs["player_0"]], 0
+        while env.agents:
+            obs, rewards, *_, infos = env.step({a: actions[n, i] for i, a in enumerate(AGENTS)})
+            trace.append(obs["player_0"])
+            n += 1
+        return np.array(trace), infos["player_0"]["outcome"]
+
+    first, second = rally(), rally()
+    assert np.array_equal(first[0], second[0]) and first[1] == second[1]
+    with pytest.raises(ValueError, match="counter_hit"):
+        rally_v0.parallel_env(preset="thesis", reward="drop")
+    with pytest.raises(ValueError, match="start"):
+        env.reset(options={"start": {"ball": (1, 2)}})
+
+
+def test_the_rallys_ball_flies_by_its_own_rules_capped_at_400_px_s_without_drag():
+    from tennis2d.thesis_world import ThesisRallyWorld
+
+    world = ThesisRallyWorld()
+    world.reset(ThesisParams(drag=0.0), (400.0, 400.0), (10 * 1500.0, 10 * 200.0))
+    x, y, vx, vy = 400.0, 400.0, 1500.0, 200.0
+    for _ in range(3):
+        world.advance()
+        x, y = x + vx * DT, y + vy * DT  # Chipmunk moves the ball, then updates its velocity:
+        vy -= 500.0 * DT  # gravity 500, no drag; then the cap rescales the velocity
+        scale = min(1.0, 400.0 / math.hypot(vx, vy))
+        vx, vy = vx * scale, vy * scale
+    bx, by, bvx, bvy, _ = world.ball_state()
+    assert math.hypot(bvx, bvy) <= 400.0 + 1e-9  # capped at its first step, under it since
+    assert (bvx, bvy) == (pytest.approx(vx), pytest.approx(vy))
+    assert (bx, by) == (pytest.approx(x), pytest.approx(y))
+
+
+def test_the_rally_tally_passes_the_turn_and_pays_the_return_of_ones_ball():
+    from tennis2d.thesis_tasks import RallyTally
+
+    t = RallyTally(turns=[True, False])
+    t.touched(1)  # not its turn: nothing
+    assert t.turns == [True, False] and t.hits == [0, 0]
+    t.touched(0)  # player 1 hits: player 2's turn
+    assert t.turns == [False, True] and t.hits == [1, 0] and t.bounces == [0, 0]
+    assert t.after_decision(405.0, 300.0) == [0, 0]  # over the net towards player 2
+    assert t.hits == [0, 0]  # the net gives player 2 the turn and clears player 1's count
+    t.floor(600.0)  # a bounce on player 2's side, on its turn: player 1 is owed
+    assert t.owed == [True, False]
+    t.touched(1)  # player 2 returns it
+    assert t.after_decision(500.0, -200.0) == [1, 0] and t.paid == [1, 0]
+    for _ in range(3):
+        t.floor(200.0)
+    assert t.ended and t.outcome == "third_bounce"
+
+
+def test_the_rally_frame_stack_opens_with_three_zero_decisions():
+    from tennis2d.envs.thesis_rally import ThesisRallyEnv, ThesisRallyFrameStack
+
+    env = ThesisRallyFrameStack(ThesisRallyEnv(), 4)
+    obs, infos = env.reset(seed=0)
+    assert obs["player_0"].shape == (64,) and infos["player_0"]["decisions"] == 3
+    assert np.array_equal(obs["player_0"], obs["player_1"])  # one global state

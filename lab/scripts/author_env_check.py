@@ -69,14 +69,46 @@ for k in range(int(episodes)):
 json.dump(episodes_out, open(out, "w"))
 """
 
+# The same for the rally (tennis2d_multi.py as main_multi_agent.py builds it: 1,500 decisions).
+_CHILD_RALLY = r"""
+import json, sys
+import numpy as np, torch
+checkout, task, episodes, seed, out = sys.argv[1:6]
+sys.path.insert(0, checkout)
+import tennis2d_multi as author
+np.random.seed(int(seed))
+actions_rng = np.random.default_rng(int(seed) + 1)
+env = author.create_tennis2D_env(2, True, 1500, 4, True, False, True)
+episodes_out = []
+for k in range(int(episodes)):
+    env.reset()
+    body = env.ball_body
+    start = {"served": env.who_play - 1,
+             "ball": [float(body.position[0]), float(body.position[1])],
+             "velocity": [float(body.velocity[0]), float(body.velocity[1])],
+             "mass": float(body.mass)}
+    obs, actions, rewards, done, n = [env.get_env_state().tolist()], [], [], False, 0
+    while not done:
+        a = np.full((2, 2), 0.5) if n < 3 else actions_rng.uniform(0.0, 1.0, (2, 2))
+        state, reward, done = env.step([torch.tensor(a[i:i + 1]) for i in range(2)])
+        actions.append(a.tolist()); rewards.append([reward["player1"], reward["player2"]])
+        obs.append(state.tolist())
+        n += 1
+    episodes_out.append({"start": start, "actions": actions, "rewards": rewards, "obs": obs,
+                         "hits": float(sum(env.cum_rewards.values()))})
+json.dump(episodes_out, open(out, "w"))
+"""
+
 
 def author_episodes(checkout: Path, pymunk: Path, task: str, episodes: int, seed: int) -> list:
+    """The author's environment's episodes (``task`` "rally": its two-player one)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "episodes.json"
         env = dict(os.environ, SDL_VIDEODRIVER="dummy", OMP_NUM_THREADS="1",
                    PYTHONPATH=os.pathsep.join([str(pymunk), str(checkout)]))  # fmt: skip
         done = subprocess.run(
-            [sys.executable, "-c", _CHILD, str(checkout), task, str(episodes), str(seed), str(out)],
+            [sys.executable, "-c", _CHILD_RALLY if task == "rally" else _CHILD, str(checkout), task,
+             str(episodes), str(seed), str(out)],
             env=env, capture_output=True, text=True, cwd=tmp,
         )  # fmt: skip
         if done.returncode != 0:
@@ -113,6 +145,32 @@ def replay(task: str, episode: dict) -> dict:
     }
 
 
+def replay_rally(episode: dict) -> dict:
+    """The author's rally played again in the preset's: its start, both players' actions."""
+    from tennis2d.envs.thesis_rally import ThesisRallyEnv
+
+    env = ThesisRallyEnv()
+    s = episode["start"]
+    impulse = [v * s["mass"] for v in s["velocity"]]
+    obs, _ = env.reset(options={"start": {"served": s["served"], "ball": s["ball"],
+                                          "impulse": impulse}})  # fmt: skip
+    ours, rewards = [obs["player_0"].astype(np.float64)], []
+    for a in episode["actions"]:
+        if not env.agents:
+            break
+        moves = {agent: np.array([-(2 * a[i][1] - 1), 2 * a[i][0] - 1])
+                 for i, agent in enumerate(env.possible_agents)}  # fmt: skip
+        obs, reward, _, _, info = env.step(moves)
+        ours.append(obs["player_0"].astype(np.float64))
+        rewards.append([reward["player_0"], reward["player_1"]])
+    theirs = np.array(episode["obs"][: len(ours)], np.float64)
+    drift = np.abs(np.array(ours) - theirs).max(axis=0)
+    same = len(rewards) == len(episode["rewards"]) and not env.agents
+    return {"same_length": same, "same_reward": rewards == episode["rewards"][: len(rewards)],
+            "drift_px": float(1000.0 * max(drift[[0, 1, 6, 7, 12, 13]])),
+            "hits": info["player_0"]["hits"]}  # fmt: skip
+
+
 def _rates(rows: list[dict]) -> dict:
     n = len(rows)
     out = {}
@@ -127,7 +185,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--checkout", type=Path, required=True, help="the author's repository")
     parser.add_argument("--pymunk", type=Path, required=True, help="a directory with pymunk 6.2.1")
-    parser.add_argument("--tasks", nargs="+", default=["serve", "counter", "smash"])
+    parser.add_argument("--tasks", nargs="+", default=["serve", "counter", "smash", "rally"])
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results/author-reference/env-check.json"))
@@ -137,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     for task in ns.tasks:
         theirs = author_episodes(ns.checkout.resolve(), ns.pymunk.resolve(), task, ns.episodes,
                                  ns.seed)  # fmt: skip
-        ours = [replay(task, e) for e in theirs]
+        ours = [replay_rally(e) if task == "rally" else replay(task, e) for e in theirs]
         drift = sorted(r["drift_px"] for r in ours)
         report[task] = {
             "same_end": sum(r["same_length"] and r["same_reward"] for r in ours),
@@ -145,14 +203,20 @@ def main(argv: list[str] | None = None) -> int:
             "drift_px_median": drift[len(drift) // 2],
             "drift_px_max": drift[-1],
             "drift_over_1px": sum(d > 1.0 for d in drift),
-            "author": _rates(theirs),
-            "preset": _rates(ours),
         }
         r = report[task]
+        if task == "rally":
+            r["author"] = {"average_hits": float(np.mean([e["hits"] for e in theirs]))}
+            r["preset"] = {"average_hits": float(np.mean([e["hits"] for e in ours]))}
+            figures = (f"average hits {r['author']['average_hits']:.2f} (author), "
+                       f"{r['preset']['average_hits']:.2f} (preset)")  # fmt: skip
+        else:
+            r["author"], r["preset"] = _rates(theirs), _rates(ours)
+            figures = "author HR/NPR/SR " + "/".join(f"{r['author'][k]:.1f}" for k in
+                                                     ("HR", "NPR", "SR")) + ", preset " + "/".join(
+                f"{r['preset'][k]:.1f}" for k in ("HR", "NPR", "SR"))  # fmt: skip
         print(f"{task}: {r['same_end']}/{ns.episodes} episodes end alike; drift median "
-              f"{r['drift_px_median']:.2g} px, max {r['drift_px_max']:.3g} px; author HR/NPR/SR "
-              f"{r['author']['HR']:.1f}/{r['author']['NPR']:.1f}/{r['author']['SR']:.1f}, preset "
-              f"{r['preset']['HR']:.1f}/{r['preset']['NPR']:.1f}/{r['preset']['SR']:.1f}",
+              f"{r['drift_px_median']:.2g} px, max {r['drift_px_max']:.3g} px; {figures}",
               flush=True)  # fmt: skip
     write_json_atomic(ns.out, report)
     return 0 if all(math.isfinite(report[t]["drift_px_max"]) for t in ns.tasks) else 1

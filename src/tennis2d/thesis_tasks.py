@@ -217,3 +217,95 @@ PARAMETER_SETS: dict[str, tuple[ThesisParams, ...]] = {
     # the rally's (main_multi_agent.py l. 133-144)
     "rally-winds": _grid((10.0,), (-2.5, -1.5, 0.0, 1.5, 2.5)),
 }
+
+
+# -- the rally (tennis2d_multi.py, main_multi_agent.py) --------------------------------------------
+RALLY_MAX_DECISIONS = 6000 // 4  # training (main_multi_agent.py l. 77); evaluation 600,000 // 4
+RALLY_EVAL_DECISIONS = 600_000 // 4  # (l. 148)
+# Who serves is a coin toss; each side's serve comes from the other side of the net (l. 47-49).
+RALLY_STARTS = (
+    Start((550.0, 700.0), (160.0, 160.0), (120.0, 140.0), (1.5, 2.2)),  # to player 1 (left)
+    Start((100.0, 250.0), (160.0, 160.0), (30.0, 50.0), (1.5, 2.2)),  # to player 2 (right)
+)
+RALLY_NET_BAND = 10.0  # px either side of the net where a ball crossing gives the turn (l. 530)
+
+
+def draw_rally_start(rng: Any) -> dict[str, Any]:
+    """A rally's start: who is served (0 or 1), the ball's position and impulse."""
+    served = int(rng.integers(2))
+    start = RALLY_STARTS[served]
+    ball = (float(rng.uniform(*start.x)), float(rng.uniform(*start.y)))
+    magnitude = float(rng.uniform(*start.impulse)) * IMPULSE_UNIT
+    angle = math.radians(float(rng.uniform(*start.angle)))
+    return {"served": served, "ball": ball,
+            "impulse": (magnitude * math.cos(angle), magnitude * math.sin(angle))}  # fmt: skip
+
+
+@dataclass
+class RallyTally:
+    """The author's rally rules, read as its code reads them (tennis2d_multi.py l. 397-567).
+
+    A racket acts only on its turn (``turns``); the served player's turn comes first. At each
+    substep each racket whose turn it is sets its action and is checked for the ball; a touch
+    passes the turn to the other player (if player 1's turn was on, whichever racket touched;
+    the code's order), counts a hit for the player whose turn it was and clears both bounce
+    counts. After each substep's step, a floor touch counts a bounce on the side of the ball's
+    x; the third on one side ends the rally; the first on a side whose player has the turn
+    marks the other player for a reward. After the decision, a ball within 10 px of the net
+    gives the turn to the player it flies towards (clearing the other's hit count), and a
+    marked player whose opponent has hit since is paid 1 (the counter-hit reward: the return
+    of one's ball). The rally ends too with the ball off the screen, or at the time limit."""
+
+    turns: list[bool] = field(default_factory=lambda: [False, False])
+    hits: list[int] = field(default_factory=lambda: [0, 0])
+    bounces: list[int] = field(default_factory=lambda: [0, 0])  # left, right
+    owed: list[bool] = field(default_factory=lambda: [False, False])  # reward_after_bounce
+    paid: list[int] = field(default_factory=lambda: [0, 0])  # cum_rewards
+    ended: bool = False
+    outcome: str | None = None
+
+    def _end(self, why: str) -> None:
+        if not self.ended:
+            self.ended, self.outcome = True, why
+
+    def touched(self, racket: int) -> None:
+        """Racket ``racket`` (whose turn it is) touched the ball this substep."""
+        if not self.turns[racket]:
+            return
+        turn = 0 if self.turns[0] else 1
+        self.turns[turn], self.turns[1 - turn] = False, True
+        self.hits[turn] += 1
+        self.bounces = [0, 0]
+
+    def floor(self, x: float) -> None:
+        """The ball touched the floor at ``x`` after this substep's step."""
+        side = 0 if x <= NET_X else 1
+        self.bounces[side] += 1
+        if self.bounces[side] == 3:
+            self._end("third_bounce")
+        if self.bounces[side] == 1 and self.turns[side]:
+            self.owed[1 - side] = True
+
+    def off_screen(self, x: float, y: float) -> None:
+        if not (0.0 <= x <= SCREEN[0] and 0.0 <= y <= SCREEN[1]):
+            self._end("out")
+
+    def end_by_time(self) -> None:
+        self._end("time_limit")
+
+    def after_decision(self, x: float, vx: float) -> list[int]:
+        """The turn at the net, then the rewards of this decision."""
+        if NET_X - RALLY_NET_BAND <= x <= NET_X + RALLY_NET_BAND:
+            towards = 1 if vx > 0 else 0
+            self.turns[towards] = True
+            self.hits[1 - towards] = 0
+        rewards = [0, 0]
+        for player in (1, 0):  # player 2's reward is read first (l. 548-567)
+            other = 1 - player
+            if self.owed[player] and self.hits[other] >= 1:
+                self.owed[player] = False
+                rewards[player] += 1
+                self.paid[player] += 1
+                self.hits[other] = 0
+                break
+        return rewards

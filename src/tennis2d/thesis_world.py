@@ -48,6 +48,7 @@ __all__ = [
     "SUBSTEP",
     "Substep",
     "ThesisParams",
+    "ThesisRallyWorld",
     "ThesisWorld",
 ]
 
@@ -139,6 +140,72 @@ def _box_distance(
     return math.hypot(max(abs(px - cx) - half_w, 0.0), max(abs(py - cy) - half_h, 0.0))
 
 
+def _add_racket(
+    space: pymunk.Space, position: tuple[float, float], groove: tuple[float, float],
+    limits: tuple[float, float], angle: float, max_speed: float,
+) -> pymunk.Body:  # fmt: skip
+    """A racket (tennis2d.py l. 817-850; tennis2d_multi.py l. 229-263): its pivot at
+    ``position`` sliding in ``groove`` (x range, at the pivot's height), starting at ``angle``;
+    each velocity update caps its speed at ``max_speed`` and its spin, and stops it at
+    ``limits``."""
+    moment = pymunk.moment_for_segment(RACKET_MASS, (0, 0), (RACKET_LENGTH, 0), RACKET_RADIUS)
+    body = pymunk.Body(RACKET_MASS, moment)
+    body.position = position
+    body.angle = angle
+    low, high = limits
+
+    def capped(b: pymunk.Body, gravity: Any, damping: float, dt: float) -> None:
+        pymunk.Body.update_velocity(b, gravity, damping, dt)
+        speed = b.velocity.length
+        if speed > max_speed:
+            b.velocity = b.velocity * (max_speed / speed)
+        spin = b.angular_velocity
+        if abs(spin) > MAX_RACKET_SPIN:
+            b.angular_velocity = spin = spin * (MAX_RACKET_SPIN / abs(spin))
+        # At a limit the racket stops there, turning no further (l. 237-244).
+        angle = b.angle
+        if (spin < 0 and angle < low) or (spin > 0 and angle > high):
+            b.angle = low if spin < 0 else high
+            b.torque = 0.0
+            b.angular_velocity = 0.0
+
+    body.velocity_func = capped
+    shape = pymunk.Segment(body, (0, 0), (RACKET_LENGTH, 0), RACKET_RADIUS)
+    shape.elasticity, shape.friction = 1.0, 0.5
+    y = position[1]
+    groove_joint = pymunk.GrooveJoint(
+        space.static_body, body, (groove[0], y), (groove[1], y), (0, 0)
+    )
+    space.add(body, shape, groove_joint)
+    return body
+
+
+def _static_lines(space: pymunk.Space, floor: tuple[float, float]) -> list[pymunk.Segment]:
+    """The walls, ceiling, floor (its x range ``floor``) and net (tennis2d.py l. 785-812)."""
+    lines = [
+        pymunk.Segment(space.static_body, (WALL_XS[0], FLOOR_Y), (WALL_XS[0], CEILING_Y),
+                       LINE_RADIUS),
+        pymunk.Segment(space.static_body, (0.0, CEILING_Y), (SCREEN[0], CEILING_Y), LINE_RADIUS),
+        pymunk.Segment(space.static_body, (WALL_XS[1], CEILING_Y), (WALL_XS[1], FLOOR_Y),
+                       LINE_RADIUS),
+        pymunk.Segment(space.static_body, (floor[0], FLOOR_Y), (floor[1], FLOOR_Y), LINE_RADIUS),
+        pymunk.Segment(space.static_body, (NET_X, FLOOR_Y), (NET_X, NET_TOP), LINE_RADIUS),
+    ]  # fmt: skip
+    for line in lines:
+        line.elasticity, line.friction = 1.0, 0.2
+    space.add(*lines)
+    return lines
+
+
+def _touching(a: pymunk.Shape, b: pymunk.Shape) -> bool:
+    """PyMunk's own overlap query (the author's reading; pymunk 7 asserts where it finds no
+    contact point)."""
+    try:
+        return bool(a.shapes_collide(b).points)
+    except AssertionError:
+        return False
+
+
 class ThesisWorld:
     """One episode's world; :meth:`reset` builds a fresh one (no cache carries over)."""
 
@@ -167,20 +234,9 @@ class ThesisWorld:
             raise ValueError(f"racket_x {racket_x} is outside the groove {GROOVE}")
         space = pymunk.Space()
         space.gravity = (0.0, -GRAVITY)
-        lines = [
-            pymunk.Segment(space.static_body, (WALL_XS[0], FLOOR_Y), (WALL_XS[0], CEILING_Y),
-                           LINE_RADIUS),
-            pymunk.Segment(space.static_body, (0.0, CEILING_Y), (SCREEN[0], CEILING_Y),
-                           LINE_RADIUS),
-            pymunk.Segment(space.static_body, (WALL_XS[1], CEILING_Y), (WALL_XS[1], FLOOR_Y),
-                           LINE_RADIUS),
-            pymunk.Segment(space.static_body, (0.0, FLOOR_Y), (SCREEN[0], FLOOR_Y), LINE_RADIUS),
-            pymunk.Segment(space.static_body, (NET_X, FLOOR_Y), (NET_X, NET_TOP), LINE_RADIUS),
-        ]  # fmt: skip
-        for line in lines:
-            line.elasticity, line.friction = 1.0, 0.2
-        space.add(*lines)
-        racket = self._racket(space, racket_x, angle_limits)
+        _static_lines(space, (0.0, SCREEN[0]))
+        racket = _add_racket(space, (racket_x, RACKET_Y), GROOVE, angle_limits, math.pi,
+                             MAX_RACKET_SPEED)  # fmt: skip
         moment = pymunk.moment_for_circle(BALL_MOMENT_MASS, 0, BALL_RADIUS)
         ball = pymunk.Body(params.ball_mass, moment)
         ball.position = ball_position
@@ -196,38 +252,6 @@ class ThesisWorld:
         self._b = _Bodies(space, ball, racket, (float(target[0]), float(target[1])),
                           (float(low), float(high)), params)  # fmt: skip
         self._b.extras = {"ball_shape": shape, "racket_shape": next(iter(racket.shapes))}
-
-    @staticmethod
-    def _racket(space: pymunk.Space, x: float, limits: tuple[float, float]) -> pymunk.Body:
-        moment = pymunk.moment_for_segment(RACKET_MASS, (0, 0), (RACKET_LENGTH, 0), RACKET_RADIUS)
-        body = pymunk.Body(RACKET_MASS, moment)
-        body.position = (x, RACKET_Y)
-        body.angle = math.pi
-        low, high = limits
-
-        def capped(b: pymunk.Body, gravity: Any, damping: float, dt: float) -> None:
-            pymunk.Body.update_velocity(b, gravity, damping, dt)
-            speed = b.velocity.length
-            if speed > MAX_RACKET_SPEED:
-                b.velocity = b.velocity * (MAX_RACKET_SPEED / speed)
-            spin = b.angular_velocity
-            if abs(spin) > MAX_RACKET_SPIN:
-                b.angular_velocity = spin = spin * (MAX_RACKET_SPIN / abs(spin))
-            # At a limit the racket stops there, turning no further (l. 237-244).
-            angle = b.angle
-            if (spin < 0 and angle < low) or (spin > 0 and angle > high):
-                b.angle = low if spin < 0 else high
-                b.torque = 0.0
-                b.angular_velocity = 0.0
-
-        body.velocity_func = capped
-        shape = pymunk.Segment(body, (0, 0), (RACKET_LENGTH, 0), RACKET_RADIUS)
-        shape.elasticity, shape.friction = 1.0, 0.5
-        groove = pymunk.GrooveJoint(
-            space.static_body, body, (GROOVE[0], RACKET_Y), (GROOVE[1], RACKET_Y), (0, 0)
-        )
-        space.add(body, shape, groove)
-        return body
 
     # -- stepping -----------------------------------------------------------------------------
     @property
@@ -258,10 +282,7 @@ class ThesisWorld:
         # put it, before the angle limit moved its body back (l. 237-244), which a reading of the
         # body's angle would not. (PyMunk 7 asserts where it finds no contact point.)
         b = self.bodies
-        try:
-            return bool(b.extras["ball_shape"].shapes_collide(b.extras["racket_shape"]).points)
-        except AssertionError:
-            return False
+        return _touching(b.extras["ball_shape"], b.extras["racket_shape"])
 
     def step(self, force: float, torque: float) -> list[Substep]:
         """One decision: ``force`` (right +) and ``torque`` (counter-clockwise +) as fractions
@@ -316,6 +337,123 @@ class ThesisWorld:
     @property
     def target(self) -> tuple[float, float]:
         return self.bodies.target
+
+    @property
+    def params(self) -> ThesisParams:
+        return self.bodies.params
+
+
+# -- the rally (tennis2d_multi.py) ----------------------------------------------------------------
+RALLY_GRAVITY = 500.0  # px/s² (tennis2d_multi.py l. 55)
+RALLY_BALL_ELASTICITY = 0.7  # (l. 207)
+RALLY_MAX_BALL_SPEED = 400.0  # px/s: the ball's own cap, in its velocity update (l. 63, 151-156)
+RALLY_MAX_RACKET_SPEED = 200.0  # px/s (l. 62): also the observation's speed unit
+RALLY_FLOOR = (-1000.0, SCREEN[0] + 1000.0)  # the floor runs past the screen (l. 281)
+# Each racket: its pivot, its groove's x range, its angle limits and start (degrees; l. 39,
+# 68-72, 91, 253-262): player 1 on the left starts at its lower limit, player 2 at its upper.
+RALLY_RACKETS = (
+    {"pivot": (120.0, 150.0), "groove": (90.0, 190.0), "limits": (240.0, 330.0), "start": 240.0},
+    {"pivot": (680.0, 150.0), "groove": (610.0, 710.0), "limits": (-150.0, -60.0),
+     "start": -60.0},
+)  # fmt: skip
+
+
+@dataclass
+class _RallyBodies:
+    space: pymunk.Space
+    ball: pymunk.Body
+    ball_shape: pymunk.Shape
+    rackets: list[pymunk.Body]
+    racket_shapes: list[pymunk.Shape]
+    floor: pymunk.Shape
+    params: ThesisParams
+
+
+class ThesisRallyWorld:
+    """The author's rally scene (tennis2d_multi.py): two rackets, a softer ball capped at
+    400 px/s, gravity 500 and no drag. Its rules drive it substep by substep
+    (:class:`tennis2d.thesis_tasks.RallyTally`): a substep sets the forces of the rackets
+    whose turn it is and reads their contacts, then the air's impulses, then PyMunk's step,
+    then the floor's contact (tennis2d_multi.py l. 397-480)."""
+
+    def __init__(self) -> None:
+        self._b: _RallyBodies | None = None
+
+    def reset(self, params: ThesisParams, ball_position: tuple[float, float],
+              ball_impulse: tuple[float, float]) -> None:  # fmt: skip
+        """A fresh world, the ball at ``ball_position`` given ``ball_impulse``."""
+        check_finite("ThesisRallyWorld.reset", ball=ball_position, impulse=ball_impulse)
+        space = pymunk.Space()
+        space.gravity = (0.0, -RALLY_GRAVITY)
+        lines = _static_lines(space, RALLY_FLOOR)
+        moment = pymunk.moment_for_circle(BALL_MOMENT_MASS, 0, BALL_RADIUS)
+        ball = pymunk.Body(params.ball_mass, moment)
+        ball.position = ball_position
+
+        def capped(b: pymunk.Body, gravity: Any, damping: float, dt: float) -> None:
+            pymunk.Body.update_velocity(b, gravity, damping, dt)
+            speed = b.velocity.length
+            if speed > RALLY_MAX_BALL_SPEED:
+                b.velocity = b.velocity * (RALLY_MAX_BALL_SPEED / speed)
+
+        ball.velocity_func = capped
+        shape = pymunk.Circle(ball, BALL_RADIUS)
+        shape.friction, shape.elasticity = 0.2, RALLY_BALL_ELASTICITY
+        ball.apply_impulse_at_local_point(ball_impulse)
+        space.add(ball, shape)
+        rackets = [
+            _add_racket(space, r["pivot"], r["groove"],
+                        (math.radians(r["limits"][0]), math.radians(r["limits"][1])),
+                        math.radians(r["start"]), RALLY_MAX_RACKET_SPEED)
+            for r in RALLY_RACKETS
+        ]  # fmt: skip
+        shapes = [next(iter(r.shapes)) for r in rackets]
+        self._b = _RallyBodies(space, ball, shape, rackets, shapes, lines[3], params)
+
+    @property
+    def bodies(self) -> _RallyBodies:
+        if self._b is None:
+            raise RuntimeError("ThesisRallyWorld.reset() has not been called")
+        return self._b
+
+    def act(self, racket: int, force: float, torque: float) -> None:
+        """Racket ``racket``'s force (right +) and torque (counter-clockwise +) this substep, as
+        fractions of their limits."""
+        check_finite("ThesisRallyWorld.act", force=force, torque=torque)
+        body = self.bodies.rackets[racket]
+        body.force = (MAX_FORCE * max(-1.0, min(1.0, force)), 0.0)
+        body.torque = MAX_TORQUE * max(-1.0, min(1.0, torque))
+
+    def touches_racket(self, racket: int) -> bool:
+        b = self.bodies
+        return _touching(b.ball_shape, b.racket_shapes[racket])
+
+    def touches_floor(self) -> bool:
+        b = self.bodies
+        return _touching(b.floor, b.ball_shape)
+
+    def advance(self) -> None:
+        """The air's impulses (drag, none by default, and wind: l. 449-462), then one step."""
+        b = self.bodies
+        ThesisWorld._air(b)
+        b.space.step(SUBSTEP)
+
+    def ball_state(self) -> tuple[float, float, float, float, float]:
+        ball = self.bodies.ball
+        (x, y), (vx, vy) = ball.position, ball.velocity
+        return x, y, vx, vy, ball.angular_velocity
+
+    def observation(self) -> list[float]:
+        """The author's 16 rally values (l. 329-358): each racket's x, y (/1,000 px), angle
+        (/2π), vx, vy (/200 px/s), spin (/12); the ball's x, y, vx, vy."""
+        out: list[float] = []
+        d, v = SCREEN_DIAGONAL, RALLY_MAX_RACKET_SPEED
+        for r in self.bodies.rackets:
+            (x, y), (vx, vy) = r.position, r.velocity
+            out += [x / d, y / d, r.angle / ANGLE_SCALE, vx / v, vy / v,
+                    r.angular_velocity / SPIN_SCALE]  # fmt: skip
+        bx, by, bvx, bvy, _ = self.ball_state()
+        return [*out, bx / d, by / d, bvx / v, bvy / v]
 
     @property
     def params(self) -> ThesisParams:

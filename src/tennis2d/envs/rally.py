@@ -219,8 +219,15 @@ class RallyEnv(ParallelEnv):
             self._renderer = None
 
 
-def parallel_env(**kwargs: Any) -> RallyEnv:
-    """The rally as a PettingZoo ParallelEnv (keywords as :class:`RallyEnv`)."""
+def parallel_env(preset: str | None = None, **kwargs: Any) -> Any:
+    """The rally as a PettingZoo ParallelEnv (keywords as :class:`RallyEnv`); ``preset="thesis"``:
+    the author's rally (:class:`~tennis2d.envs.thesis_rally.ThesisRallyEnv`)."""
+    if preset == "thesis":
+        from tennis2d.envs.thesis_rally import ThesisRallyEnv
+
+        return ThesisRallyEnv(**kwargs)
+    if preset not in (None, "v1"):
+        raise ValueError(f"unknown preset {preset!r}; known: ['v1', 'thesis']")
     return RallyEnv(**kwargs)
 
 

@@ -69,7 +69,7 @@ from tennis2d.thesis_tasks import (
 )
 from tennis2d.thesis_world import NET_X, SCREEN, ThesisParams, ThesisWorld
 
-__all__ = ["ThesisEnv", "ThesisFrameStack", "thesis_params_schedule"]
+__all__ = ["ThesisEnv", "ThesisFrameStack", "params_option", "thesis_params_schedule"]
 
 OBS_DIM = 13
 OBS_BOUND = 100.0
@@ -95,7 +95,8 @@ def thesis_params_schedule(dynamics: Any) -> tuple[ThesisParams, ...]:
     )
 
 
-def _params_option(spec: Any) -> ThesisParams:
+def params_option(spec: Any) -> ThesisParams:
+    """The ``params`` reset option (ThesisParams or a dict of its fields), checked."""
     if isinstance(spec, ThesisParams):
         return spec
     if not isinstance(spec, dict) or not set(spec) <= {"ball_mass", "wind", "drag"}:
@@ -166,7 +167,7 @@ class ThesisEnv(gym.Env):
         if unknown:
             gym.logger.warn(f"ignoring unknown reset option(s) {unknown}; known: params, start")
         if options.get("params") is not None:
-            params = _params_option(options["params"])
+            params = params_option(options["params"])
         else:
             params = self.schedule[int(self.np_random.integers(len(self.schedule)))]
         start = draw_start(self.task, params, self.np_random, self.target_range)
