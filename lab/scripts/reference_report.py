@@ -182,6 +182,15 @@ def write(reference: Path, preset: Path) -> Path:
                     f"{e['author']['SR']:.1f} (author) and {e['preset']['HR']:.1f} / "
                     f"{e['preset']['NPR']:.1f} / {e['preset']['SR']:.1f} (preset)."
                 )
+        if "rally" in env:
+            e = env["rally"]
+            lines.append(
+                f"- rally (`tennis2d_multi.py`): {e['same_end']} of {env['episodes_per_task']} "
+                f"end alike (decision and rewards); positions within {e['drift_px_max']:.2g} px "
+                f"(median {e['drift_px_median']:.2g}); counter-hits a rally "
+                f"{e['author']['average_hits']:.2f} (author) and "
+                f"{e['preset']['average_hits']:.2f} (preset)."
+            )
     tasks = sorted({t for t, _ in keys})
     if tasks:
         _figure(ref_all, ours_all, tasks, reference / "validation-vs-sr.png")

@@ -214,20 +214,22 @@ PARAMETER_SETS: dict[str, tuple[ThesisParams, ...]] = {
         (12.0, 14.0, 16.0), (-25.0, -20.0, -25.0, -5.0, 5.0, 10.0, 15.0, 20.0, 25.0)
     ),
     "smash-ood": _grid((11.0, 12.0), (-30.0, -20.0, -10.0, 10.0, 15.0, 20.0, 25.0)),
-    # the rally's (main_multi_agent.py l. 133-144)
+    # the rally's (main_multi_agent.py l. 132-147)
     "rally-winds": _grid((10.0,), (-2.5, -1.5, 0.0, 1.5, 2.5)),
 }
 
 
 # -- the rally (tennis2d_multi.py, main_multi_agent.py) --------------------------------------------
-RALLY_MAX_DECISIONS = 6000 // 4  # training (main_multi_agent.py l. 77); evaluation 600,000 // 4
-RALLY_EVAL_DECISIONS = 600_000 // 4  # (l. 148)
-# Who serves is a coin toss; each side's serve comes from the other side of the net (l. 47-49).
+RALLY_MAX_DECISIONS = 6000 // 4  # training (main_multi_agent.py l. 76)
+RALLY_EVAL_DECISIONS = 600_000 // 4  # evaluation (main_multi_agent.py l. 150)
+# Who is served is a coin toss, the ball coming from the other side of the net
+# (tennis2d_multi.py l. 47-49, 308-310).
 RALLY_STARTS = (
     Start((550.0, 700.0), (160.0, 160.0), (120.0, 140.0), (1.5, 2.2)),  # to player 1 (left)
     Start((100.0, 250.0), (160.0, 160.0), (30.0, 50.0), (1.5, 2.2)),  # to player 2 (right)
 )
-RALLY_NET_BAND = 10.0  # px either side of the net where a ball crossing gives the turn (l. 530)
+# px either side of the net where a ball crossing gives the turn (tennis2d_multi.py l. 573)
+RALLY_NET_BAND = 10.0
 
 
 def draw_rally_start(rng: Any) -> dict[str, Any]:
@@ -243,7 +245,7 @@ def draw_rally_start(rng: Any) -> dict[str, Any]:
 
 @dataclass
 class RallyTally:
-    """The author's rally rules, read as its code reads them (tennis2d_multi.py l. 397-567).
+    """The author's rally rules, read as its code reads them (tennis2d_multi.py l. 386-634).
 
     A racket acts only on its turn (``turns``); the served player's turn comes first. At each
     substep each racket whose turn it is sets its action and is checked for the ball; a touch
@@ -300,7 +302,7 @@ class RallyTally:
             self.turns[towards] = True
             self.hits[1 - towards] = 0
         rewards = [0, 0]
-        for player in (1, 0):  # player 2's reward is read first (l. 548-567)
+        for player in (1, 0):  # player 2's reward is read first (l. 597-616)
             other = 1 - player
             if self.owed[player] and self.hits[other] >= 1:
                 self.owed[player] = False

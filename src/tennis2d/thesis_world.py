@@ -345,12 +345,12 @@ class ThesisWorld:
 
 # -- the rally (tennis2d_multi.py) ----------------------------------------------------------------
 RALLY_GRAVITY = 500.0  # px/s² (tennis2d_multi.py l. 55)
-RALLY_BALL_ELASTICITY = 0.7  # (l. 207)
-RALLY_MAX_BALL_SPEED = 400.0  # px/s: the ball's own cap, in its velocity update (l. 63, 151-156)
+RALLY_BALL_ELASTICITY = 0.7  # (l. 217)
+RALLY_MAX_BALL_SPEED = 400.0  # px/s: the ball's own cap, in its velocity update (l. 63, 151-157)
 RALLY_MAX_RACKET_SPEED = 200.0  # px/s (l. 62): also the observation's speed unit
-RALLY_FLOOR = (-1000.0, SCREEN[0] + 1000.0)  # the floor runs past the screen (l. 281)
+RALLY_FLOOR = (-1000.0, SCREEN[0] + 1000.0)  # the floor runs past the screen (l. 283)
 # Each racket: its pivot, its groove's x range, its angle limits and start (degrees; l. 39,
-# 68-72, 91, 253-262): player 1 on the left starts at its lower limit, player 2 at its upper.
+# 69-73, 91, 255-265): player 1 on the left starts at its lower limit, player 2 at its upper.
 RALLY_RACKETS = (
     {"pivot": (120.0, 150.0), "groove": (90.0, 190.0), "limits": (240.0, 330.0), "start": 240.0},
     {"pivot": (680.0, 150.0), "groove": (610.0, 710.0), "limits": (-150.0, -60.0),
@@ -374,7 +374,7 @@ class ThesisRallyWorld:
     400 px/s, gravity 500 and no drag. Its rules drive it substep by substep
     (:class:`tennis2d.thesis_tasks.RallyTally`): a substep sets the forces of the rackets
     whose turn it is and reads their contacts, then the air's impulses, then PyMunk's step,
-    then the floor's contact (tennis2d_multi.py l. 397-480)."""
+    then the floor's contact (tennis2d_multi.py l. 398-493)."""
 
     def __init__(self) -> None:
         self._b: _RallyBodies | None = None
@@ -433,7 +433,7 @@ class ThesisRallyWorld:
         return _touching(b.floor, b.ball_shape)
 
     def advance(self) -> None:
-        """The air's impulses (drag, none by default, and wind: l. 449-462), then one step."""
+        """The air's impulses (drag, none by default, and wind: l. 450-464), then one step."""
         b = self.bodies
         ThesisWorld._air(b)
         b.space.step(SUBSTEP)
@@ -444,7 +444,7 @@ class ThesisRallyWorld:
         return x, y, vx, vy, ball.angular_velocity
 
     def observation(self) -> list[float]:
-        """The author's 16 rally values (l. 329-358): each racket's x, y (/1,000 px), angle
+        """The author's 16 rally values (l. 337-373): each racket's x, y (/1,000 px), angle
         (/2π), vx, vy (/200 px/s), spin (/12); the ball's x, y, vx, vy."""
         out: list[float] = []
         d, v = SCREEN_DIAGONAL, RALLY_MAX_RACKET_SPEED

@@ -180,7 +180,7 @@ def _rally_start_option(spec: Any) -> dict[str, Any]:
 
 class ThesisRallyFrameStack:
     """The author's rally learners' view: each agent the last ``n`` observations, oldest first,
-    after each rally opens with ``n − 1`` zero-action decisions (main_multi_agent.py l. 181-196),
+    after each rally opens with ``n − 1`` zero-action decisions (main_multi_agent.py l. 190-200),
     which ``reset`` plays. Should the rally end among them, the next ``step`` reports the end."""
 
     def __init__(self, env: ThesisRallyEnv, n: int = 4) -> None:
