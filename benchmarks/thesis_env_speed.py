@@ -72,45 +72,10 @@ print(1e6 * spent / n)
 """
 
 
-def preset_us(task: str, n: int) -> tuple[float, float]:
-    """µs per decision of the preset's ``step``, and of the bare ``space.step`` calls it makes."""
-    env = ThesisEnv(task, short_episodes=False)
-    rng = np.random.default_rng(0)
-    env.reset(seed=0)
-    stepped = bare = 0.0
-    for _ in range(n):
-        if env.tally.ended:
-            env.reset(seed=int(rng.integers(1 << 30)))
-        a = rng.uniform(-1, 1, 2).astype(np.float32)
-        t = time.perf_counter()
-        env.step(a)
-        stepped += time.perf_counter() - t
-    space = None
-    for i in range(n):
-        if i % 150 == 0:  # a fresh world every 150 decisions, as an episode's at most
-            env.reset(seed=i)
-            space = env.world.bodies.space
-        t = time.perf_counter()
-        for _ in range(4):
-            space.step(SUBSTEP)
-        bare += time.perf_counter() - t
-    return 1e6 * stepped / n, 1e6 * bare / n
-
-
-def rally_us(n: int) -> tuple[float, float]:
-    """The same two timings for the preset's rally, both players acting every decision."""
-    env = ThesisRallyEnv()
-    rng = np.random.default_rng(0)
-    env.reset(seed=0)
-    stepped = bare = 0.0
-    for _ in range(n):
-        if not env.agents:
-            env.reset(seed=int(rng.integers(1 << 30)))
-        actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
-        t = time.perf_counter()
-        env.step(actions)
-        stepped += time.perf_counter() - t
-    space = None
+def bare_us(env: ThesisEnv | ThesisRallyEnv, n: int) -> float:
+    """µs per decision of only the ``space.step`` calls: a fresh world every 150 decisions (an
+    episode's at most), no force set."""
+    spent, space = 0.0, None
     for i in range(n):
         if i % 150 == 0:
             env.reset(seed=i)
@@ -118,8 +83,40 @@ def rally_us(n: int) -> tuple[float, float]:
         t = time.perf_counter()
         for _ in range(4):
             space.step(SUBSTEP)
-        bare += time.perf_counter() - t
-    return 1e6 * stepped / n, 1e6 * bare / n
+        spent += time.perf_counter() - t
+    return 1e6 * spent / n
+
+
+def preset_us(task: str, n: int) -> tuple[float, float]:
+    """µs per decision of the preset's ``step``, and of the bare ``space.step`` calls it makes."""
+    env = ThesisEnv(task, short_episodes=False)
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    stepped = 0.0
+    for _ in range(n):
+        if env.tally.ended:
+            env.reset(seed=int(rng.integers(1 << 30)))
+        a = rng.uniform(-1, 1, 2).astype(np.float32)
+        t = time.perf_counter()
+        env.step(a)
+        stepped += time.perf_counter() - t
+    return 1e6 * stepped / n, bare_us(env, n)
+
+
+def rally_us(n: int) -> tuple[float, float]:
+    """The same two timings for the preset's rally, both players acting every decision."""
+    env = ThesisRallyEnv()
+    rng = np.random.default_rng(0)
+    env.reset(seed=0)
+    stepped = 0.0
+    for _ in range(n):
+        if not env.agents:
+            env.reset(seed=int(rng.integers(1 << 30)))
+        actions = {a: rng.uniform(-1, 1, 2).astype(np.float32) for a in env.agents}
+        t = time.perf_counter()
+        env.step(actions)
+        stepped += time.perf_counter() - t
+    return 1e6 * stepped / n, bare_us(env, n)
 
 
 def author_us(checkout: str, pymunk: str, task: str, n: int) -> float:

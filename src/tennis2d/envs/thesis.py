@@ -69,7 +69,13 @@ from tennis2d.thesis_tasks import (
 )
 from tennis2d.thesis_world import NET_X, SCREEN, ThesisParams, ThesisWorld
 
-__all__ = ["ThesisEnv", "ThesisFrameStack", "params_option", "thesis_params_schedule"]
+__all__ = [
+    "ThesisEnv",
+    "ThesisFrameStack",
+    "episode_params",
+    "params_option",
+    "thesis_params_schedule",
+]
 
 OBS_DIM = 13
 OBS_BOUND = 100.0
@@ -105,6 +111,20 @@ def params_option(spec: Any) -> ThesisParams:
             f"got {spec!r}"
         )
     return ThesisParams(**{k: float(v) for k, v in spec.items()})
+
+
+def episode_params(
+    options: dict[str, Any] | None, schedule: tuple[ThesisParams, ...], rng: np.random.Generator
+) -> tuple[dict[str, Any], ThesisParams]:
+    """A reset's options (``params``, ``start``; others are warned of and ignored) and its
+    episode's parameters: the ``params`` option's, else a draw from ``schedule``."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - {"params", "start"})
+    if unknown:
+        gym.logger.warn(f"ignoring unknown reset option(s) {unknown}; known: params, start")
+    if options.get("params") is not None:
+        return options, params_option(options["params"])
+    return options, schedule[int(rng.integers(len(schedule)))]
 
 
 def _start_option(spec: Any) -> dict[str, Any]:
@@ -162,14 +182,7 @@ class ThesisEnv(gym.Env):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         super().reset(seed=seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - {"params", "start"})
-        if unknown:
-            gym.logger.warn(f"ignoring unknown reset option(s) {unknown}; known: params, start")
-        if options.get("params") is not None:
-            params = params_option(options["params"])
-        else:
-            params = self.schedule[int(self.np_random.integers(len(self.schedule)))]
+        options, params = episode_params(options, self.schedule, self.np_random)
         start = draw_start(self.task, params, self.np_random, self.target_range)
         if options.get("start") is not None:
             start = _start_option(options["start"])

@@ -39,7 +39,7 @@ from pettingzoo import ParallelEnv
 
 from tennis2d.envs.common import check_action
 from tennis2d.envs.rendering import check_render_mode
-from tennis2d.envs.thesis import params_option, thesis_params_schedule
+from tennis2d.envs.thesis import episode_params, thesis_params_schedule
 from tennis2d.thesis_tasks import RALLY_MAX_DECISIONS, RallyTally, draw_rally_start
 from tennis2d.thesis_world import DECISION_SUBSTEPS, ThesisRallyWorld
 
@@ -97,14 +97,7 @@ class ThesisRallyEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         if seed is not None:
             self.np_random, _ = gymnasium.utils.seeding.np_random(seed)
-        options = dict(options or {})
-        unknown = sorted(set(options) - {"params", "start"})
-        if unknown:
-            gymnasium.logger.warn(f"ignoring unknown reset option(s) {unknown}")
-        if options.get("params") is not None:
-            params = params_option(options["params"])
-        else:
-            params = self.schedule[int(self.np_random.integers(len(self.schedule)))]
+        options, params = episode_params(options, self.schedule, self.np_random)
         start = draw_rally_start(self.np_random)
         if options.get("start") is not None:
             start = _rally_start_option(options["start"])
