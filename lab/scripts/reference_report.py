@@ -120,6 +120,66 @@ def _figure(ref: list[dict], ours: list[dict], tasks: list[str], path: Path) -> 
     plt.close(fig)
 
 
+def _replay_lines(reference: Path) -> list[str]:
+    """The replay check of the environments (``env-check.json``), as report lines."""
+    check = reference / "env-check.json"
+    if not check.exists():
+        return []
+    env = json.loads(check.read_text())
+    lines = ["", "## The environments, replayed", "",
+             f"`lab/scripts/author_env_check.py`: {env['episodes_per_task']} episodes per "
+             f"task of the author's `tennis2d.py` (pymunk 6.2.1), {env['policy']}, "
+             "each replayed in the preset from the same start with the same actions.",
+             ""]  # fmt: skip
+    for task in ("serve", "counter", "smash"):
+        if task in env:
+            e = env[task]
+            lines.append(
+               f"- {task}: {e['same_end']} of {env['episodes_per_task']} end alike "
+               f"(decision and reward); positions within {e['drift_px_max']:.2g} px; "
+               f"HR / NPR / SR {e['author']['HR']:.1f} / {e['author']['NPR']:.1f} / "
+               f"{e['author']['SR']:.1f} (author) and {e['preset']['HR']:.1f} / "
+               f"{e['preset']['NPR']:.1f} / {e['preset']['SR']:.1f} (preset)."
+            )
+    if "rally" in env:
+        e = env["rally"]
+        lines.append(
+            f"- rally (`tennis2d_multi.py`): {e['same_end']} of {env['episodes_per_task']} "
+            f"end alike (decision and rewards); positions within {e['drift_px_max']:.2g} px "
+            f"(median {e['drift_px_median']:.2g}); counter-hits a rally "
+            f"{e['author']['average_hits']:.2f} (author) and "
+            f"{e['preset']['average_hits']:.2f} (preset)."
+        )
+    return lines
+
+
+def _learner_lines(reference: Path) -> list[str]:
+    """The update-by-update check of the learner (``learner-check.json``), as report lines."""
+    learner = reference / "learner-check.json"
+    if not learner.exists():
+        return []
+    lc = json.loads(learner.read_text())
+    # (the JSON's keys are sorted as strings)
+    updates = sorted(lc["thesis_ddpg"]["distance"], key=int)
+    rows = {"`thesis_ddpg`": lc["thesis_ddpg"],
+            "the author's, rows reversed": lc["author_against_itself_rows_reversed"],
+            **{f"ours, {k}": v for k, v in lc["variants"].items()}}  # fmt: skip
+    lines = ["", "## The learner, update by update", "",
+             "`lab/scripts/author_learner_check.py`: the author's `optimize_model` and "
+             "`thesis_ddpg`'s update from the same weights on the same batches; the largest "
+             "parameter difference over the largest parameter after each listed update. "
+             "*the author's, rows reversed*: the author's learner against itself, each "
+             "batch's rows in reverse order (float summation order alone).", "",
+             "| after update | " + " | ".join(updates) + " |",
+             "|---|" + "---|" * len(updates)]  # fmt: skip
+    for name, row in rows.items():
+        cells = " | ".join(f"{row['distance'][u]:.1e}" for u in updates)
+        lines.append(f"| {name} | {cells} |")
+    lines += ["", "Explored actions, the same normal draws: largest difference "
+             f"{lc['noise_max_action_difference']:.1e}."]  # fmt: skip
+    return lines
+
+
 def write(reference: Path, preset: Path) -> Path:
     ref_all, ours_all = reference_runs(reference), preset_runs(preset)
     keys = sorted({(r["task"], r["reward"]) for r in ref_all + ours_all})
@@ -164,33 +224,7 @@ def write(reference: Path, preset: Path) -> Path:
         cells = [_top5_cell(c[side]) for side in ("top5_reference", "top5_preset")]
         th = "–" if thesis is None else f"{thesis[0]:.1f} ({thesis[1]:.1f})"
         lines.append(f"| {key} | {cells[0]} | {cells[1]} | {th} |")
-    check = reference / "env-check.json"
-    if check.exists():
-        env = json.loads(check.read_text())
-        lines += ["", "## The environments, replayed", "",
-                  f"`lab/scripts/author_env_check.py`: {env['episodes_per_task']} episodes per "
-                  f"task of the author's `tennis2d.py` (pymunk 6.2.1), {env['policy']}, "
-                  "each replayed in the preset from the same start with the same actions.",
-                  ""]  # fmt: skip
-        for task in ("serve", "counter", "smash"):
-            if task in env:
-                e = env[task]
-                lines.append(
-                    f"- {task}: {e['same_end']} of {env['episodes_per_task']} end alike "
-                    f"(decision and reward); positions within {e['drift_px_max']:.2g} px; "
-                    f"HR / NPR / SR {e['author']['HR']:.1f} / {e['author']['NPR']:.1f} / "
-                    f"{e['author']['SR']:.1f} (author) and {e['preset']['HR']:.1f} / "
-                    f"{e['preset']['NPR']:.1f} / {e['preset']['SR']:.1f} (preset)."
-                )
-        if "rally" in env:
-            e = env["rally"]
-            lines.append(
-                f"- rally (`tennis2d_multi.py`): {e['same_end']} of {env['episodes_per_task']} "
-                f"end alike (decision and rewards); positions within {e['drift_px_max']:.2g} px "
-                f"(median {e['drift_px_median']:.2g}); counter-hits a rally "
-                f"{e['author']['average_hits']:.2f} (author) and "
-                f"{e['preset']['average_hits']:.2f} (preset)."
-            )
+    lines += _replay_lines(reference) + _learner_lines(reference)
     tasks = sorted({t for t, _ in keys})
     if tasks:
         _figure(ref_all, ours_all, tasks, reference / "validation-vs-sr.png")

@@ -410,8 +410,23 @@ def test_the_reference_report_sets_both_systems_distributions_side_by_side(tmp_p
             "config": {"task": "serve", "reward": "rbf", "seed": seed},
             "evaluations": {"in": {"HR": 100.0, "NPR": 99.0, "SR": sr, "AR": best}},
             "train": {"best_score": best}}))  # fmt: skip
+    (ref / "env-check.json").write_text(json.dumps({
+        "episodes_per_task": 10, "policy": "random",
+        "serve": {"same_end": 10, "drift_px_max": 3e-5, "author": {"HR": 70.0, "NPR": 3.0,
+                  "SR": 0.0}, "preset": {"HR": 70.0, "NPR": 3.0, "SR": 0.0}},
+        "rally": {"same_end": 9, "drift_px_max": 1e-3, "drift_px_median": 3e-5,
+                  "author": {"average_hits": 0.9}, "preset": {"average_hits": 0.8}}}))  # fmt: skip
+    distance = {"distance": {"1": 1e-7, "100": 2e-6, "1000": 0.15, "500": 0.02}}
+    (ref / "learner-check.json").write_text(json.dumps({
+        "thesis_ddpg": distance, "author_against_itself_rows_reversed": distance,
+        "variants": {"gamma 0.99": distance}, "noise_max_action_difference": 4e-16}))  # fmt: skip
     path = report.write(ref, preset)
     text = path.read_text()
+    assert "- serve: 10 of 10 end alike" in text
+    assert "- rally (`tennis2d_multi.py`): 9 of 10 end alike" in text
+    # the updates in their numeric order, though the JSON's keys sort as strings
+    assert "| after update | 1 | 100 | 500 | 1000 |" in text
+    assert "| ours, gamma 0.99 | 1.0e-07 | 2.0e-06 | 2.0e-02 | 1.5e-01 |" in text
     table = json.loads((ref / "comparison.json").read_text())["serve/rbf"]
     assert table["n_reference"] == 5 and table["n_preset"] == 4  # the smoke test left out
     assert table["SR"]["reference"] == [55.0, 75.0, 85.0]

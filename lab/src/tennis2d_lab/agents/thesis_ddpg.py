@@ -145,7 +145,10 @@ class ThesisDDPG(OffPolicyAgent):
         c = self.config
         self.ou = np.array(c.noise_mean, np.float64)
         self.sigma = c.noise_sigma_start
-        self.decay_decisions = max(1.0, c.noise_decay_share * episodes * c.decisions_per_episode)
+        # the author truncates the count to an integer (main_rl.py l. 216)
+        self.decay_decisions = max(
+            1.0, float(int(c.noise_decay_share * episodes * c.decisions_per_episode))
+        )
 
     def _explore_action(self, obs: np.ndarray) -> np.ndarray:
         c = self.config
