@@ -84,7 +84,7 @@ _STARTS = {
 
 def start_of(task: str, wind: float) -> Start:
     """The task's start; Smash's follows the wind (l. 164-173): against the net (wind < 0) a
-    flatter, softer lob; a wind of 20-30 a harder one."""
+    steeper, softer lob; a wind of 20-30 a harder one."""
     start = _STARTS[task]
     if task == "smash" and wind < 0:
         return Start(start.x, start.y, (120.0, 130.0), (3.0, 4.0))

@@ -144,7 +144,7 @@ def _add_racket(
     space: pymunk.Space, position: tuple[float, float], groove: tuple[float, float],
     limits: tuple[float, float], angle: float, max_speed: float,
 ) -> pymunk.Body:  # fmt: skip
-    """A racket (tennis2d.py l. 817-850; tennis2d_multi.py l. 229-263): its pivot at
+    """A racket (tennis2d.py l. 817-850; tennis2d_multi.py l. 234-267): its pivot at
     ``position`` sliding in ``groove`` (x range, at the pivot's height), starting at ``angle``;
     each velocity update caps its speed at ``max_speed`` and its spin, and stops it at
     ``limits``."""
@@ -350,7 +350,7 @@ RALLY_MAX_BALL_SPEED = 400.0  # px/s: the ball's own cap, in its velocity update
 RALLY_MAX_RACKET_SPEED = 200.0  # px/s (l. 62): also the observation's speed unit
 RALLY_FLOOR = (-1000.0, SCREEN[0] + 1000.0)  # the floor runs past the screen (l. 283)
 # Each racket: its pivot, its groove's x range, its angle limits and start (degrees; l. 39,
-# 69-73, 91, 255-265): player 1 on the left starts at its lower limit, player 2 at its upper.
+# 68-73, 91, 255-265): player 1 on the left starts at its lower limit, player 2 at its upper.
 RALLY_RACKETS = (
     {"pivot": (120.0, 150.0), "groove": (90.0, 190.0), "limits": (240.0, 330.0), "start": 240.0},
     {"pivot": (680.0, 150.0), "groove": (610.0, 710.0), "limits": (-150.0, -60.0),

@@ -85,7 +85,8 @@ class SigmoidActor(nn.Module):
 
 
 class ConcatCritic(nn.Module):
-    """Q(s, a) of an MLP on the concatenated state and [0, 1] action (agent.py l. 62-78)."""
+    """Q(s, a) of an MLP on the concatenated state and [0, 1] action (agent.py l. 62-78,
+    118-120, 146)."""
 
     def __init__(self, obs_dim: int, act_dim: int, hidden: tuple[int, ...]) -> None:
         super().__init__()
