@@ -135,11 +135,11 @@ def _replay_lines(reference: Path) -> list[str]:
         if task in env:
             e = env[task]
             lines.append(
-               f"- {task}: {e['same_end']} of {env['episodes_per_task']} end alike "
-               f"(decision and reward); positions within {e['drift_px_max']:.2g} px; "
-               f"HR / NPR / SR {e['author']['HR']:.1f} / {e['author']['NPR']:.1f} / "
-               f"{e['author']['SR']:.1f} (author) and {e['preset']['HR']:.1f} / "
-               f"{e['preset']['NPR']:.1f} / {e['preset']['SR']:.1f} (preset)."
+                f"- {task}: {e['same_end']} of {env['episodes_per_task']} end alike "
+                f"(decision and reward); positions within {e['drift_px_max']:.2g} px; "
+                f"HR / NPR / SR {e['author']['HR']:.1f} / {e['author']['NPR']:.1f} / "
+                f"{e['author']['SR']:.1f} (author) and {e['preset']['HR']:.1f} / "
+                f"{e['preset']['NPR']:.1f} / {e['preset']['SR']:.1f} (preset)."
             )
     if "rally" in env:
         e = env["rally"]
