@@ -322,3 +322,44 @@ def test_the_rally_frame_stack_opens_with_three_zero_decisions():
     obs, infos = env.reset(seed=0)
     assert obs["player_0"].shape == (64,) and infos["player_0"]["decisions"] == 3
     assert np.array_equal(obs["player_0"], obs["player_1"])  # one global state
+
+
+def test_the_nonstationary_rally_switches_the_wind_every_100_counted_decisions():
+    from tennis2d.envs.thesis_rally import ThesisRallyEnv, ThesisRallyFrameStack
+
+    env = ThesisRallyFrameStack(ThesisRallyEnv(dynamics="rally-winds", switch_every=100,
+                                               max_cycles=40), 4)  # fmt: skip
+    still = {a: np.zeros(2, np.float32) for a in AGENTS}
+    _, infos = env.reset(seed=3)
+    params, counted, rallies, changed_at = infos["player_0"]["params"], 0, 0, []
+    assert params == ThesisParams(10.0, 0.0, 0.0)  # no wind until the first switch
+    while counted < 650:
+        if not env.agents:
+            _, infos = env.reset()  # unseeded: the count and the wind go on
+            rallies += 1
+            # a rally's 3 opening decisions are not counted and change nothing
+            assert infos["player_0"]["params"] == params
+            continue
+        _, _, _, _, infos = env.step(still)
+        counted += 1
+        if infos["player_0"]["params"] != params:
+            params = infos["player_0"]["params"]
+            changed_at.append(counted)
+            assert params.wind in (-2.5, -1.5, 0.0, 1.5, 2.5)
+            assert params.drag == 0.0 and params.ball_mass == 10.0
+    assert rallies >= 15 and changed_at and all(c % 100 == 0 for c in changed_at)
+    assert len(changed_at) >= 3  # 6 draws from 5 winds (seed 3)
+    _, infos = env.reset(seed=3)  # a seeded reset starts afresh
+    assert infos["player_0"]["params"] == ThesisParams(10.0, 0.0, 0.0)
+
+
+def test_a_rally_params_option_has_no_drag_unless_it_names_one():
+    from tennis2d.envs.thesis_rally import ThesisRallyEnv
+
+    env = ThesisRallyEnv()
+    _, infos = env.reset(seed=0, options={"params": {"ball_mass": 10.0, "wind": 1.5}})
+    assert infos["player_0"]["params"] == ThesisParams(10.0, 1.5, 0.0)
+    _, infos = env.reset(seed=0, options={"params": {"wind": 1.5, "drag": 1e-4}})
+    assert infos["player_0"]["params"].drag == 1e-4
+    with pytest.raises(ValueError, match="switch_every"):
+        ThesisRallyEnv(switch_every=0)

@@ -9,6 +9,13 @@ in :class:`tennis2d.envs.thesis.ThesisEnv` from the same start with the same act
 reports how far the two drift apart (observations in the author's units), whether they end on
 the same decision with the same reward, and both systems' HR / NPR / SR over the episodes.
 
+``rally`` does the same with the author's ``tennis2d_multi.py`` (both players random).
+Random rackets rarely keep a rally going, so ``rally-long`` drives both with a ball-tracking
+rule (move under the ball, swing when it is near and low; Gaussian noise on top) and changes
+the wind as the author's nonstationary rally does (``rally-winds``, a new draw after every
+100th counted decision, counted across rallies); the replay changes the preset's wind at the
+same decisions.
+
     .venv/bin/python lab/scripts/author_env_check.py --checkout ~/tennis2d_RL \\
         --pymunk /tmp/pymunk6 --episodes 300 --out results/author-reference/env-check.json
 
@@ -18,6 +25,7 @@ It commits nothing of the author's code: the child imports it from the checkout.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import os
@@ -70,6 +78,7 @@ json.dump(episodes_out, open(out, "w"))
 """
 
 # The same for the rally (tennis2d_multi.py as main_multi_agent.py builds it: 1,500 decisions).
+# "rally-long": a ball-tracking rule with noise, and the nonstationary rally's wind switches.
 _CHILD_RALLY = r"""
 import json, sys
 import numpy as np, torch
@@ -78,8 +87,21 @@ sys.path.insert(0, checkout)
 import tennis2d_multi as author
 np.random.seed(int(seed))
 actions_rng = np.random.default_rng(int(seed) + 1)
+WINDS = [-2.5, -1.5, 0.0, 1.5, 2.5]
+
+def tracking(state):
+    ball_x, ball_y = 1000 * state[12], 1000 * state[13]
+    out = []
+    for i, side in ((0, 1.0), (1, -1.0)):
+        racket_x = 1000 * state[6 * i]
+        force = np.clip((ball_x + 30 * side - racket_x) / 40, -1, 1)
+        swing = side if abs(ball_x - racket_x) < 60 and ball_y < 240 else -side
+        a = np.array([force, swing]) + 0.2 * actions_rng.normal(size=2)
+        out.append(np.clip((a + 1) / 2, 0, 1))
+    return np.array(out)
+
 env = author.create_tennis2D_env(2, True, 1500, 4, True, False, True)
-episodes_out = []
+episodes_out, counted = [], 0
 for k in range(int(episodes)):
     env.reset()
     body = env.ball_body
@@ -87,15 +109,26 @@ for k in range(int(episodes)):
              "ball": [float(body.position[0]), float(body.position[1])],
              "velocity": [float(body.velocity[0]), float(body.velocity[1])],
              "mass": float(body.mass)}
-    obs, actions, rewards, done, n = [env.get_env_state().tolist()], [], [], False, 0
+    state = env.get_env_state()
+    obs, actions, rewards, winds, done, n = [state.tolist()], [], [], [], False, 0
     while not done:
-        a = np.full((2, 2), 0.5) if n < 3 else actions_rng.uniform(0.0, 1.0, (2, 2))
+        if n < 3:
+            a = np.full((2, 2), 0.5)
+        elif task == "rally-long":
+            a = tracking(state)
+        else:
+            a = actions_rng.uniform(0.0, 1.0, (2, 2))
+        winds.append(float(env.wind_magnitude))
         state, reward, done = env.step([torch.tensor(a[i:i + 1]) for i in range(2)])
         actions.append(a.tolist()); rewards.append([reward["player1"], reward["player2"]])
         obs.append(state.tolist())
         n += 1
+        if task == "rally-long" and n > 3:  # main_multi_agent.py's switch, its count
+            if counted % 100 == 99:
+                env.wind_magnitude = WINDS[np.random.choice(len(WINDS))]
+            counted += 1
     episodes_out.append({"start": start, "actions": actions, "rewards": rewards, "obs": obs,
-                         "hits": float(sum(env.cum_rewards.values()))})
+                         "winds": winds, "hits": float(sum(env.cum_rewards.values()))})
 json.dump(episodes_out, open(out, "w"))
 """
 
@@ -107,7 +140,8 @@ def author_episodes(checkout: Path, pymunk: Path, task: str, episodes: int, seed
         env = dict(os.environ, SDL_VIDEODRIVER="dummy", OMP_NUM_THREADS="1",
                    PYTHONPATH=os.pathsep.join([str(pymunk), str(checkout)]))  # fmt: skip
         done = subprocess.run(
-            [sys.executable, "-c", _CHILD_RALLY if task == "rally" else _CHILD, str(checkout), task,
+            [sys.executable, "-c", _CHILD_RALLY if task.startswith("rally") else _CHILD,
+             str(checkout), task,
              str(episodes), str(seed), str(out)],
             env=env, capture_output=True, text=True, cwd=tmp,
         )  # fmt: skip
@@ -148,6 +182,7 @@ def replay(task: str, episode: dict) -> dict:
 def replay_rally(episode: dict) -> dict:
     """The author's rally played again in the preset's: its start, both players' actions."""
     from tennis2d.envs.thesis_rally import ThesisRallyEnv
+    from tennis2d.thesis_world import ThesisParams
 
     env = ThesisRallyEnv()
     s = episode["start"]
@@ -155,9 +190,11 @@ def replay_rally(episode: dict) -> dict:
     obs, _ = env.reset(options={"start": {"served": s["served"], "ball": s["ball"],
                                           "impulse": impulse}})  # fmt: skip
     ours, rewards = [obs["player_0"].astype(np.float64)], []
-    for a in episode["actions"]:
+    for a, wind in zip(episode["actions"], episode["winds"], strict=True):
         if not env.agents:
             break
+        if wind != env.world.params.wind:  # the author's switch, at the same decision
+            env.world.change_air(ThesisParams(ball_mass=s["mass"], wind=wind, drag=0.0))
         moves = {agent: np.array([-(2 * a[i][1] - 1), 2 * a[i][0] - 1])
                  for i, agent in enumerate(env.possible_agents)}  # fmt: skip
         obs, reward, _, _, info = env.step(moves)
@@ -185,7 +222,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--checkout", type=Path, required=True, help="the author's repository")
     parser.add_argument("--pymunk", type=Path, required=True, help="a directory with pymunk 6.2.1")
-    parser.add_argument("--tasks", nargs="+", default=["serve", "counter", "smash", "rally"])
+    tasks = ["serve", "counter", "smash", "rally", "rally-long"]
+    parser.add_argument("--tasks", nargs="+", default=tasks, choices=tasks)
     parser.add_argument("--episodes", type=int, default=300)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=Path("results/author-reference/env-check.json"))
@@ -195,7 +233,8 @@ def main(argv: list[str] | None = None) -> int:
     for task in ns.tasks:
         theirs = author_episodes(ns.checkout.resolve(), ns.pymunk.resolve(), task, ns.episodes,
                                  ns.seed)  # fmt: skip
-        ours = [replay_rally(e) if task == "rally" else replay(task, e) for e in theirs]
+        rally = task.startswith("rally")
+        ours = [replay_rally(e) if rally else replay(task, e) for e in theirs]
         drift = sorted(r["drift_px"] for r in ours)
         report[task] = {
             "same_end": sum(r["same_length"] and r["same_reward"] for r in ours),
@@ -205,7 +244,14 @@ def main(argv: list[str] | None = None) -> int:
             "drift_over_1px": sum(d > 1.0 for d in drift),
         }
         r = report[task]
-        if task == "rally":
+        if task == "rally-long":
+            lengths = [len(e["actions"]) for e in theirs]
+            r["policy"] = ("3 zero decisions, then a ball-tracking rule with N(0, 0.2) noise; "
+                           "the wind switched as the nonstationary rally's")  # fmt: skip
+            r["wind_changes"] = sum(sum(w0 != w1 for w0, w1 in itertools.pairwise(e["winds"]))
+                                    for e in theirs)  # fmt: skip
+            r["decisions_mean"], r["decisions_max"] = float(np.mean(lengths)), max(lengths)
+        if rally:
             r["author"] = {"average_hits": float(np.mean([e["hits"] for e in theirs]))}
             r["preset"] = {"average_hits": float(np.mean([e["hits"] for e in ours]))}
             figures = (f"average hits {r['author']['average_hits']:.2f} (author), "

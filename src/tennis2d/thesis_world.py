@@ -344,6 +344,18 @@ class ThesisWorld:
 
 
 # -- the rally (tennis2d_multi.py) ----------------------------------------------------------------
+# The rally's angles (limits, starts, the observation's unit) use the author's π, 3.141592653
+# (tennis2d_multi.py l. 28): 6e-10 rad short, enough to part long rallies after some hundreds
+# of decisions. (The single tasks' author's π is the same, tennis2d.py l. 30; their episodes,
+# at most 150 decisions and mostly far fewer, end alike either way: results/author-reference/
+# env-check.json. The preset keeps the exact π there, so runs made with it stay reproducible.)
+AUTHOR_PI = 3.141592653
+
+
+def _author_radians(degrees: float) -> float:
+    return (degrees / 180) * AUTHOR_PI  # in the author's order of operations
+
+
 RALLY_GRAVITY = 500.0  # px/s² (tennis2d_multi.py l. 55)
 RALLY_BALL_ELASTICITY = 0.7  # (l. 217)
 RALLY_MAX_BALL_SPEED = 400.0  # px/s: the ball's own cap, in its velocity update (l. 63, 151-157)
@@ -403,8 +415,8 @@ class ThesisRallyWorld:
         space.add(ball, shape)
         rackets = [
             _add_racket(space, r["pivot"], r["groove"],
-                        (math.radians(r["limits"][0]), math.radians(r["limits"][1])),
-                        math.radians(r["start"]), RALLY_MAX_RACKET_SPEED)
+                        (_author_radians(r["limits"][0]), _author_radians(r["limits"][1])),
+                        _author_radians(r["start"]), RALLY_MAX_RACKET_SPEED)
             for r in RALLY_RACKETS
         ]  # fmt: skip
         shapes = [next(iter(r.shapes)) for r in rackets]
@@ -432,6 +444,12 @@ class ThesisRallyWorld:
         b = self.bodies
         return _touching(b.floor, b.ball_shape)
 
+    def change_air(self, params: ThesisParams) -> None:
+        """``params``'s wind and drag from the next substep on; the ball keeps its mass (a new
+        mass comes with the next serve, as in the author's code: l. 209)."""
+        b = self.bodies
+        b.params = params.replace(ball_mass=b.params.ball_mass)
+
     def advance(self) -> None:
         """The air's impulses (drag, none by default, and wind: l. 450-464), then one step."""
         b = self.bodies
@@ -450,7 +468,7 @@ class ThesisRallyWorld:
         d, v = SCREEN_DIAGONAL, RALLY_MAX_RACKET_SPEED
         for r in self.bodies.rackets:
             (x, y), (vx, vy) = r.position, r.velocity
-            out += [x / d, y / d, r.angle / ANGLE_SCALE, vx / v, vy / v,
+            out += [x / d, y / d, r.angle / (2 * AUTHOR_PI), vx / v, vy / v,
                     r.angular_velocity / SPIN_SCALE]  # fmt: skip
         bx, by, bvx, bvy, _ = self.ball_state()
         return [*out, bx / d, by / d, bvx / v, bvy / v]

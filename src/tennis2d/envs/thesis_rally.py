@@ -22,6 +22,14 @@ the other side, the other player hits back. **Episode end** a third bounce on on
 ball off the screen, or ``max_cycles`` decisions (the author trains at 1,500 and evaluates at
 150,000); every end is a termination.
 
+**Parameters** (``dynamics=``, a set of :data:`tennis2d.thesis_tasks.PARAMETER_SETS` such as
+``"rally-winds"``): drawn once a rally; with ``switch_every=100``, the author's nonstationary
+rally instead: the parameters hold across rallies and a new draw comes after every 100th
+decision, counted across rallies (each rally's opening decisions of
+:class:`ThesisRallyFrameStack` not counted), its wind acting at once and its mass from the next
+serve; a seeded ``reset`` restarts the count at mass 10 and no wind. The rally has no drag: a
+``params`` reset option gets none unless it names one.
+
 **Info** (each agent): ``hits`` (the counter-hits paid, both players: the thesis's "hits"),
 ``outcome``, ``turn`` (whose turn it is), ``decisions``, ``params``.
 """
@@ -41,12 +49,14 @@ from tennis2d.envs.common import check_action
 from tennis2d.envs.rendering import check_render_mode
 from tennis2d.envs.thesis import episode_params, thesis_params_schedule
 from tennis2d.thesis_tasks import RALLY_MAX_DECISIONS, RallyTally, draw_rally_start
-from tennis2d.thesis_world import DECISION_SUBSTEPS, ThesisRallyWorld
+from tennis2d.thesis_world import DECISION_SUBSTEPS, ThesisParams, ThesisRallyWorld
 
 __all__ = ["ThesisRallyEnv", "ThesisRallyFrameStack"]
 
 OBS_DIM, OBS_BOUND = 16, 100.0
 AGENTS = ("player_0", "player_1")
+# The author's rally env starts with mass 10, no wind and no drag (tennis2d_multi.py l. 51-59)
+NOMINAL_RALLY = ThesisParams(ball_mass=10.0, wind=0.0, drag=0.0)
 
 
 class ThesisRallyEnv(ParallelEnv):
@@ -64,6 +74,7 @@ class ThesisRallyEnv(ParallelEnv):
         dynamics: Any = None,
         render_mode: str | None = None,
         max_cycles: int = RALLY_MAX_DECISIONS,
+        switch_every: int | None = None,
     ) -> None:
         if reward != "counter_hit":
             raise ValueError(
@@ -73,10 +84,18 @@ class ThesisRallyEnv(ParallelEnv):
         check_render_mode(render_mode, self.metadata["render_modes"])
         if int(max_cycles) != max_cycles or max_cycles < 1:
             raise ValueError(f"max_cycles must be a positive integer, got {max_cycles!r}")
+        if switch_every is not None and (int(switch_every) != switch_every or switch_every < 1):
+            raise ValueError(f"switch_every must be a positive integer, got {switch_every!r}")
         self.render_mode, self.max_cycles = render_mode, int(max_cycles)
         # The rally has no drag (tennis2d_multi.py l. 57), whichever set its masses and winds
-        # come from; an explicit reset option's parameters are taken as given.
+        # come from (and a ``params`` reset option, unless it names a drag).
         self.schedule = tuple(p.replace(drag=0.0) for p in thesis_params_schedule(dynamics))
+        self.switch_every = None if switch_every is None else int(switch_every)
+        # Each episode's first ``opening_decisions`` are not counted towards a switch (the
+        # author's loop counts its learners' decisions only; ThesisRallyFrameStack sets it).
+        self.opening_decisions = 0
+        self._counted = 0  # decisions counted towards the switches, across episodes
+        self._current = NOMINAL_RALLY
         self.possible_agents = list(AGENTS)
         self.agents: list[str] = []
         self._obs_space = spaces.Box(-OBS_BOUND, OBS_BOUND, (OBS_DIM,), np.float32)
@@ -97,7 +116,16 @@ class ThesisRallyEnv(ParallelEnv):
     def reset(self, seed: int | None = None, options: dict | None = None) -> tuple[dict, dict]:
         if seed is not None:
             self.np_random, _ = gymnasium.utils.seeding.np_random(seed)
+        if seed is not None:  # a seeded reset starts the run afresh: count and parameters
+            self._counted, self._current = 0, NOMINAL_RALLY
         options, params = episode_params(options, self.schedule, self.np_random)
+        if options.get("params") is not None:
+            named = options["params"]
+            if not (isinstance(named, dict) and "drag" in named):
+                params = params.replace(drag=0.0)
+        elif self.switch_every is not None:
+            params = self._current  # the parameters hold across episodes between switches
+        self._current = params
         start = draw_rally_start(self.np_random)
         if options.get("start") is not None:
             start = _rally_start_option(options["start"])
@@ -130,6 +158,8 @@ class ThesisRallyEnv(ParallelEnv):
         x, _, vx, _, _ = world.ball_state()
         paid = tally.after_decision(x, vx)
         self.decisions += 1
+        if self.switch_every is not None and self.decisions > self.opening_decisions:
+            self._count_towards_switch()
         if self.decisions >= self.max_cycles:
             tally.end_by_time()
         rewards = {a: float(p) for a, p in zip(self.possible_agents, paid, strict=True)}
@@ -140,6 +170,16 @@ class ThesisRallyEnv(ParallelEnv):
         if ended:
             self.agents = []
         return observations, rewards, terminations, truncations, infos
+
+    def _count_towards_switch(self) -> None:
+        """The author's nonstationary rally (main_multi_agent.py l. 252-257, 328-333): after
+        every ``switch_every``-th counted decision a new draw from the set; its wind acts from
+        the next substep, its ball mass from the next serve."""
+        if self._counted % self.switch_every == self.switch_every - 1:
+            drawn = self.schedule[int(self.np_random.integers(len(self.schedule)))]
+            self._current = drawn
+            self.world.change_air(drawn)
+        self._counted += 1
 
     def _observations(self) -> dict[str, np.ndarray]:
         obs = np.array(self.world.observation(), dtype=np.float32)
@@ -180,6 +220,7 @@ class ThesisRallyFrameStack:
         if int(n) != n or n < 1:
             raise ValueError(f"ThesisRallyFrameStack n must be a positive integer, got {n!r}")
         self.env, self.n = env, int(n)
+        env.opening_decisions = self.n - 1  # the author counts its learners' decisions only
         self.possible_agents = env.possible_agents
         self.metadata = env.metadata
         inner = env.observation_space(AGENTS[0])
