@@ -141,13 +141,19 @@ def _replay_lines(reference: Path) -> list[str]:
                 f"{e['author']['SR']:.1f} (author) and {e['preset']['HR']:.1f} / "
                 f"{e['preset']['NPR']:.1f} / {e['preset']['SR']:.1f} (preset)."
             )
-    if "rally" in env:
-        e = env["rally"]
+    for task, what in (("rally", "random rackets"),
+                       ("rally-long", "ball-tracking rackets, the wind switched")):  # fmt: skip
+        if task not in env:
+            continue
+        e = env[task]
+        length = (f", {e['decisions_mean']:.0f} decisions a rally on average (at most "
+                  f"{e['decisions_max']}), {e['wind_changes']} wind changes"
+                  if "decisions_mean" in e else "")  # fmt: skip
         lines.append(
-            f"- rally (`tennis2d_multi.py`): {e['same_end']} of {env['episodes_per_task']} "
-            f"end alike (decision and rewards); positions within {e['drift_px_max']:.2g} px "
-            f"(median {e['drift_px_median']:.2g}); counter-hits a rally "
-            f"{e['author']['average_hits']:.2f} (author) and "
+            f"- {task} (`tennis2d_multi.py`, {what}): {e['same_end']} of "
+            f"{env['episodes_per_task']} end alike (decision and rewards){length}; positions "
+            f"within {e['drift_px_max']:.2g} px (median {e['drift_px_median']:.2g}); "
+            f"counter-hits a rally {e['author']['average_hits']:.2f} (author) and "
             f"{e['preset']['average_hits']:.2f} (preset)."
         )
     return lines

@@ -423,7 +423,7 @@ def test_the_reference_report_sets_both_systems_distributions_side_by_side(tmp_p
     path = report.write(ref, preset)
     text = path.read_text()
     assert "- serve: 10 of 10 end alike" in text
-    assert "- rally (`tennis2d_multi.py`): 9 of 10 end alike" in text
+    assert "- rally (`tennis2d_multi.py`, random rackets): 9 of 10 end alike" in text
     # the updates in their numeric order, though the JSON's keys sort as strings
     assert "| after update | 1 | 100 | 500 | 1000 |" in text
     assert "| ours, gamma 0.99 | 1.0e-07 | 2.0e-06 | 2.0e-02 | 1.5e-01 |" in text
